@@ -1,0 +1,63 @@
+"""Rigid grasps (eq. (5)): a fixed constraint between an end-effector link and the object."""
+
+from __future__ import annotations
+
+import numpy as np
+import pybullet as pb
+
+from .payload import Payload
+from .robot import Robot
+
+__all__ = ["Grasp"]
+
+
+class Grasp:
+    """Holds the end-effector frame of ``robot`` at a constant pose in the object's frame.
+
+    offset_position (p_i/o in the object frame) and offset_quaternion (the end-effector's
+    orientation in the object frame) are constant: p_i = p_o + R_o p_i/o, R_i = R_o R_i/o.
+    """
+
+    def __init__(self, robot: Robot, payload: Payload, offset_position, offset_quaternion, max_force: float = 1.0e4):
+        if not (np.isfinite(max_force) and max_force > 0):
+            raise ValueError(f"max_force must be positive, got {max_force!r}")
+        self.robot = robot
+        self.payload = payload
+        self.offset_position = np.asarray(offset_position, dtype=float).copy()
+        self.offset_quaternion = np.asarray(offset_quaternion, dtype=float).copy()
+        cid = robot.world.client_id
+        self._cid = cid
+        self.constraint_id = pb.createConstraint(
+            parentBodyUniqueId=robot.body_id,
+            parentLinkIndex=robot.ee_link,
+            childBodyUniqueId=payload.body_id,
+            childLinkIndex=-1,
+            jointType=pb.JOINT_FIXED,
+            jointAxis=[0.0, 0.0, 0.0],
+            parentFramePosition=[0.0, 0.0, 0.0],
+            childFramePosition=list(self.offset_position),
+            parentFrameOrientation=[0.0, 0.0, 0.0, 1.0],
+            childFrameOrientation=list(self.offset_quaternion),
+            physicsClientId=cid,
+        )
+        pb.changeConstraint(self.constraint_id, maxForce=float(max_force), physicsClientId=cid)
+        R_io = np.array(pb.getMatrixFromQuaternion(list(self.offset_quaternion), physicsClientId=cid)).reshape(3, 3)
+        self.offset_rotation = R_io
+
+    def offset_world(self, R_o: np.ndarray) -> np.ndarray:
+        """p_i/o expressed in the world frame, R_o p_i/o (what eq. (6) takes)."""
+        return R_o @ self.offset_position
+
+    def error(self) -> tuple[float, float]:
+        """(position error in m, rotation error in rad) between the end-effector and its grasp frame.
+
+        Reads the current robot and payload states (call their ``update`` first)."""
+        rs, ps = self.robot.state, self.payload.state
+        target = ps.p + ps.R @ self.offset_position
+        pos_err = float(np.linalg.norm(rs.ee_pos - target))
+        R_err = rs.ee_rot.T @ (ps.R @ self.offset_rotation)
+        cos_angle = np.clip((np.trace(R_err) - 1.0) / 2.0, -1.0, 1.0)
+        return pos_err, float(np.arccos(cos_angle))
+
+    def remove(self) -> None:
+        pb.removeConstraint(self.constraint_id, physicsClientId=self._cid)

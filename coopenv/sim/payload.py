@@ -1,0 +1,92 @@
+"""The carried object (the slab): pose x_o = [p_o, eta_o] and twist v_o = [pdot_o, omega_o]."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pybullet as pb
+
+from .world import COLLISION_GROUP_FLOOR, COLLISION_GROUP_OBJECT, World
+
+__all__ = ["Payload", "PayloadState"]
+
+
+@dataclass
+class PayloadState:
+    """The object's measured state (world frame): p, rotation R, roll-pitch-yaw eta, twist v."""
+
+    p: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    quat: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 0.0, 1.0]))
+    R: np.ndarray = field(default_factory=lambda: np.eye(3))
+    eta: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    v: np.ndarray = field(default_factory=lambda: np.zeros(6))
+
+    @property
+    def x(self) -> np.ndarray:
+        """x_o = [p_o, eta_o]."""
+        return np.concatenate((self.p, self.eta))
+
+
+class Payload:
+    """A rigid object loaded from a URDF whose inertial frame is its centre of mass."""
+
+    def __init__(self, world: World, urdf_path: str | Path, mass: float, position, quaternion):
+        path = Path(urdf_path)
+        if not path.is_file():
+            raise ValueError(f"urdf_path: no object URDF at {str(path)!r}")
+        self.world = world
+        self._cid = world.client_id
+        self.body_id = pb.loadURDF(
+            str(path),
+            basePosition=[float(v) for v in position],
+            baseOrientation=[float(v) for v in quaternion],
+            flags=pb.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=self._cid,
+        )
+        info = pb.getDynamicsInfo(self.body_id, -1, physicsClientId=self._cid)
+        self._urdf_mass = float(info[0])
+        self._urdf_inertia = np.array(info[2])
+        pb.changeDynamics(self.body_id, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=self._cid)
+        pb.setCollisionFilterGroupMask(
+            self.body_id, -1, COLLISION_GROUP_OBJECT, COLLISION_GROUP_FLOOR, physicsClientId=self._cid
+        )
+        self.mass = self._urdf_mass
+        self.set_mass(mass)
+        self.state = PayloadState()
+        self.update()
+
+    def set_mass(self, mass: float) -> None:
+        """Change the object's mass at run time; its inertia is scaled with it."""
+        if not isinstance(mass, (int, float)) or not np.isfinite(mass) or mass <= 0.0:
+            raise ValueError(f"object mass must be a positive finite number of kg, got {mass!r}")
+        scale = float(mass) / self._urdf_mass
+        pb.changeDynamics(
+            self.body_id,
+            -1,
+            mass=float(mass),
+            localInertiaDiagonal=list(self._urdf_inertia * scale),
+            physicsClientId=self._cid,
+        )
+        self.mass = float(mass)
+
+    def update(self) -> PayloadState:
+        """Read pose and twist (two pybullet calls)."""
+        cid = self._cid
+        pos, quat = pb.getBasePositionAndOrientation(self.body_id, physicsClientId=cid)
+        lin, ang = pb.getBaseVelocity(self.body_id, physicsClientId=cid)
+        st = self.state
+        st.p = np.array(pos)
+        st.quat = np.array(quat)
+        st.R = np.array(pb.getMatrixFromQuaternion(quat, physicsClientId=cid)).reshape(3, 3)
+        st.eta = np.array(pb.getEulerFromQuaternion(quat, physicsClientId=cid))
+        st.v = np.array(lin + ang)
+        return st
+
+    def reset_pose(self, position, quaternion) -> None:
+        pb.resetBasePositionAndOrientation(
+            self.body_id, [float(v) for v in position], [float(v) for v in quaternion], physicsClientId=self._cid
+        )
+        pb.resetBaseVelocity(self.body_id, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=self._cid)
+        self.update()

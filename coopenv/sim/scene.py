@@ -1,0 +1,232 @@
+"""Scene builder: N mobile manipulators rigidly grasping one slab (the paper's Fig. 2).
+
+The robots stand evenly around the object. Each one's initial configuration is solved so that its
+end-effector sits exactly at its grasp pose with the object at x_o(0); then the grasps are closed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from ..spatial import rpy_to_matrix, rpy_to_quat
+from .assets import OBJECT_URDF, ROBOT_URDF, urdf_path
+from .grasp import Grasp
+from .payload import Payload
+from .robot import Robot
+from .world import World, WorldConfig
+
+__all__ = ["SceneConfig", "Scene", "build_scene", "DEFAULT_ARM_POSTURE"]
+
+#: Arm posture (candle zero) the initial configuration is solved near: shoulder leaning back,
+#: elbow forward, wrist horizontal, gripper rolled so the fingers close vertically on the slab
+#: edge. Near this pose the grasp point is 0.40 m above the floor and ~0.5 m ahead of the base.
+DEFAULT_ARM_POSTURE = (0.0, -0.3, 1.8, math.pi / 2 - 1.5, math.pi / 2)
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """What the scene holds and where it starts.
+
+    Attributes:
+        n_followers: follower robots (default 2, as in the paper).
+        n_leaders: leader robots (default 1). At least two robots in all.
+        object_mass: slab mass in kg (default 0.05, the paper's).
+        object_pose: x_o(0) = [p, eta] (default [0, 0, 0.4, 0, 0, 0]).
+        grasp_radius: distance of each grasp point from the slab's centre, in its plane (default
+            0.22 m: 3 cm in from the edge of the 0.5 m slab).
+        robot_angles: bearing of each robot's grasp point around the slab (rad, object frame),
+            followers first; default :meth:`angles`.
+        robot_urdf, object_urdf: model files (default the bundled urdf/youbot.urdf, urdf/slab.urdf).
+        arm_posture: arm joint values the initial configuration is solved near.
+        grasp_max_force: force limit of each grasp constraint in N (default 1e4).
+        ik_tolerance: residual (m and rad) the initial configuration must reach (default 1e-5).
+    """
+
+    n_followers: int = 2
+    n_leaders: int = 1
+    object_mass: float = 0.05
+    object_pose: tuple[float, ...] = (0.0, 0.0, 0.4, 0.0, 0.0, 0.0)
+    grasp_radius: float = 0.22
+    robot_angles: tuple[float, ...] | None = None
+    robot_urdf: str | None = None
+    object_urdf: str | None = None
+    arm_posture: tuple[float, ...] = DEFAULT_ARM_POSTURE
+    grasp_max_force: float = 1.0e4
+    ik_tolerance: float = 1.0e-5
+
+    def __post_init__(self) -> None:
+        for name in ("n_followers", "n_leaders"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
+                raise ValueError(f"{name} must be a non-negative int, got {v!r}")
+        if self.n_robots < 2:
+            raise ValueError(
+                f"a cooperative scene needs at least two robots, got n_followers={self.n_followers}, "
+                f"n_leaders={self.n_leaders}"
+            )
+        m = self.object_mass
+        if not isinstance(m, (int, float)) or not math.isfinite(m) or m <= 0:
+            raise ValueError(f"object_mass must be a positive finite number of kg, got {m!r}")
+        pose = np.asarray(self.object_pose, dtype=float)
+        if pose.shape != (6,) or not np.all(np.isfinite(pose)):
+            raise ValueError(f"object_pose must be 6 finite numbers [p, eta], got {self.object_pose!r}")
+        if abs(math.cos(pose[4])) < 0.1:
+            raise ValueError(f"object_pose: pitch {pose[4]!r} is too close to the Euler singularity")
+        if not (isinstance(self.grasp_radius, (int, float)) and self.grasp_radius > 0):
+            raise ValueError(f"grasp_radius must be positive, got {self.grasp_radius!r}")
+        if self.robot_angles is not None and len(self.robot_angles) != self.n_robots:
+            raise ValueError(
+                f"robot_angles must give one angle per robot ({self.n_robots}), got {len(self.robot_angles)}"
+            )
+        for name in ("robot_urdf", "object_urdf"):
+            v = getattr(self, name)
+            if v is not None and not Path(v).is_file():
+                raise ValueError(f"{name}: no URDF at {str(v)!r}")
+
+    @property
+    def n_robots(self) -> int:
+        return self.n_followers + self.n_leaders
+
+    @property
+    def agent_names(self) -> list[str]:
+        return [f"follower_{i}" for i in range(self.n_followers)] + [f"leader_{i}" for i in range(self.n_leaders)]
+
+    def angles(self) -> np.ndarray:
+        """Bearing of each robot's grasp point, followers first.
+
+        By default the followers stand evenly around the slab, so that equal lifting forces at
+        their grasps put no moment on it (the grasp points' centroid is the centre of mass), and
+        the leaders stand in the gaps between them. With fewer than two followers, or more leaders
+        than gaps, all robots are spaced evenly.
+        """
+        if self.robot_angles is not None:
+            return np.asarray(self.robot_angles, dtype=float)
+        nf, nl = self.n_followers, self.n_leaders
+        if nf >= 2 and nl <= nf:
+            followers = 2.0 * np.pi * np.arange(nf) / nf
+            gaps = np.arange(nl) * (nf // max(nl, 1)) if nl else np.arange(0)
+            leaders = 2.0 * np.pi * (gaps + 0.5) / nf
+            return np.concatenate((followers, leaders))
+        return 2.0 * np.pi * np.arange(self.n_robots) / self.n_robots
+
+
+@dataclass
+class Scene:
+    """A built scene: the world, the payload, the robots (followers first), their grasps."""
+
+    world: World
+    config: SceneConfig
+    payload: Payload
+    robots: list[Robot]
+    grasps: list[Grasp]
+    initial_q: list[np.ndarray] = field(default_factory=list)
+
+    @property
+    def names(self) -> list[str]:
+        return self.config.agent_names
+
+    @property
+    def followers(self) -> list[Robot]:
+        return self.robots[: self.config.n_followers]
+
+    @property
+    def leaders(self) -> list[Robot]:
+        return self.robots[self.config.n_followers :]
+
+    def update(self) -> None:
+        """Refresh every robot's and the payload's state."""
+        for r in self.robots:
+            r.update()
+        self.payload.update()
+
+    def close(self) -> None:
+        self.world.close()
+
+
+def _ee_target(config: SceneConfig, angle: float, p_o: np.ndarray, R_o: np.ndarray):
+    """Grasp point and end-effector rotation, in the object frame and in the world."""
+    c, s = math.cos(angle), math.sin(angle)
+    g_local = config.grasp_radius * np.array([c, s, 0.0])
+    z_axis = -np.array([c, s, 0.0])  # approach: towards the slab's centre
+    y_axis = np.array([0.0, 0.0, 1.0])  # fingers close across the slab's thickness
+    x_axis = np.cross(y_axis, z_axis)
+    R_local = np.column_stack((x_axis, y_axis, z_axis))
+    return g_local, R_local, p_o + R_o @ g_local, R_o @ R_local
+
+
+def _solve_configuration(robot: Robot, p_des, R_des, q_start, q_nominal, tol: float, max_iter: int = 300):
+    """Damped least-squares IK over base and arm with a posture bias in the null space."""
+    q = q_start.copy()
+    lo = np.where(np.isfinite(robot.lower_limits), robot.lower_limits, -1e9)
+    hi = np.where(np.isfinite(robot.upper_limits), robot.upper_limits, 1e9)
+    lam2 = 1e-6
+    err = np.inf
+    for _ in range(max_iter):
+        robot.reset_joints(q)
+        st = robot.state
+        e = np.concatenate((p_des - st.ee_pos, Rotation.from_matrix(R_des @ st.ee_rot.T).as_rotvec()))
+        err = float(np.max(np.abs(e)))
+        if err < tol:
+            break
+        J = st.jacobian
+        JJt = J @ J.T + lam2 * np.eye(6)
+        dq = J.T @ np.linalg.solve(JJt, e)
+        bias = 0.2 * (q_nominal - q)
+        dq += bias - J.T @ np.linalg.solve(JJt, J @ bias)
+        q = np.clip(q + dq, lo, hi)
+    return q, err
+
+
+def build_scene(config: SceneConfig | None = None, world_config: WorldConfig | None = None) -> Scene:
+    """Build the grasped scene. Raises ValueError when an arm cannot reach its grasp pose."""
+    config = config if config is not None else SceneConfig()
+    robot_file = Path(config.robot_urdf) if config.robot_urdf else urdf_path(ROBOT_URDF)
+    object_file = Path(config.object_urdf) if config.object_urdf else urdf_path(OBJECT_URDF)
+    if not robot_file.is_file():
+        raise ValueError(f"robot_urdf: no URDF at {str(robot_file)!r}")
+    if not object_file.is_file():
+        raise ValueError(f"object_urdf: no URDF at {str(object_file)!r}")
+    world = World(world_config)
+    try:
+        pose = np.asarray(config.object_pose, dtype=float)
+        p_o, R_o = pose[:3], rpy_to_matrix(pose[3:])
+        payload = Payload(world, object_file, config.object_mass, p_o, rpy_to_quat(pose[3:]))
+        robots, grasps, q_init = [], [], []
+        for k, (name, angle) in enumerate(zip(config.agent_names, config.angles())):
+            robot = Robot(world, robot_file, name=name)
+            robot.set_collision_group()
+            if len(config.arm_posture) != robot.n_arm:
+                raise ValueError(f"arm_posture must have {robot.n_arm} values, got {len(config.arm_posture)}")
+            arm = np.asarray(config.arm_posture, dtype=float)
+            robot.reset_joints(np.concatenate((np.zeros(robot.n_base), arm)))
+            ee_in_base = robot.state.ee_pos.copy()
+            g_local, R_local, p_des, R_des = _ee_target(config, float(angle), p_o, R_o)
+            yaw = math.atan2(R_des[1, 2], R_des[0, 2])
+            c, s = math.cos(yaw), math.sin(yaw)
+            base_xy = p_des[:2] - np.array([c * ee_in_base[0] - s * ee_in_base[1], s * ee_in_base[0] + c * ee_in_base[1]])
+            q_nominal = np.concatenate(([base_xy[0], base_xy[1], yaw], arm))
+            q, err = _solve_configuration(robot, p_des, R_des, q_nominal, q_nominal, config.ik_tolerance)
+            if err > config.ik_tolerance:
+                raise ValueError(
+                    f"scene: robot {name!r} cannot reach its grasp pose at {np.round(p_des, 3).tolist()} "
+                    f"(residual {err:.3g} after IK; object_pose={list(config.object_pose)}, "
+                    f"grasp_radius={config.grasp_radius})"
+                )
+            robot.reset_joints(q)
+            st = robot.state
+            offset_q = Rotation.from_matrix(R_o.T @ st.ee_rot).as_quat()
+            offset_p = R_o.T @ (st.ee_pos - p_o)
+            grasps.append(Grasp(robot, payload, offset_p, offset_q, max_force=config.grasp_max_force))
+            robots.append(robot)
+            q_init.append(q)
+        scene = Scene(world=world, config=config, payload=payload, robots=robots, grasps=grasps, initial_q=q_init)
+        scene.update()
+        return scene
+    except Exception:
+        world.close()
+        raise

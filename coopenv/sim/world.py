@@ -1,0 +1,116 @@
+"""A pybullet world that owns its own physics client.
+
+Every pybullet call in coopenv passes this world's ``client_id`` explicitly, so several worlds
+(several environments) live side by side in one process without sharing state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import pybullet as pb
+import pybullet_data
+
+__all__ = ["WorldConfig", "World", "COLLISION_GROUP_ROBOT", "COLLISION_GROUP_OBJECT", "COLLISION_GROUP_FLOOR"]
+
+#: Collision groups: robots touch other robots, the object touches the floor only. The grasping
+#: links would otherwise push the rigidly held slab off its grasp (and cost a contact solve a step).
+COLLISION_GROUP_ROBOT = 1
+COLLISION_GROUP_OBJECT = 2
+COLLISION_GROUP_FLOOR = 4
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """Physics settings of a :class:`World`.
+
+    Attributes:
+        time_step: physics step in seconds (default 1/240 s, pybullet's own default).
+        gravity: magnitude of gravity along -z in m/s^2 (default 9.81).
+        solver_iterations: constraint solver iterations per step (default 50: the closed chain of
+            three arms through one light slab needs them to hold the grasps stiff).
+        gui: open pybullet's GUI instead of the headless DIRECT mode (default False).
+        floor: load a floor plane (default True).
+    """
+
+    time_step: float = 1.0 / 240.0
+    gravity: float = 9.81
+    solver_iterations: int = 50
+    gui: bool = False
+    floor: bool = True
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.time_step, (int, float)) and 0.0 < self.time_step <= 0.05):
+            raise ValueError(f"time_step must be in (0, 0.05] s, got {self.time_step!r}")
+        if not (isinstance(self.gravity, (int, float)) and self.gravity >= 0.0):
+            raise ValueError(f"gravity must be a non-negative number, got {self.gravity!r}")
+        if not (isinstance(self.solver_iterations, int) and self.solver_iterations >= 1):
+            raise ValueError(f"solver_iterations must be a positive int, got {self.solver_iterations!r}")
+
+
+class World:
+    """One physics client: create, step, close. Usable as a context manager."""
+
+    def __init__(self, config: WorldConfig | None = None):
+        self.config = config if config is not None else WorldConfig()
+        mode = pb.GUI if self.config.gui else pb.DIRECT
+        self.client_id: int = pb.connect(mode)
+        if self.client_id < 0:
+            raise RuntimeError("pybullet could not open a physics client")
+        cid = self.client_id
+        pb.resetSimulation(physicsClientId=cid)
+        pb.setPhysicsEngineParameter(
+            fixedTimeStep=self.config.time_step,
+            numSolverIterations=self.config.solver_iterations,
+            numSubSteps=0,
+            physicsClientId=cid,
+        )
+        pb.setGravity(0.0, 0.0, -self.config.gravity, physicsClientId=cid)
+        if self.config.gui:
+            pb.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0, physicsClientId=cid)
+        self.floor_id: int | None = None
+        if self.config.floor:
+            self.floor_id = pb.loadURDF(
+                pybullet_data.getDataPath() + "/plane.urdf", physicsClientId=cid
+            )
+            pb.setCollisionFilterGroupMask(
+                self.floor_id, -1, COLLISION_GROUP_FLOOR, COLLISION_GROUP_OBJECT, physicsClientId=cid
+            )
+        self.step_count = 0
+
+    @property
+    def time_step(self) -> float:
+        return self.config.time_step
+
+    @property
+    def time(self) -> float:
+        """Simulated time in seconds since the world was made."""
+        return self.step_count * self.config.time_step
+
+    @property
+    def connected(self) -> bool:
+        return self.client_id >= 0 and pb.isConnected(physicsClientId=self.client_id)
+
+    def step(self) -> None:
+        """Advance the physics by one time step."""
+        pb.stepSimulation(physicsClientId=self.client_id)
+        self.step_count += 1
+
+    def close(self) -> None:
+        """Disconnect the client (idempotent)."""
+        if self.client_id >= 0:
+            if pb.isConnected(physicsClientId=self.client_id):
+                pb.disconnect(physicsClientId=self.client_id)
+            self.client_id = -1
+
+    def __enter__(self) -> "World":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __del__(self) -> None:  # pragma: no cover - interpreter shutdown order varies
+        try:
+            self.close()
+        except Exception:
+            pass

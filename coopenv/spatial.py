@@ -1,0 +1,131 @@
+"""Spatial math of the seed paper: skew matrices, roll-pitch-yaw, J_or and J_oi.
+
+Conventions (see the README): a pose is x = [p, eta] with eta = (roll, pitch, yaw) and
+R(eta) = Rz(yaw) Ry(pitch) Rx(roll) (pybullet's Euler convention, scipy's extrinsic "xyz").
+A twist is v = [pdot, omega] with omega in the world frame.
+
+Rotations go through :mod:`scipy.spatial.transform`; the functions here add the paper's
+Jacobians, which are closed-form matrices of the Euler angles.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+__all__ = [
+    "skew",
+    "rpy_to_matrix",
+    "matrix_to_rpy",
+    "quat_to_rpy",
+    "rpy_to_quat",
+    "euler_rate_matrix",
+    "euler_rate_matrix_inv",
+    "representation_jacobian",
+    "representation_jacobian_inv",
+    "object_to_agent_jacobian",
+    "object_to_agent_jacobian_inv_transpose",
+    "wrap_angle",
+]
+
+
+def _vec3(a, name: str) -> np.ndarray:
+    arr = np.asarray(a, dtype=float)
+    if arr.shape != (3,):
+        raise ValueError(f"{name} must have shape (3,), got {arr.shape}")
+    return arr
+
+
+def skew(a) -> np.ndarray:
+    """S(a) of the paper's Section III: the matrix with S(a) b = a x b."""
+    a = _vec3(a, "a")
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+def rpy_to_matrix(eta) -> np.ndarray:
+    """Rotation matrix R(eta) = Rz(yaw) Ry(pitch) Rx(roll)."""
+    return Rotation.from_euler("xyz", _vec3(eta, "eta")).as_matrix()
+
+
+def matrix_to_rpy(R) -> np.ndarray:
+    """Roll-pitch-yaw of a rotation matrix (pitch in [-pi/2, pi/2])."""
+    return Rotation.from_matrix(np.asarray(R, dtype=float)).as_euler("xyz")
+
+
+def quat_to_rpy(quat) -> np.ndarray:
+    """Roll-pitch-yaw of a quaternion in pybullet's (x, y, z, w) order."""
+    return Rotation.from_quat(np.asarray(quat, dtype=float)).as_euler("xyz")
+
+
+def rpy_to_quat(eta) -> np.ndarray:
+    """Quaternion (x, y, z, w) of roll-pitch-yaw angles."""
+    return Rotation.from_euler("xyz", _vec3(eta, "eta")).as_quat()
+
+
+def wrap_angle(angle):
+    """Wrap angles to [-pi, pi)."""
+    return (np.asarray(angle, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def euler_rate_matrix(eta) -> np.ndarray:
+    """T(eta) with omega = T(eta) etadot for R = Rz(yaw) Ry(pitch) Rx(roll).
+
+    det T = cos(pitch): singular at pitch = +-pi/2 (the paper's Assumption 1).
+    """
+    _, pitch, yaw = _vec3(eta, "eta")
+    cp, sp = np.cos(pitch), np.sin(pitch)
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    return np.array([[cy * cp, -sy, 0.0], [sy * cp, cy, 0.0], [-sp, 0.0, 1.0]])
+
+
+def euler_rate_matrix_inv(eta) -> np.ndarray:
+    """T(eta)^-1, so etadot = T^-1 omega. Raises ValueError at the singularity |cos pitch| < 1e-9."""
+    _, pitch, yaw = _vec3(eta, "eta")
+    cp, sp = np.cos(pitch), np.sin(pitch)
+    if abs(cp) < 1e-9:
+        raise ValueError(f"eta: pitch {pitch!r} is at the roll-pitch-yaw singularity (Assumption 1)")
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    return np.array(
+        [
+            [cy / cp, sy / cp, 0.0],
+            [-sy, cy, 0.0],
+            [cy * sp / cp, sy * sp / cp, 1.0],
+        ]
+    )
+
+
+def representation_jacobian(eta) -> np.ndarray:
+    """J_or(eta) (6 x 6) of Section IV.A: v_o = J_or xdot_o, identity on the linear part."""
+    J = np.eye(6)
+    J[3:, 3:] = euler_rate_matrix(eta)
+    return J
+
+
+def representation_jacobian_inv(eta) -> np.ndarray:
+    """J_or(eta)^-1: xdot_o = J_or^-1 v_o."""
+    J = np.eye(6)
+    J[3:, 3:] = euler_rate_matrix_inv(eta)
+    return J
+
+
+def object_to_agent_jacobian(p_io) -> np.ndarray:
+    """J_oi of eq. (6): maps the object twist v_o to the twist of the grasp point i.
+
+    p_io is the grasp point's offset from the object's centre of mass, in the world frame:
+    pdot_i = pdot_o + omega_o x p_io = pdot_o + S(-p_io) omega_o, omega_i = omega_o.
+    """
+    J = np.eye(6)
+    J[:3, 3:] = skew(-_vec3(p_io, "p_io"))
+    return J
+
+
+def object_to_agent_jacobian_inv_transpose(p_io) -> np.ndarray:
+    """J_oi^-T: the agent wrench u_i that produces the object wrench w, u_i = J_oi^-T w.
+
+    With J_oi = [[I, S(-p)], [0, I]], J_oi^-1 = [[I, S(p)], [0, I]] and
+    J_oi^-T = [[I, 0], [S(p)^T, I]] = [[I, 0], [-S(p), I]]: the force is passed through and the
+    moment of that force about the centre of mass is taken off.
+    """
+    J = np.eye(6)
+    J[3:, :3] = -skew(_vec3(p_io, "p_io"))
+    return J
