@@ -15,16 +15,13 @@ from typing import Callable
 
 import numpy as np
 
-BENCHES: dict[str, Callable[[], float]] = {}
-UNITS: dict[str, str] = {}
-DESCRIPTIONS: dict[str, str] = {}
+#: key -> (unit, description, function); filled by this module and each layer's bench module.
+BENCHES: dict[str, tuple[str, str, Callable[[], float]]] = {}
 
 
 def bench(key: str, unit: str, description: str):
     def register(fn):
-        BENCHES[key] = fn
-        UNITS[key] = unit
-        DESCRIPTIONS[key] = description
+        BENCHES[key] = (unit, description, fn)
         return fn
 
     return register
@@ -90,30 +87,28 @@ def actuation_step_us() -> float:
         scene.close()
 
 
-def _register_optional() -> None:
-    """Benchmarks of higher layers register themselves when their modules import."""
-    import importlib
+def _layer_benches() -> dict:
+    """The figures of the layers above the simulation (each module lists its own)."""
+    from .stl.bench import BENCHES as stl
 
-    for mod in ("coopenv.stl.bench", "coopenv.control.bench", "coopenv.envs.bench"):
-        try:
-            importlib.import_module(mod)
-        except ModuleNotFoundError as exc:
-            if exc.name is None or not mod.startswith(exc.name):
-                raise
+    out = dict(BENCHES)
+    out.update(stl)
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
-    _register_optional()
+    benches = _layer_benches()
     parser = argparse.ArgumentParser(prog="python -m coopenv.bench", description=__doc__)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--only", nargs="+", metavar="KEY", choices=sorted(BENCHES), help="measure these keys only")
+    parser.add_argument("--only", nargs="+", metavar="KEY", choices=sorted(benches), help="measure these keys only")
     args = parser.parse_args(argv)
-    keys = args.only or list(BENCHES)
+    keys = args.only or list(benches)
     results = {}
     for key in keys:
-        results[key] = round(float(BENCHES[key]()), 3)
+        unit, description, fn = benches[key]
+        results[key] = round(float(fn()), 3)
         if not args.json:
-            print(f"{key:28s} {results[key]:>12.3f} {UNITS[key]:6s} {DESCRIPTIONS[key]}", flush=True)
+            print(f"{key:28s} {results[key]:>12.3f} {unit:6s} {description}", flush=True)
     if args.json:
         results["python"] = platform.python_version()
         print(json.dumps(results))

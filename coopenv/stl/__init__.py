@@ -1,0 +1,35 @@
+"""Signal temporal logic over the object's trajectory: formulas, parser, robustness, online
+monitor and rewards, named tasks, and the compiler from STL to the leader's funnels.
+
+Pure numpy; no simulator inside.
+"""
+
+from .formula import (
+    SIGNALS,
+    Always,
+    And,
+    Component,
+    Eventually,
+    F,
+    Formula,
+    G,
+    NormBall,
+    Not,
+    Or,
+    Predicate,
+    TrueFormula,
+    U,
+    Until,
+    norm_ball,
+)
+from .funnels import FunnelSchedule, FunnelSegment, compile_funnels, paper_funnel_schedule
+from .monitor import REWARD_MODES, OnlineMonitor, RobustnessReward
+from .parser import STLParseError, parse
+from .tasks import EVAL_SEED_START, PAPER_FORMULA, TASK_FAMILIES, Task, make_task
+
+__all__ = [
+    "SIGNALS", "Always", "And", "Component", "Eventually", "F", "Formula", "G", "NormBall", "Not", "Or",
+    "Predicate", "TrueFormula", "U", "Until", "norm_ball", "FunnelSchedule", "FunnelSegment",
+    "compile_funnels", "paper_funnel_schedule", "REWARD_MODES", "OnlineMonitor", "RobustnessReward",
+    "STLParseError", "parse", "EVAL_SEED_START", "PAPER_FORMULA", "TASK_FAMILIES", "Task", "make_task",
+]

@@ -1,0 +1,90 @@
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from coopenv.stl import EVAL_SEED_START, PAPER_FORMULA, compile_funnels, make_task, paper_funnel_schedule, parse
+from coopenv.stl.funnels import PAPER_SWITCH_TIMES, PAPER_TARGETS
+
+
+def test_paper_formula_compiles_to_its_five_targets_and_switch_times():
+    sched = compile_funnels(parse(PAPER_FORMULA), [0, 0, 0.4])
+    assert [s.t_start for s in sched.segments] == list(PAPER_SWITCH_TIMES)
+    np.testing.assert_allclose([s.target for s in sched.segments], PAPER_TARGETS)
+    assert sched.horizon == 350
+    # per-axis bound implies the ball with the margin: sqrt(3) gamma_inf <= r - margin
+    for s in sched.segments:
+        assert np.sqrt(3) * s.gamma_inf <= 3 - 0.02
+
+
+def test_paper_schedule_is_the_papers_funnel():
+    s = paper_funnel_schedule()
+    assert s.gamma(0.0) == pytest.approx(15.0)
+    assert s.gamma(55.0 + 1e-9) == pytest.approx(15.0)
+    assert s.gamma(54.999) == pytest.approx(12 * np.exp(-0.3 * 54.999) + 3)
+    np.testing.assert_allclose(s.target(300.0), [0, 0, 0.4])
+    assert s.deadline(10.0) == 55.0 and s.deadline(300.0) == 350.0
+
+
+def _inside_trajectory(sched, times, rng, fill=0.98):
+    """A trajectory that stays strictly inside the funnels (random per-axis fraction of gamma)."""
+    targets, gammas = sched.sample(times)
+    phase = rng.uniform(0, 2 * np.pi, size=3)
+    freq = rng.uniform(0.05, 1.0, size=3)
+    shape = np.sin(np.outer(times, freq) + phase)  # in [-1, 1]
+    return targets + fill * gammas[:, None] * shape
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(["paper", "reach", "sequence"]), st.integers(0, 5000), st.floats(0.01, 0.05))
+def test_trajectory_inside_compiled_funnels_satisfies_with_margin(family, seed, margin):
+    task = make_task(family, seed=seed)
+    sched = task.schedule(margin=margin)
+    dt = 0.05
+    times = np.arange(0.0, task.horizon + dt / 2, dt)
+    rng = np.random.default_rng(seed)
+    p = _inside_trajectory(sched, times, rng)
+    p[0] = task.start  # the real start is inside the first funnel by construction
+    assert np.all(np.abs(p[0] - sched.target(0.0)) < sched.gamma(0.0))
+    rho = task.formula.robustness(times, {"p": p})
+    assert rho >= margin - 1e-9
+
+
+def test_paper_funnels_alone_do_not_imply_the_formula():
+    """The paper's gamma_inf = 3 for radius 3: a trajectory at the funnels' corners violates it."""
+    sched = paper_funnel_schedule()
+    dt = 0.5
+    times = np.arange(0.0, 350.0 + dt / 2, dt)
+    targets, gammas = sched.sample(times)
+    p = targets + 0.99 * gammas[:, None] * np.ones(3)
+    assert parse(PAPER_FORMULA).robustness(times, {"p": p}) < 0
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("F[0,5](norm(p - [1,0,0.4]) <= 0.2) | G[5,9](norm(p - [1,0,0.4]) <= 0.2)", "conjunction"),
+        ("F[0,5](norm(v - [1,0,0.4]) <= 0.2)", "conjunction"),
+        ("G[0,5](F[0,1](norm(p - [1,0,0.4]) <= 0.2))", "conjunction"),
+        ("F[0,10](norm(p - [1,0,0.4]) <= 0.2) & F[0,10](norm(p - [0,1,0.4]) <= 0.2)", "overlap"),
+        ("F[0,10](norm(p - [1,0,0.4]) <= 0.01)", "margin"),
+        ("G[0,10](norm(p - [1,0,0.4]) <= 0.2)", "must hold at t=0"),
+    ],
+)
+def test_outside_the_fragment_raises(text, match):
+    with pytest.raises(ValueError, match=match):
+        compile_funnels(parse(text), [0, 0, 0.4])
+
+
+def test_task_families_are_seeded_and_know_their_horizon():
+    a, b = make_task("reach", seed=7), make_task("reach", seed=7)
+    assert a.text == b.text and a.formula == b.formula
+    assert make_task("reach", seed=8).text != a.text
+    assert 15 <= a.horizon <= 21
+    seq = make_task("sequence", seed=3)
+    assert seq.text.count("F[") == 3 and seq.horizon > 30
+    assert make_task("paper").horizon == 350
+    assert make_task("F[0,2](p[0] >= 0.1)").horizon == 2
+    assert EVAL_SEED_START == 10_000
+    with pytest.raises(ValueError, match="unknown task"):
+        make_task("reech")
