@@ -89,10 +89,12 @@ def actuation_step_us() -> float:
 
 def _layer_benches() -> dict:
     """The figures of the layers above the simulation (each module lists its own)."""
+    from .control.bench import BENCHES as control
     from .stl.bench import BENCHES as stl
 
     out = dict(BENCHES)
     out.update(stl)
+    out.update(control)
     return out
 
 

@@ -10,6 +10,8 @@ Jacobians, which are closed-form matrices of the Euler angles.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -25,6 +27,7 @@ __all__ = [
     "representation_jacobian_inv",
     "object_to_agent_jacobian",
     "object_to_agent_jacobian_inv_transpose",
+    "agent_wrench",
     "wrap_angle",
 ]
 
@@ -43,8 +46,17 @@ def skew(a) -> np.ndarray:
 
 
 def rpy_to_matrix(eta) -> np.ndarray:
-    """Rotation matrix R(eta) = Rz(yaw) Ry(pitch) Rx(roll)."""
-    return Rotation.from_euler("xyz", _vec3(eta, "eta")).as_matrix()
+    """Rotation matrix R(eta) = Rz(yaw) Ry(pitch) Rx(roll) (the closed-form product; the tests
+    check it against pybullet and scipy). Cheap enough for the control loop."""
+    r, p, y = _vec3(eta, "eta")
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
 
 
 def matrix_to_rpy(R) -> np.ndarray:
@@ -117,6 +129,13 @@ def object_to_agent_jacobian(p_io) -> np.ndarray:
     J = np.eye(6)
     J[:3, 3:] = skew(-_vec3(p_io, "p_io"))
     return J
+
+
+def agent_wrench(p_io, w) -> np.ndarray:
+    """u_i = J_oi^-T w without forming the matrix: [f; m - p_io x f] (for the control loop)."""
+    f0, f1, f2 = w[0], w[1], w[2]
+    p0, p1, p2 = p_io[0], p_io[1], p_io[2]
+    return np.array((f0, f1, f2, w[3] - (p1 * f2 - p2 * f1), w[4] - (p2 * f0 - p0 * f2), w[5] - (p0 * f1 - p1 * f0)))
 
 
 def object_to_agent_jacobian_inv_transpose(p_io) -> np.ndarray:

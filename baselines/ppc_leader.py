@@ -1,0 +1,217 @@
+"""The seed paper's Section VI simulation: two adaptive stiffness followers and one PPC leader.
+
+    python baselines/ppc_leader.py [--duration 350] [--out runs/ppc_paper] [--task paper]
+
+Writes into --out: summary.json (STL robustness and satisfaction, funnel violations, mass
+estimates, timing), trace.npz (the trajectory at --record-hz), and the paper's figures:
+funnels.png (Fig. 3a), leader_input.png (Fig. 3b), object_position.png (Fig. 3c) and
+mass_estimate.png (Fig. 4). --task takes a named task (paper, reach, sequence; drawn with --seed)
+or an STL formula; the paper task uses the paper's own funnels unless --funnels compiled.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from coopenv.actuation import ActuationConfig
+from coopenv.control import AdaptiveStiffnessFollower, FollowerConfig, LeaderConfig, PrescribedPerformanceLeader
+from coopenv.envs import CoopSimulation, SimulationConfig
+from coopenv.sim import SceneConfig, WorldConfig
+from coopenv.stl import make_task, paper_funnel_schedule
+
+
+def parse_args(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the task's horizon, 350 s for paper)")
+    ap.add_argument("--out", default="runs/ppc_paper", help="output folder (default runs/ppc_paper)")
+    ap.add_argument("--no-plots", action="store_true", help="skip the figures")
+    ap.add_argument("--gui", action="store_true", help="open the pybullet GUI")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the task family draw (default 0)")
+    ap.add_argument("--mass", type=float, default=0.05, help="object mass in kg (default 0.05)")
+    ap.add_argument("--followers", type=int, default=2, help="number of followers (default 2)")
+    ap.add_argument("--task", default="paper", help="paper, reach, sequence, or an STL formula (default paper)")
+    ap.add_argument("--funnels", choices=("auto", "paper", "compiled"), default="auto",
+                    help="leader funnels: the paper's hand-made ones, or compiled from the formula (auto: paper for the paper task)")
+    ap.add_argument("--margin", type=float, default=0.02, help="robustness margin of compiled funnels (default 0.02 m)")
+    ap.add_argument("--effort-scale", type=float, default=1.0, help="multiplies the URDF effort limits (default 1)")
+    ap.add_argument("--record-hz", type=float, default=20.0, help="trace.npz sample rate (default 20 Hz, at least 10)")
+    args = ap.parse_args(argv)
+    if args.record_hz < 10:
+        ap.error("--record-hz must be at least 10")
+    return args
+
+
+def run(args) -> dict:
+    task = make_task(args.task, seed=args.seed)
+    duration = float(args.duration) if args.duration is not None else task.horizon
+    if not duration > 0:
+        raise ValueError(f"--duration must be positive, got {duration}")
+    use_paper = args.funnels == "paper" or (args.funnels == "auto" and task.name == "paper")
+    schedule = paper_funnel_schedule() if use_paper else task.schedule(margin=args.margin)
+    config = SimulationConfig(
+        scene=SceneConfig(n_followers=args.followers, n_leaders=1, object_mass=args.mass, object_pose=(*task.start, 0.0, 0.0, 0.0)),
+        world=WorldConfig(gui=args.gui),
+        actuation=ActuationConfig(effort_scale=args.effort_scale),
+    )
+    sim = CoopSimulation(config)
+    followers = [AdaptiveStiffnessFollower(FollowerConfig()) for _ in range(sim.n_followers)]
+    leader = PrescribedPerformanceLeader(schedule, LeaderConfig())
+    nf = sim.n_followers
+    n = int(round(duration / sim.dt))
+    rec = {
+        "t": np.empty(n + 1), "p_o": np.empty((n + 1, 3)), "eta_o": np.empty((n + 1, 3)), "v_o": np.empty((n + 1, 6)),
+        "x_od": np.empty((n + 1, 6)), "e": np.zeros((n + 1, 3)), "gamma": np.zeros(n + 1),
+        "target": np.zeros((n + 1, 3)), "u_leader": np.zeros((n + 1, 6)), "m_hat": np.zeros((n + 1, nf)),
+    }
+
+    def record(k, u_leader):
+        ps = sim.scene.payload.state
+        rec["t"][k] = sim.time
+        rec["p_o"][k], rec["eta_o"][k], rec["v_o"][k] = ps.p, ps.eta, ps.v
+        rec["x_od"][k] = followers[0].set_point
+        rec["m_hat"][k] = [f.m_hat for f in followers]
+        rec["u_leader"][k] = u_leader
+        last = leader.last
+        rec["e"][k], rec["gamma"][k] = last["e"][:3], last["gamma"][0]
+        rec["target"][k] = schedule.target(sim.time)
+
+    reason = None
+    steps_done = n
+    wall0 = time.perf_counter()
+    with tqdm(total=n, desc="ppc_leader", unit="step", unit_scale=True, mininterval=1.0, disable=None) as bar:
+        for k in range(n + 1):
+            wrenches = [f.act(sim.observation(i)) for i, f in enumerate(followers)]
+            u_l = leader.act(sim.observation(nf))
+            wrenches.append(u_l)
+            record(k, u_l)
+            if k == n:
+                break
+            sim.step(wrenches)
+            reason = sim.health()
+            if reason is not None:
+                steps_done = k + 1
+                break
+            if k % 240 == 0:
+                bar.update(min(240, n - bar.n))
+        bar.update(n - bar.n)
+    wall = time.perf_counter() - wall0
+    sim.close()
+    m = steps_done + (1 if reason is None else 0)
+    for key in rec:
+        rec[key] = rec[key][:m]
+    signals = {"p": rec["p_o"], "eta": rec["eta_o"], "v": rec["v_o"][:, :3], "w": rec["v_o"][:, 3:]}
+    times = rec["t"]
+    covered = times[-1] - times[0] >= task.horizon - 1e-9
+    robustness = task.formula.robustness(times, signals) if covered else None
+    ratio = np.abs(rec["e"]) / rec["gamma"][:, None]
+    sim_seconds = float(times[-1])
+    summary = {
+        "task": task.name,
+        "formula": task.text,
+        "funnels": "paper" if use_paper else "compiled",
+        "stl_robustness": robustness,
+        "stl_satisfied": bool(robustness is not None and robustness > 0),
+        "funnel_violations": int(np.sum(np.any(ratio >= 1.0, axis=1))),
+        "max_funnel_ratio": float(ratio.max()),
+        "mass_estimates": [float(v) for v in rec["m_hat"][-1]],
+        "object_mass": args.mass,
+        "mass_share": args.mass / nf,
+        "n_followers": nf,
+        "n_leaders": 1,
+        "max_height_error": float(np.max(np.abs(rec["p_o"][:, 2] - task.start[2]))),
+        "terminated": reason,
+        "sim_seconds": sim_seconds,
+        "wall_seconds": wall,
+        "real_time_factor": sim_seconds / wall if wall > 0 else math.inf,
+        "physics_hz": 1.0 / config.world.time_step,
+        "seed": args.seed,
+    }
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    stride = max(1, int(round(1.0 / (args.record_hz * config.world.time_step))))
+    np.savez_compressed(out / "trace.npz", **{k: v[::stride] for k, v in rec.items()})
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    if not args.no_plots:
+        plot(rec, summary, out)
+    return summary
+
+
+def plot(rec, summary, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = rec["t"]
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for i, (ax, name) in enumerate(zip(axes, "xyz")):
+        ax.plot(t, rec["e"][:, i], label=f"$e_{name}$")
+        ax.plot(t, rec["gamma"], "k--", lw=0.8, label=r"$\pm\gamma$")
+        ax.plot(t, -rec["gamma"], "k--", lw=0.8)
+        ax.set_ylabel(f"$e_{name}$ [m]")
+        ax.legend(loc="upper right")
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle("Position errors inside their funnels (Fig. 3a)")
+    fig.tight_layout()
+    fig.savefig(out / "funnels.png", dpi=110)
+    plt.close(fig)
+
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    for i, name in enumerate("xyz"):
+        a1.plot(t, rec["u_leader"][:, i], label=f"$f_{name}$")
+        a2.plot(t, rec["u_leader"][:, 3 + i], label=f"$m_{name}$")
+    a1.set_ylabel("force [N]")
+    a2.set_ylabel("moment [N m]")
+    a2.set_xlabel("t [s]")
+    a1.legend(loc="upper right")
+    a2.legend(loc="upper right")
+    fig.suptitle("Leader input $u_l$ (Fig. 3b)")
+    fig.tight_layout()
+    fig.savefig(out / "leader_input.png", dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for i, name in enumerate("xyz"):
+        line, = ax.plot(t, rec["p_o"][:, i], label=f"$p_{{o,{name}}}$")
+        ax.plot(t, rec["x_od"][:, i], ":", color=line.get_color(), label=f"moving average ({name})")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("position [m]")
+    ax.legend(ncol=3, fontsize=8)
+    ax.set_title("Object position and its moving average $x_{o_d}$ (Fig. 3c)")
+    fig.tight_layout()
+    fig.savefig(out / "object_position.png", dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    for i in range(rec["m_hat"].shape[1]):
+        ax.plot(t, rec["m_hat"][:, i], label=f"follower {i}")
+    ax.axhline(summary["mass_share"], color="k", ls="--", lw=0.8, label="$m_o / N_f$")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(r"$\hat m_o$ [kg]")
+    ax.legend()
+    ax.set_title("Estimated object mass, eq. (13) (Fig. 4)")
+    fig.tight_layout()
+    fig.savefig(out / "mass_estimate.png", dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    summary = run(args)
+    print(json.dumps({k: summary[k] for k in (
+        "stl_robustness", "stl_satisfied", "funnel_violations", "max_funnel_ratio", "mass_estimates",
+        "terminated", "sim_seconds", "wall_seconds", "real_time_factor")}, indent=2))
+    print(f"real-time factor: {summary['real_time_factor']:.1f}x; outputs in {args.out}")
+    return 0 if summary["terminated"] is None else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,16 @@
+"""Policies: the seed's follower and leader controllers. Pure numpy: observation in, wrench out."""
+
+from .follower import AdaptiveStiffnessFollower, FollowerConfig
+from .leader import LeaderConfig, PrescribedPerformanceLeader, performance_transform
+from .observation import FOLLOWER_LAYOUT, LEADER_LAYOUT, ObservationLayout
+
+__all__ = [
+    "AdaptiveStiffnessFollower",
+    "FollowerConfig",
+    "LeaderConfig",
+    "PrescribedPerformanceLeader",
+    "performance_transform",
+    "FOLLOWER_LAYOUT",
+    "LEADER_LAYOUT",
+    "ObservationLayout",
+]
