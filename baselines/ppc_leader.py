@@ -22,8 +22,9 @@ import numpy as np
 from tqdm import tqdm
 
 from coopenv.actuation import ActuationConfig
-from coopenv.control import AdaptiveStiffnessFollower, FollowerConfig, LeaderConfig, PrescribedPerformanceLeader
+from coopenv.control import AdaptiveStiffnessFollower, FollowerConfig, PrescribedPerformanceLeader
 from coopenv.envs import CoopSimulation, SimulationConfig
+from coopenv.envs.common import default_leader_config
 from coopenv.sim import SceneConfig, WorldConfig
 from coopenv.stl import make_task, paper_funnel_schedule
 
@@ -63,7 +64,7 @@ def run(args) -> dict:
     )
     sim = CoopSimulation(config)
     followers = [AdaptiveStiffnessFollower(FollowerConfig()) for _ in range(sim.n_followers)]
-    leader = PrescribedPerformanceLeader(schedule, LeaderConfig())
+    leader = PrescribedPerformanceLeader(schedule, default_leader_config(use_paper))
     nf = sim.n_followers
     n = int(round(duration / sim.dt))
     rec = {

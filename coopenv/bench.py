@@ -90,11 +90,12 @@ def actuation_step_us() -> float:
 def _layer_benches() -> dict:
     """The figures of the layers above the simulation (each module lists its own)."""
     from .control.bench import BENCHES as control
+    from .envs.bench import BENCHES as envs
     from .stl.bench import BENCHES as stl
 
     out = dict(BENCHES)
-    out.update(stl)
-    out.update(control)
+    for layer in (stl, control, envs):
+        out.update(layer)
     return out
 
 

@@ -32,6 +32,12 @@ class LeaderConfig:
             at 0.3 1/s).
         angular_velocity_gamma_0, angular_velocity_gamma_inf: the angular velocity funnels
             (default 3.0 -> 1.5 rad/s, same decay).
+        reference_width: None (default) to use eq. (19) as written, or a width gamma_ref (m): then
+            the position axes use c1 (gamma / gamma_ref)^2. For small errors (19) is
+            v_r ~ -4 c1 e / gamma^2, so with a fixed c1 the loop's bandwidth grows as the funnel
+            shrinks: fine for the paper's 3 m funnels, unstable for the 2-5 cm funnels compiled
+            from tight tasks. With gamma_ref = 3 m every funnel gets the bandwidth the paper's
+            settled funnel has (4 c1 / 9 1/s).
         saturation: |xi| is clipped to 1 - saturation before the transform (default 1e-3), so an
             error that reaches its funnel gives a large finite command, counted as a violation.
         max_force, max_moment: clip of the commanded wrench (default 60 N, 6 N m).
@@ -40,6 +46,7 @@ class LeaderConfig:
     c1: float = 1.0
     c2: float = 25.0
     c2_rotation: float = 0.5
+    reference_width: float | None = None
     orientation_gamma_0: float = 0.6
     orientation_gamma_inf: float = 0.15
     orientation_decay: float = 0.3
@@ -55,6 +62,8 @@ class LeaderConfig:
     def __post_init__(self):
         for name in self.__dataclass_fields__:
             v = getattr(self, name)
+            if name == "reference_width" and v is None:
+                continue
             if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a positive number, got {v!r}")
         if (
@@ -141,7 +150,8 @@ class PrescribedPerformanceLeader:
         # (19): reference velocity v_r = -c1 J_or gamma_x^-1 r_x eps_x
         q = r_x * eps_x / gamma_x
         v_r = np.empty(6)
-        v_r[:3] = -cfg.c1 * q[:3]
+        c1_position = cfg.c1 if cfg.reference_width is None else cfg.c1 * (gamma_x[0] / cfg.reference_width) ** 2
+        v_r[:3] = -c1_position * q[:3]
         v_r[3:] = -cfg.c1 * (euler_rate_matrix(eta_o) @ q[3:])
         # (20), (21): velocity error
         xi_v = (v_o - v_r) / gamma_v

@@ -1,0 +1,59 @@
+"""Action handling and baseline policies shared by the environments."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..control import AdaptiveStiffnessFollower, FollowerConfig, LeaderConfig, PrescribedPerformanceLeader
+from ..control.observation import LEADER_LAYOUT
+
+__all__ = ["action_to_wrench", "BaselineAgent"]
+
+
+def action_to_wrench(action, limits: np.ndarray, agent: str) -> np.ndarray:
+    """A normalised action in [-1, 1]^6 to a wrench: out-of-range values are clipped to the space
+    (documented behaviour); a wrong shape or a NaN/inf raises ValueError naming the agent."""
+    a = np.asarray(action, dtype=float)
+    if a.shape != (6,):
+        raise ValueError(f"action for {agent!r} must have shape (6,), got {a.shape}")
+    if not np.isfinite(a).all():
+        raise ValueError(f"action for {agent!r} holds NaN or inf: {a}")
+    return np.clip(a, -1.0, 1.0) * limits
+
+
+class BaselineAgent:
+    """A wrench policy seen as an environment agent: normalised actions out (wrench / limits)."""
+
+    def __init__(self, policy, limits: np.ndarray):
+        self.policy = policy
+        self.limits = np.asarray(limits, dtype=float)
+
+    def reset(self) -> None:
+        self.policy.reset()
+
+    def act(self, obs) -> np.ndarray:
+        return self.policy.act(obs) / self.limits
+
+    __call__ = act
+
+
+def make_follower(config: FollowerConfig | None = None) -> AdaptiveStiffnessFollower:
+    return AdaptiveStiffnessFollower(config or FollowerConfig())
+
+
+#: The leader's gains for funnels compiled from a task (not the paper's hand-made ones).
+COMPILED_FUNNEL_LEADER = LeaderConfig(reference_width=3.0)
+
+
+def default_leader_config(paper_funnels: bool) -> LeaderConfig:
+    """The paper's eq. (19) for its own funnels; width-scaled c1 for compiled (tighter) funnels."""
+    return LeaderConfig() if paper_funnels else COMPILED_FUNNEL_LEADER
+
+
+def make_leader(schedule, config: LeaderConfig | None = None, paper_funnels: bool = False) -> PrescribedPerformanceLeader:
+    if schedule is None:
+        raise ValueError(
+            "the PPC baseline needs funnels, and this task is outside the seed's fragment "
+            "(a conjunction of F/G over norm(p - c) <= r)"
+        )
+    return PrescribedPerformanceLeader(schedule, config or default_leader_config(paper_funnels), layout=LEADER_LAYOUT)

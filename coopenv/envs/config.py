@@ -1,0 +1,112 @@
+"""Configuration of the environments, one dataclass per concern."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from ..actuation import ActuationConfig
+from ..stl.monitor import REWARD_MODES
+from ..sim import WorldConfig
+
+__all__ = ["RandomizationConfig", "EnvConfig"]
+
+
+@dataclass(frozen=True)
+class RandomizationConfig:
+    """Domain randomisation, drawn from the reset seed (all off by default).
+
+    Attributes:
+        mass_range: (low, high) kg of a uniform draw of the object mass, or None (use ``object_mass``).
+        position_noise: half-width (m) of a uniform offset of the object's start position in x and y.
+        yaw_noise: half-width (rad) of a uniform draw of the object's start yaw.
+        grasp_radius_noise: half-width (m) of a uniform change of the grasp radius.
+    """
+
+    mass_range: tuple[float, float] | None = None
+    position_noise: float = 0.0
+    yaw_noise: float = 0.0
+    grasp_radius_noise: float = 0.0
+
+    def __post_init__(self):
+        if self.mass_range is not None:
+            lo, hi = self.mass_range
+            if not (0 < lo <= hi and math.isfinite(hi)):
+                raise ValueError(f"mass_range must be (low, high) with 0 < low <= high, got {self.mass_range!r}")
+        for name in ("position_noise", "yaw_noise", "grasp_radius_noise"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} must be a non-negative number, got {v!r}")
+        if self.grasp_radius_noise >= 0.2:
+            raise ValueError(f"grasp_radius_noise must be below 0.2 m, got {self.grasp_radius_noise!r}")
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """What an environment simulates, how agents act and how they are rewarded.
+
+    Attributes:
+        task: a task family (``paper``, ``reach``, ``sequence``) or an STL formula (default ``paper``).
+            Families draw a new task at every reset from the reset seed; ``task_seed`` fixes it.
+        task_seed: fixed seed of the family draw, or None (drawn per episode, below 10000).
+        reward_mode: ``dense`` (telescoping robustness, the default) or ``sparse``.
+        object_mass: slab mass in kg (default 0.05).
+        n_followers, n_leaders: team size (default 2 and 1).
+        control_substeps: physics steps per environment step (default 12: 20 Hz over 240 Hz).
+        follower_force_limit, follower_moment_limit: the wrench an action of 1 means for a follower
+            (default 16 N, 2 N m).
+        leader_force_limit, leader_moment_limit: likewise for a leader (default 64 N, 8 N m: above
+            the PPC baseline's own 60 N, 6 N m, so the baseline is never clipped). Powers of two
+            make wrench / limit * limit exact, so a baseline run through an env reproduces the
+            direct run bit for bit.
+        margin: robustness margin of the leader's funnels compiled from the task (default 0.02 m).
+        paper_funnels: for the ``paper`` task, give the leader the paper's hand-made funnels (default
+            True, as the script).
+        world, actuation: physics and actuation settings.
+        randomization: domain randomisation (default none).
+        drop_height, grasp_tolerance, max_pitch: termination thresholds (see SimulationConfig).
+    """
+
+    task: str = "paper"
+    task_seed: int | None = None
+    reward_mode: str = "dense"
+    object_mass: float = 0.05
+    n_followers: int = 2
+    n_leaders: int = 1
+    control_substeps: int = 12
+    follower_force_limit: float = 16.0
+    follower_moment_limit: float = 2.0
+    leader_force_limit: float = 64.0
+    leader_moment_limit: float = 8.0
+    margin: float = 0.02
+    paper_funnels: bool = True
+    world: WorldConfig = field(default_factory=WorldConfig)
+    actuation: ActuationConfig = field(default_factory=ActuationConfig)
+    randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
+    drop_height: float = 0.1
+    grasp_tolerance: float = 0.02
+    max_pitch: float = 1.3
+
+    def __post_init__(self):
+        if not isinstance(self.task, str):
+            raise TypeError(f"task must be a str (family name or formula), got {type(self.task).__name__}")
+        if self.reward_mode not in REWARD_MODES:
+            raise ValueError(f"reward_mode must be one of {REWARD_MODES}, got {self.reward_mode!r}")
+        if not (isinstance(self.control_substeps, int) and self.control_substeps >= 1):
+            raise ValueError(f"control_substeps must be a positive int, got {self.control_substeps!r}")
+        for name in ("follower_force_limit", "follower_moment_limit", "leader_force_limit", "leader_moment_limit", "object_mass"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a positive number, got {v!r}")
+        for name in ("n_followers", "n_leaders"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and v >= 0):
+                raise ValueError(f"{name} must be a non-negative int, got {v!r}")
+        if self.n_followers + self.n_leaders < 2:
+            raise ValueError("an environment needs at least two robots")
+        if self.task_seed is not None and not isinstance(self.task_seed, int):
+            raise TypeError(f"task_seed must be an int or None, got {self.task_seed!r}")
+
+    @property
+    def control_dt(self) -> float:
+        return self.control_substeps * self.world.time_step

@@ -1,0 +1,147 @@
+"""What both environments share: building an episode from a seed, observations, STL rewards,
+termination and rendering. The environments add their spaces and who acts."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pybullet as pb
+
+from ..control.observation import FOLLOWER_LAYOUT, LEADER_LAYOUT, ROBUSTNESS_CLIP
+from ..sim import SceneConfig
+from ..stl import EVAL_SEED_START, RobustnessReward, Task, make_task, paper_funnel_schedule
+from ..stl.funnels import FunnelSchedule
+from .config import EnvConfig
+from .core import CoopSimulation, SimulationConfig
+
+__all__ = ["Episode"]
+
+
+class Episode:
+    """One episode of an :class:`EnvConfig`: simulation, task, leader funnels, reward, bookkeeping."""
+
+    def __init__(self, config: EnvConfig, rng: np.random.Generator):
+        self.config = config
+        r = config.randomization
+        # the draws happen in a fixed order so that a seed fixes the whole episode
+        task_seed = config.task_seed if config.task_seed is not None else int(rng.integers(0, EVAL_SEED_START))
+        mass = float(rng.uniform(*r.mass_range)) if r.mass_range is not None else config.object_mass
+        dxy = rng.uniform(-r.position_noise, r.position_noise, size=2) if r.position_noise else np.zeros(2)
+        yaw = float(rng.uniform(-r.yaw_noise, r.yaw_noise)) if r.yaw_noise else 0.0
+        dr = float(rng.uniform(-r.grasp_radius_noise, r.grasp_radius_noise)) if r.grasp_radius_noise else 0.0
+        base_task = make_task(config.task, seed=task_seed)
+        start = (base_task.start[0] + float(dxy[0]), base_task.start[1] + float(dxy[1]), base_task.start[2])
+        self.task: Task = make_task(config.task, seed=task_seed, start=start) if np.any(dxy) else base_task
+        self.sim = CoopSimulation(
+            SimulationConfig(
+                scene=SceneConfig(
+                    n_followers=config.n_followers,
+                    n_leaders=config.n_leaders,
+                    object_mass=mass,
+                    object_pose=(*start, 0.0, 0.0, yaw),
+                    grasp_radius=SceneConfig().grasp_radius + dr,
+                ),
+                world=config.world,
+                actuation=config.actuation,
+                drop_height=config.drop_height,
+                grasp_tolerance=config.grasp_tolerance,
+                max_pitch=config.max_pitch,
+            )
+        )
+        self.schedule: FunnelSchedule | None
+        self.uses_paper_funnels = self.task.name == "paper" and config.paper_funnels
+        if self.uses_paper_funnels:
+            self.schedule = paper_funnel_schedule()
+        else:
+            try:
+                self.schedule = self.task.schedule(margin=config.margin)
+            except ValueError:
+                self.schedule = None  # outside the seed's fragment: no funnels to offer
+        self.reward = RobustnessReward(self.task.formula, config.control_dt, config.reward_mode)
+        self.reward.reset(self.sample())
+        self.horizon_steps = int(math.ceil(self.task.horizon / config.control_dt - 1e-9))
+        self.env_steps = 0
+        self.termination_reason: str | None = None
+        self.mass = mass
+        self.leader_limits = np.array([config.leader_force_limit] * 3 + [config.leader_moment_limit] * 3)
+        self.follower_limits = np.array([config.follower_force_limit] * 3 + [config.follower_moment_limit] * 3)
+
+    # ------------------------------------------------------------------------- signals
+    def sample(self) -> dict:
+        ps = self.sim.scene.payload.state
+        return {"p": ps.p, "eta": ps.eta, "v": ps.v[:3], "w": ps.v[3:]}
+
+    def observation(self, i: int) -> np.ndarray:
+        base = self.sim.observation(i)
+        if i < self.sim.n_followers:
+            return base
+        t = self.sim.time
+        if self.schedule is not None:
+            target, gamma, deadline = self.schedule.target(t), self.schedule.gamma(t), self.schedule.deadline(t)
+        else:
+            target, gamma, deadline = np.asarray(self.task.start), 0.0, self.task.horizon
+        mon = self.reward.monitor
+        clip = ROBUSTNESS_CLIP
+        return LEADER_LAYOUT.pack(
+            **{name: base[FOLLOWER_LAYOUT.slice(name)] for name, _ in FOLLOWER_LAYOUT.fields},
+            target=target,
+            time_to_deadline=max(deadline - t, 0.0),
+            gamma=gamma,
+            robustness_interval=np.clip([mon.lower, mon.upper], -clip, clip),
+            robustness_hold=np.clip(mon.hold, -clip, clip),
+        )
+
+    def state(self) -> np.ndarray:
+        """Global state: time, object pose and twist, every robot's q and qd, the task features."""
+        ps = self.sim.scene.payload.state
+        parts = [[self.sim.time], ps.p, ps.eta, ps.v]
+        for r in self.sim.scene.robots:
+            parts += [r.state.q, r.state.qd]
+        leader_obs = self.observation(self.sim.n_followers) if self.config.n_leaders else np.zeros(LEADER_LAYOUT.size)
+        parts.append(leader_obs[FOLLOWER_LAYOUT.size :])
+        return np.concatenate(parts)
+
+    # ------------------------------------------------------------------------- stepping
+    def finish_step(self) -> tuple[float, bool, bool, dict]:
+        """After the physics substeps of one env step: reward, termination, truncation, info."""
+        self.env_steps += 1
+        reason = self.sim.health()
+        truncated = reason is None and self.env_steps >= self.horizon_steps
+        over = reason is not None or truncated
+        if reason == "physics_failed":
+            reward = 0.0
+        else:
+            reward = self.reward.step(self.sample(), episode_over=over)
+        self.termination_reason = reason
+        return reward, reason is not None, truncated, self.info()
+
+    def info(self) -> dict:
+        mon = self.reward.monitor
+        return {
+            "t": self.sim.time,
+            "termination_reason": self.termination_reason,
+            "truncated_by_horizon": self.termination_reason is None and self.env_steps >= self.horizon_steps,
+            "robustness": self.reward.value,
+            "robustness_interval": (mon.lower, mon.upper),
+            "robustness_final": mon.done,
+            "task": self.task.text,
+            "object_mass": self.mass,
+        }
+
+    # ------------------------------------------------------------------------- rendering
+    def render_rgb(self, width: int = 320, height: int = 240) -> np.ndarray:
+        cid = self.sim.scene.world.client_id
+        target = self.sim.scene.payload.state.p
+        view = pb.computeViewMatrixFromYawPitchRoll(
+            cameraTargetPosition=list(target), distance=2.6, yaw=35.0, pitch=-35.0, roll=0.0, upAxisIndex=2,
+            physicsClientId=cid,
+        )
+        proj = pb.computeProjectionMatrixFOV(fov=60.0, aspect=width / height, nearVal=0.05, farVal=20.0, physicsClientId=cid)
+        _, _, rgba, _, _ = pb.getCameraImage(
+            width, height, view, proj, renderer=pb.ER_TINY_RENDERER, physicsClientId=cid
+        )
+        return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
+
+    def close(self) -> None:
+        self.sim.close()

@@ -1,0 +1,101 @@
+"""Gymnasium ``CoopManip-v0``: the leader learns, the followers run the paper's adaptive
+stiffness controller inside (at every physics step).
+
+Action: the leader's end-effector wrench normalised to [-1, 1]^6 (x ``leader_force_limit`` for the
+force, ``leader_moment_limit`` for the moment; clipped to the space), held for ``control_substeps``
+physics steps (default 12: 20 Hz over 240 Hz). Observation: :data:`coopenv.control.LEADER_LAYOUT`
+(own measurements, the object, the active funnel target, time to its deadline, gamma and the online
+monitor's robustness interval). Reward: the task's STL robustness, ``dense`` or ``sparse`` (see
+:mod:`coopenv.stl.monitor`). Keyword arguments: the fields of :class:`EnvConfig`, plus
+``follower_config``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from ..control import FollowerConfig
+from ..control.observation import LEADER_LAYOUT
+from .common import BaselineAgent, action_to_wrench, make_follower, make_leader
+from .config import EnvConfig
+from .episode import Episode
+
+__all__ = ["CoopManipEnv", "baseline_leader"]
+
+
+class CoopManipEnv(gym.Env):
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
+
+    def __init__(self, render_mode: str | None = None, follower_config: FollowerConfig | None = None,
+                 config: EnvConfig | None = None, **kwargs):
+        if config is not None and kwargs:
+            raise TypeError("give either config or keyword arguments, not both")
+        config = config if config is not None else EnvConfig(**kwargs)
+        if config.n_leaders != 1:
+            raise ValueError(f"CoopManip-v0 has one learned leader, got n_leaders={config.n_leaders}")
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        if render_mode == "human" and not config.world.gui:
+            config = replace(config, world=replace(config.world, gui=True))
+        self.config = config
+        self.render_mode = render_mode
+        self.follower_config = follower_config or FollowerConfig()
+        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / config.control_dt))}
+        self.observation_space = spaces.Box(-np.inf, np.inf, (LEADER_LAYOUT.size,), np.float64)
+        self.action_space = spaces.Box(-1.0, 1.0, (6,), np.float64)
+        self._episode: Episode | None = None
+        self._followers = []
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        if self._episode is not None:
+            self._episode.close()
+        self._episode = Episode(self.config, self.np_random)
+        self._followers = [make_follower(self.follower_config) for _ in range(self.config.n_followers)]
+        return self._episode.observation(self.config.n_followers), self._episode.info()
+
+    def step(self, action):
+        if self._episode is None:
+            raise RuntimeError("call reset() before step()")
+        ep = self._episode
+        nf = self.config.n_followers
+        u_leader = action_to_wrench(action, ep.leader_limits, "leader_0")
+        for _ in range(self.config.control_substeps):
+            wrenches = [f.act(ep.sim.observation(i)) for i, f in enumerate(self._followers)]
+            wrenches.append(u_leader)
+            ep.sim.step(wrenches)
+            if ep.sim.health() is not None:
+                break
+        reward, terminated, truncated, info = ep.finish_step()
+        info["mass_estimates"] = [f.m_hat for f in self._followers]
+        if self.render_mode == "human":
+            self.render()
+        return ep.observation(nf), reward, terminated, truncated, info
+
+    def render(self):
+        if self.render_mode == "rgb_array" and self._episode is not None:
+            return self._episode.render_rgb()
+        return None
+
+    def close(self):
+        if self._episode is not None:
+            self._episode.close()
+            self._episode = None
+
+    @property
+    def episode(self) -> Episode:
+        if self._episode is None:
+            raise RuntimeError("call reset() first")
+        return self._episode
+
+
+def baseline_leader(env: gym.Env, leader_config=None) -> BaselineAgent:
+    """The PPC leader for a reset CoopManip env (unwrapped automatically): ``policy(obs)`` gives a
+    normalised action. Call again after each reset."""
+    base = env.unwrapped
+    ep = base.episode
+    return BaselineAgent(make_leader(ep.schedule, leader_config, ep.uses_paper_funnels), ep.leader_limits)

@@ -1,0 +1,162 @@
+"""PettingZoo ParallelEnv: every robot an agent (``follower_0``.., ``leader_0``..).
+
+Each agent's action is its end-effector wrench normalised to [-1, 1]^6 (force components scaled by
+the agent's force limit, moments by its moment limit; values outside are clipped to the space).
+All actions are held for ``control_substeps`` physics steps. Rewards are the STL team reward
+(every agent gets it); observations follow :data:`coopenv.control.FOLLOWER_LAYOUT` and, for
+leaders, :data:`coopenv.control.LEADER_LAYOUT`. ``state()`` is a global state for centralised
+critics. Episodes terminate when the object drops, a grasp breaks, the orientation nears the
+J_or singularity or the physics fails (``info["termination_reason"]``), and truncate at the task's
+horizon.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from pettingzoo import ParallelEnv
+from pettingzoo.utils import parallel_to_aec, wrappers
+
+from ..control.observation import FOLLOWER_LAYOUT, LEADER_LAYOUT
+from ..sim import WorldConfig
+from .common import BaselineAgent, action_to_wrench, make_follower, make_leader
+from .config import EnvConfig
+from .episode import Episode
+
+__all__ = ["CoopManipParallelEnv", "parallel_env", "env", "baseline_policies"]
+
+
+class CoopManipParallelEnv(ParallelEnv):
+    metadata = {"name": "coopmanip_v0", "render_modes": ["rgb_array", "human"], "render_fps": 20, "is_parallelizable": True}
+
+    def __init__(self, config: EnvConfig | None = None, render_mode: str | None = None, **kwargs):
+        if config is not None and kwargs:
+            raise TypeError("give either config or keyword arguments, not both")
+        config = config if config is not None else EnvConfig(**kwargs)
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        if render_mode == "human" and not config.world.gui:
+            config = _with_gui(config)
+        self.config = config
+        self.render_mode = render_mode
+        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / config.control_dt))}
+        self.possible_agents = [f"follower_{i}" for i in range(config.n_followers)] + [
+            f"leader_{i}" for i in range(config.n_leaders)
+        ]
+        self.agents: list[str] = []
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        self._episode: Episode | None = None
+        self._np_random, _ = seeding.np_random(None)
+        n_state = 1 + 12 + 16 * len(self.possible_agents) + (LEADER_LAYOUT.size - FOLLOWER_LAYOUT.size)
+        self.state_space = spaces.Box(-np.inf, np.inf, (n_state,), np.float64)
+
+    # ---------------------------------------------------------------------- spaces
+    @functools.lru_cache(maxsize=None)
+    def observation_space(self, agent: str) -> spaces.Box:
+        size = LEADER_LAYOUT.size if agent.startswith("leader") else FOLLOWER_LAYOUT.size
+        return spaces.Box(-np.inf, np.inf, (size,), np.float64)
+
+    @functools.lru_cache(maxsize=None)
+    def action_space(self, agent: str) -> spaces.Box:
+        return spaces.Box(-1.0, 1.0, (6,), np.float64)
+
+    def _limits(self, agent: str) -> np.ndarray:
+        ep = self._episode
+        return ep.leader_limits if agent.startswith("leader") else ep.follower_limits
+
+    # ---------------------------------------------------------------------- API
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            self._np_random, _ = seeding.np_random(seed)
+        if self._episode is not None:
+            self._episode.close()
+        self._episode = Episode(self.config, self._np_random)
+        self.agents = self.possible_agents[:]
+        obs = {a: self._episode.observation(self._index[a]) for a in self.agents}
+        info = self._episode.info()
+        return obs, {a: dict(info) for a in self.agents}
+
+    def step(self, actions: dict):
+        if self._episode is None or not self.agents:
+            raise RuntimeError("call reset() before step() (the episode is over)")
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise ValueError(f"actions missing for agents {missing}")
+        ep = self._episode
+        wrenches = [action_to_wrench(actions[a], self._limits(a), a) for a in self.agents]
+        for _ in range(self.config.control_substeps):
+            ep.sim.step(wrenches)
+            if ep.sim.health() is not None:
+                break
+        reward, terminated, truncated, info = ep.finish_step()
+        agents = self.agents
+        obs = {a: ep.observation(self._index[a]) for a in agents}
+        rewards = {a: reward for a in agents}
+        terms = {a: terminated for a in agents}
+        truncs = {a: truncated for a in agents}
+        infos = {a: dict(info) for a in agents}
+        if terminated or truncated:
+            self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        return obs, rewards, terms, truncs, infos
+
+    def state(self) -> np.ndarray:
+        if self._episode is None:
+            raise RuntimeError("call reset() before state()")
+        return self._episode.state()
+
+    def render(self):
+        if self.render_mode is None or self._episode is None:
+            return None
+        if self.render_mode == "rgb_array":
+            return self._episode.render_rgb()
+        return None  # the GUI shows itself
+
+    def close(self):
+        if self._episode is not None:
+            self._episode.close()
+            self._episode = None
+        self.agents = []
+
+    # ---------------------------------------------------------------------- extras
+    @property
+    def episode(self) -> Episode:
+        """The running episode (task, schedule, simulation)."""
+        if self._episode is None:
+            raise RuntimeError("call reset() first")
+        return self._episode
+
+
+def _with_gui(config: EnvConfig) -> EnvConfig:
+    from dataclasses import replace
+
+    return replace(config, world=replace(config.world, gui=True))
+
+
+def parallel_env(render_mode: str | None = None, **kwargs) -> CoopManipParallelEnv:
+    """The PettingZoo ParallelEnv (keyword arguments: the fields of :class:`EnvConfig`)."""
+    return CoopManipParallelEnv(render_mode=render_mode, **kwargs)
+
+
+def env(render_mode: str | None = None, **kwargs):
+    """The AEC version, through PettingZoo's converter, with its order-enforcing wrapper."""
+    aec = parallel_to_aec(parallel_env(render_mode=render_mode, **kwargs))
+    return wrappers.OrderEnforcingWrapper(aec)
+
+
+def baseline_policies(penv: CoopManipParallelEnv, follower_config=None, leader_config=None) -> dict:
+    """The paper's controllers for every agent of a reset ParallelEnv: ``{agent: policy}`` where
+    ``policy(obs)`` returns a normalised action. Call again after each reset (the leader's funnels
+    follow the episode's task)."""
+    ep = penv.episode
+    out = {}
+    for a in penv.possible_agents:
+        if a.startswith("leader"):
+            out[a] = BaselineAgent(make_leader(ep.schedule, leader_config, ep.uses_paper_funnels), ep.leader_limits)
+        else:
+            out[a] = BaselineAgent(make_follower(follower_config), ep.follower_limits)
+    return out

@@ -1,0 +1,215 @@
+import gc
+import importlib.util
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pybullet as pb
+import pytest
+
+import coopenv
+from coopenv.envs import TERMINATION_REASONS, VARIANTS, baseline_leader, baseline_policies, parallel_env
+
+SHORT_TASK = "F[0,12](norm(p - [0.5,0.3,0.4]) <= 0.2) & G[12,15](norm(p - [0.5,0.3,0.4]) <= 0.2)"
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_pettingzoo_parallel_api():
+    from pettingzoo.test import parallel_api_test
+
+    env = parallel_env(task="reach")
+    parallel_api_test(env, num_cycles=30)
+    env.close()
+
+
+def test_pettingzoo_parallel_seed():
+    from pettingzoo.test import parallel_seed_test
+
+    parallel_seed_test(lambda: parallel_env(task="reach"), num_cycles=10)
+
+
+def test_pettingzoo_aec_api():
+    from pettingzoo.test import api_test
+
+    aec = coopenv.env(task="reach")
+    api_test(aec, num_cycles=10)
+    aec.close()
+
+
+@pytest.mark.parametrize("env_id", sorted(VARIANTS))
+def test_gymnasium_and_sb3_checkers(env_id):
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = gym.make(env_id)
+    check_env(env.unwrapped, skip_render_check=True)
+    sb3_check_env(env.unwrapped, warn=True)
+    env.close()
+
+
+def test_agents_spaces_and_state():
+    env = parallel_env(n_followers=3, n_leaders=1, task="reach")
+    obs, infos = env.reset(seed=0)
+    assert env.agents == ["follower_0", "follower_1", "follower_2", "leader_0"]
+    assert obs["leader_0"].shape == env.observation_space("leader_0").shape == (36,)
+    assert obs["follower_0"].shape == (28,)
+    assert env.state().shape == env.state_space.shape
+    env.close()
+
+
+def _load_script():
+    spec = importlib.util.spec_from_file_location("ppc_leader_script", ROOT / "baselines" / "ppc_leader.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_baselines_through_the_envs_reproduce_the_script(tmp_path):
+    script = _load_script()
+    args = script.parse_args(["--task", SHORT_TASK, "--out", str(tmp_path), "--no-plots"])
+    summary = script.run(args)
+    assert summary["stl_satisfied"]
+
+    # ParallelEnv: every agent acts at every physics step
+    penv = parallel_env(task=SHORT_TASK, control_substeps=1)
+    obs, _ = penv.reset(seed=0)
+    policies = baseline_policies(penv)
+    while penv.agents:
+        obs, rew, term, trunc, info = penv.step({a: policies[a](obs[a]) for a in penv.agents})
+    par = info["leader_0"]
+    penv.close()
+    assert par["robustness_final"] and par["termination_reason"] is None
+    assert par["robustness"] == pytest.approx(summary["stl_robustness"], abs=1e-6)
+
+    # CoopManip-v0 with the PPC leader, followers inside
+    genv = gym.make("CoopManip-v0", task=SHORT_TASK, control_substeps=1)
+    o, _ = genv.reset(seed=0)
+    leader = baseline_leader(genv)
+    done = False
+    while not done:
+        o, r, te, tr, info = genv.step(leader(o))
+        done = te or tr
+    genv.close()
+    assert info["robustness"] == pytest.approx(summary["stl_robustness"], abs=1e-6)
+
+
+def test_bad_actions():
+    env = parallel_env(task="reach")
+    env.reset(seed=0)
+    good = {a: np.zeros(6) for a in env.agents}
+    with pytest.raises(ValueError, match="follower_1"):
+        env.step({**good, "follower_1": np.array([np.nan, 0, 0, 0, 0, 0])})
+    with pytest.raises(ValueError, match="leader_0.*shape"):
+        env.step({**good, "leader_0": np.zeros(4)})
+    with pytest.raises(ValueError, match="missing"):
+        env.step({"leader_0": np.zeros(6)})
+    env.close()
+    g = gym.make("CoopManipReach-v0")
+    g.reset(seed=0)
+    with pytest.raises(ValueError, match="leader_0"):
+        g.step(np.array([0, 0, np.inf, 0, 0, 0]))
+    g.close()
+
+
+def test_out_of_range_actions_are_clipped():
+    def run(action):
+        g = gym.make("CoopManipReach-v0")
+        g.reset(seed=4)
+        for _ in range(5):
+            o, *_ = g.step(action)
+        g.close()
+        return o
+
+    np.testing.assert_array_equal(run(np.array([3.0, -7.0, 0, 0, 0, 0])), run(np.array([1.0, -1.0, 0, 0, 0, 0])))
+
+
+def test_termination_is_reported():
+    g = gym.make("CoopManipReach-v0", drop_height=0.01)
+    g.reset(seed=0)
+    push_down = np.array([0, 0, -1.0, 0, 0, 0])
+    for _ in range(200):
+        o, r, te, tr, info = g.step(push_down)
+        if te or tr:
+            break
+    g.close()
+    assert te and not tr
+    assert info["termination_reason"] in TERMINATION_REASONS
+
+
+def _rollout(env, seed, steps=8):
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    rng = np.random.default_rng(123)
+    for _ in range(steps):
+        obs, r, te, tr, info = env.step(rng.uniform(-0.3, 0.3, 6))
+        out.append(np.append(obs, r))
+    return np.concatenate(out), info["task"]
+
+
+def test_seeding_is_bitwise_reproducible():
+    kw = dict(task="reach", randomization=coopenv.envs.RandomizationConfig(mass_range=(0.03, 0.3), position_noise=0.2, yaw_noise=0.3))
+    a, b = gym.make("CoopManipReach-v0", **kw), gym.make("CoopManipReach-v0", **kw)
+    ra, ta = _rollout(a, 5)
+    rb, tb = _rollout(b, 5)
+    np.testing.assert_array_equal(ra, rb)
+    assert ta == tb
+    # unseeded resets after a seeded one stay reproducible, and differ from the first episode
+    ra2, ta2 = _rollout(a, None)
+    rb2, tb2 = _rollout(b, None)
+    np.testing.assert_array_equal(ra2, rb2)
+    assert ta2 != ta
+    rc, _ = _rollout(a, 6)
+    assert not np.array_equal(rc[:36], ra[:36])
+    a.close()
+    b.close()
+
+
+def _rss_mb() -> float:
+    with open("/proc/self/statm") as f:
+        pages = int(f.read().split()[1])
+    import os
+
+    return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def test_create_step_close_cycles_leak_nothing():
+    ids = []
+    for k in range(200):
+        if k == 20:
+            gc.collect()
+            base = _rss_mb()
+        env = gym.make("CoopManipReach-v0")
+        env.reset(seed=k)
+        env.step(env.action_space.sample())
+        ids.append(env.unwrapped.episode.sim.scene.world.client_id)
+        env.close()
+    gc.collect()
+    assert not any(pb.isConnected(physicsClientId=i) for i in set(ids))
+    assert _rss_mb() - base < 50.0
+
+
+def test_rgb_array_frames_show_the_scene_and_change():
+    env = gym.make("CoopManipReach-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    f0 = env.render()
+    assert f0.dtype == np.uint8 and f0.ndim == 3 and f0.shape[2] == 3 and f0.size > 0
+    assert f0.std() > 5  # not a blank image
+    push = np.array([0.5, 0.5, 0, 0, 0, 0])
+    for _ in range(20):
+        env.step(push)
+    f1 = env.render()
+    env.close()
+    assert f1.shape == f0.shape
+    assert np.mean(np.abs(f1.astype(int) - f0.astype(int))) > 1.0
+
+
+def test_record_video_wrapper(tmp_path):
+    pytest.importorskip("moviepy")
+    from gymnasium.wrappers import RecordVideo
+
+    env = RecordVideo(gym.make("CoopManipReach-v0", render_mode="rgb_array"), str(tmp_path), episode_trigger=lambda e: True)
+    env.reset(seed=0)
+    for _ in range(10):
+        env.step(env.action_space.sample())
+    env.close()
+    assert list(tmp_path.glob("*.mp4"))
