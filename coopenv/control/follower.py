@@ -8,7 +8,8 @@ import numpy as np
 
 import math
 
-from ..spatial import agent_wrench, euler_rate_matrix_inv, rpy_to_matrix
+from ..spatial import agent_wrench
+from .leader import _rotate
 from .observation import FOLLOWER_LAYOUT, ObservationLayout
 
 __all__ = ["FollowerConfig", "AdaptiveStiffnessFollower"]
@@ -87,45 +88,64 @@ class AdaptiveStiffnessFollower:
     def __post_init__(self):
         self.K_x = _diag6(self.config.stiffness, "stiffness")
         self.K_v = _diag6(self.config.damping, "damping")
+        self._K_x, self._K_v = self.K_x.tolist(), self.K_v.tolist()
         self.reset()
 
     def reset(self) -> None:
         self.m_hat = float(self.config.initial_estimate)
-        self.x_od: np.ndarray | None = None
+        self._x_od: list[float] | None = None  # the set point x_od, from the first observation on
         self._t_prev: float | None = None
 
     def act(self, obs) -> np.ndarray:
         L = self.layout
-        obs = L.check(obs, "AdaptiveStiffnessFollower")
-        t = float(obs[L.slice("t")][0])
-        eta_o, v_o = L.get(obs, "eta_o"), L.get(obs, "v_o")
-        x_o = obs[L.slice("p_o").start : L.slice("eta_o").stop]
+        o = L.check(obs, "AdaptiveStiffnessFollower").tolist()  # scalar math: see the leader
+        t = o[L.slice("t").start]
+        i_p, i_v, i_g = (L.slice(n).start for n in ("p_o", "v_o", "grasp_offset"))
+        x_o, v, offset = o[i_p : i_p + 6], o[i_v : i_v + 6], o[i_g : i_g + 3]
         cfg = self.config
-        if self.x_od is None or self._t_prev is None or t < self._t_prev:
-            self.x_od = x_o.copy()
+        if self._x_od is None or self._t_prev is None or t < self._t_prev:
+            self._x_od = list(x_o)
             dt = 0.0
         else:
             dt = t - self._t_prev
         self._t_prev = t
         # (13): gamma_hat_dot = -Gamma Y_o^T v_o
-        self.m_hat -= cfg.adaptation_gain * cfg.gravity * float(v_o[2]) * dt
+        self.m_hat -= cfg.adaptation_gain * cfg.gravity * v[2] * dt
         # set point: tau xdot_od + x_od = x_o, exact over the step (angles wrapped)
         alpha = 1.0 - math.exp(-dt / cfg.set_point_time_constant)
-        diff = x_o - self.x_od
-        diff[3:] = (diff[3:] + math.pi) % (2 * math.pi) - math.pi
-        x_od = self.x_od + alpha * diff
-        x_od[3:] = (x_od[3:] + math.pi) % (2 * math.pi) - math.pi
-        self.x_od = x_od
-        dx = x_od - x_o
-        dx[3:] = (dx[3:] + math.pi) % (2 * math.pi) - math.pi
+        x_od = self._x_od
+        dx = [0.0] * 6
+        for i in range(6):
+            d = x_o[i] - x_od[i]
+            if i >= 3:
+                d = (d + math.pi) % (2 * math.pi) - math.pi
+                x_od[i] = (x_od[i] + alpha * d + math.pi) % (2 * math.pi) - math.pi
+                dx[i] = (x_od[i] - x_o[i] + math.pi) % (2 * math.pi) - math.pi
+            else:
+                x_od[i] += alpha * d
+                dx[i] = x_od[i] - x_o[i]
         # object wrench: Y_o gamma_hat + J_or^-T K_x dx - K_v v_o
-        k_dx = self.K_x * dx
-        w = k_dx - self.K_v * v_o
-        w[2] += cfg.gravity * self.m_hat
-        w[3:] = euler_rate_matrix_inv(eta_o).T @ k_dx[3:] - self.K_v[3:] * v_o[3:]
-        p_io = rpy_to_matrix(eta_o) @ L.get(obs, "grasp_offset")
-        return agent_wrench(p_io, w)
+        K_x, K_v = self._K_x, self._K_v
+        k = [K_x[i] * dx[i] for i in range(6)]
+        roll, pitch, yaw = x_o[3], x_o[4], x_o[5]
+        cp, sp, cy, sy = math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
+        if abs(cp) < 1e-9:
+            raise ValueError(f"object pitch {pitch!r} is at the roll-pitch-yaw singularity (Assumption 1)")
+        # T(eta)^-T applied to the angular stiffness term
+        m0 = (cy / cp) * k[3] - sy * k[4] + (cy * sp / cp) * k[5]
+        m1 = (sy / cp) * k[3] + cy * k[4] + (sy * sp / cp) * k[5]
+        m2 = k[5]
+        w = (
+            k[0] - K_v[0] * v[0],
+            k[1] - K_v[1] * v[1],
+            k[2] - K_v[2] * v[2] + cfg.gravity * self.m_hat,
+            m0 - K_v[3] * v[3],
+            m1 - K_v[4] * v[4],
+            m2 - K_v[5] * v[5],
+        )
+        return agent_wrench(_rotate(x_o[3:], offset), w)
 
     @property
     def set_point(self) -> np.ndarray | None:
-        return None if self.x_od is None else self.x_od.copy()
+        """x_od, the moving-average set point (None before the first observation)."""
+        return None if self._x_od is None else np.array(self._x_od)

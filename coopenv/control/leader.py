@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..spatial import agent_wrench, euler_rate_matrix, rpy_to_matrix
+from ..spatial import agent_wrench
 from ..stl.funnels import FunnelSchedule, paper_funnel_schedule
 from .observation import FOLLOWER_LAYOUT, ObservationLayout
 
@@ -134,38 +134,71 @@ class PrescribedPerformanceLeader:
 
     def act(self, obs) -> np.ndarray:
         L = self.layout
-        obs = L.check(obs, "PrescribedPerformanceLeader")
-        cfg = self.config
-        t = float(obs[L.slice("t")][0])
-        p_o, eta_o, v_o = L.get(obs, "p_o"), L.get(obs, "eta_o"), L.get(obs, "v_o")
+        o = L.check(obs, "PrescribedPerformanceLeader").tolist()  # scalar math: 6-vectors are too
+        cfg = self.config  # small for numpy's per-call overhead
+        t = o[L.slice("t").start]
+        i_p, i_eta, i_v, i_g = (L.slice(n).start for n in ("p_o", "eta_o", "v_o", "grasp_offset"))
+        p, eta, v, offset = o[i_p : i_p + 3], o[i_eta : i_eta + 3], o[i_v : i_v + 6], o[i_g : i_g + 3]
         if self.eta_d is None:
-            self.eta_d = eta_o.copy()
-        x_d, gamma_x, gamma_v = self.funnels(t)
-        # (16), (18): normalised pose error
-        e_x = np.empty(6)
-        e_x[:3] = p_o - x_d[:3]
-        e_x[3:] = (eta_o - x_d[3:] + math.pi) % (2 * math.pi) - math.pi
-        xi_x = e_x / gamma_x
-        eps_x, r_x, bad_x = performance_transform(xi_x, cfg.saturation)
-        # (19): reference velocity v_r = -c1 J_or gamma_x^-1 r_x eps_x
-        q = r_x * eps_x / gamma_x
-        v_r = np.empty(6)
-        c1_position = cfg.c1 if cfg.reference_width is None else cfg.c1 * (gamma_x[0] / cfg.reference_width) ** 2
-        v_r[:3] = -c1_position * q[:3]
-        v_r[3:] = -cfg.c1 * (euler_rate_matrix(eta_o) @ q[3:])
-        # (20), (21): velocity error
-        xi_v = (v_o - v_r) / gamma_v
-        eps_v, r_v, bad_v = performance_transform(xi_v, cfg.saturation)
-        # (22): object wrench, then to the leader's grasp point
-        w = -r_v * eps_v / gamma_v
-        f_lim, m_lim = cfg.max_force, cfg.max_moment
-        w[:3] = np.minimum(np.maximum(cfg.c2 * w[:3], -f_lim), f_lim)
-        w[3:] = np.minimum(np.maximum(cfg.c2_rotation * w[3:], -m_lim), m_lim)
-        ratio = float(np.abs(xi_x[:3]).max())
+            self.eta_d = np.array(eta)
+        seg = self.schedule.segments[self.schedule.index(t)]
+        g_p = (seg.gamma_0 - seg.gamma_inf) * math.exp(-seg.decay * (t - seg.t_start)) + seg.gamma_inf
+        g_eta = (cfg.orientation_gamma_0 - cfg.orientation_gamma_inf) * math.exp(-cfg.orientation_decay * t) + cfg.orientation_gamma_inf
+        decay = math.exp(-cfg.velocity_decay * max(t - seg.t_start, 0.0))
+        g_v = (cfg.velocity_gamma_0 - cfg.velocity_gamma_inf) * decay + cfg.velocity_gamma_inf
+        g_w = (cfg.angular_velocity_gamma_0 - cfg.angular_velocity_gamma_inf) * decay + cfg.angular_velocity_gamma_inf
+        lim = 1.0 - cfg.saturation
+        # (16), (18): normalised pose error; (19): q = gamma_x^-1 r_x eps_x
+        e = [p[0] - seg.target[0], p[1] - seg.target[1], p[2] - seg.target[2]]
+        e += [(eta[i] - self.eta_d[i] + math.pi) % (2 * math.pi) - math.pi for i in range(3)]
+        gamma = (g_p, g_p, g_p, g_eta, g_eta, g_eta)
+        q = [0.0] * 6
+        ratio = 0.0
+        for i in range(6):
+            xi = e[i] / gamma[i]
+            if i < 3 and abs(xi) > ratio:
+                ratio = abs(xi)
+            eps, r = _transform(xi, lim)
+            q[i] = r * eps / gamma[i]
+        # (19): v_r = -c1 J_or q, J_or = diag(I, T(eta))
+        c1p = cfg.c1 if cfg.reference_width is None else cfg.c1 * (g_p / cfg.reference_width) ** 2
+        cp, sp, cy, sy = math.cos(eta[1]), math.sin(eta[1]), math.cos(eta[2]), math.sin(eta[2])
+        v_r = (
+            -c1p * q[0], -c1p * q[1], -c1p * q[2],
+            -cfg.c1 * (cy * cp * q[3] - sy * q[4]),
+            -cfg.c1 * (sy * cp * q[3] + cy * q[4]),
+            -cfg.c1 * (-sp * q[3] + q[5]),
+        )
+        # (20)-(22): velocity error, its transform, the object wrench (force and moment gains)
+        gamma_v = (g_v, g_v, g_v, g_w, g_w, g_w)
+        w = [0.0] * 6
+        xi_v = [0.0] * 6
+        for i in range(6):
+            xi_v[i] = (v[i] - v_r[i]) / gamma_v[i]
+            eps, r = _transform(xi_v[i], lim)
+            gain, cap = (cfg.c2, cfg.max_force) if i < 3 else (cfg.c2_rotation, cfg.max_moment)
+            w[i] = min(max(-gain * r * eps / gamma_v[i], -cap), cap)
         if ratio > self.max_ratio:
             self.max_ratio = ratio
         if ratio >= 1.0:
             self.violations += 1
-        self.last = {"e": e_x, "gamma": gamma_x, "xi_v": xi_v, "v_r": v_r, "violated_velocity": bool(bad_v.any())}
-        p_io = rpy_to_matrix(eta_o) @ L.get(obs, "grasp_offset")
-        return agent_wrench(p_io, w)
+        self.last = {"e": e, "gamma": gamma, "xi_v": xi_v, "v_r": v_r}
+        return agent_wrench(_rotate(eta, offset), w)
+
+
+def _transform(xi: float, lim: float) -> tuple[float, float]:
+    """Scalar epsilon and r of :func:`performance_transform`, xi clipped to [-lim, lim]."""
+    x = lim if xi > lim else (-lim if xi < -lim else xi)
+    return math.log((1.0 + x) / (1.0 - x)), 2.0 / (1.0 - x * x)
+
+
+def _rotate(eta, x):
+    """R(eta) x for R = Rz(yaw) Ry(pitch) Rx(roll), on plain floats."""
+    cr, sr = math.cos(eta[0]), math.sin(eta[0])
+    cp, sp = math.cos(eta[1]), math.sin(eta[1])
+    cy, sy = math.cos(eta[2]), math.sin(eta[2])
+    return (
+        cy * cp * x[0] + (cy * sp * sr - sy * cr) * x[1] + (cy * sp * cr + sy * sr) * x[2],
+        sy * cp * x[0] + (sy * sp * sr + cy * cr) * x[1] + (sy * sp * cr - cy * sr) * x[2],
+        -sp * x[0] + cp * sr * x[1] + cp * cr * x[2],
+    )
