@@ -119,8 +119,9 @@ class PrescribedPerformanceLeader:
         self.max_ratio = 0.0
         self.last = {}
 
-    def funnels(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(x_d, gamma_x, gamma_v) at time t."""
+    def _widths(self, t: float):
+        """The active segment and the funnel widths (position, orientation, linear and angular
+        velocity) at time t; the velocity funnels restart at every switch."""
         cfg = self.config
         seg = self.schedule.segments[self.schedule.index(t)]
         g_p = (seg.gamma_0 - seg.gamma_inf) * math.exp(-seg.decay * (t - seg.t_start)) + seg.gamma_inf
@@ -128,6 +129,11 @@ class PrescribedPerformanceLeader:
         decay = math.exp(-cfg.velocity_decay * max(t - seg.t_start, 0.0))
         g_v = (cfg.velocity_gamma_0 - cfg.velocity_gamma_inf) * decay + cfg.velocity_gamma_inf
         g_w = (cfg.angular_velocity_gamma_0 - cfg.angular_velocity_gamma_inf) * decay + cfg.angular_velocity_gamma_inf
+        return seg, g_p, g_eta, g_v, g_w
+
+    def funnels(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(x_d, gamma_x, gamma_v) at time t."""
+        seg, g_p, g_eta, g_v, g_w = self._widths(t)
         eta_d = self.eta_d if self.eta_d is not None else (0.0, 0.0, 0.0)
         x_d = np.array((*seg.target, *eta_d))
         return x_d, np.array((g_p, g_p, g_p, g_eta, g_eta, g_eta)), np.array((g_v, g_v, g_v, g_w, g_w, g_w))
@@ -141,12 +147,7 @@ class PrescribedPerformanceLeader:
         p, eta, v, offset = o[i_p : i_p + 3], o[i_eta : i_eta + 3], o[i_v : i_v + 6], o[i_g : i_g + 3]
         if self.eta_d is None:
             self.eta_d = np.array(eta)
-        seg = self.schedule.segments[self.schedule.index(t)]
-        g_p = (seg.gamma_0 - seg.gamma_inf) * math.exp(-seg.decay * (t - seg.t_start)) + seg.gamma_inf
-        g_eta = (cfg.orientation_gamma_0 - cfg.orientation_gamma_inf) * math.exp(-cfg.orientation_decay * t) + cfg.orientation_gamma_inf
-        decay = math.exp(-cfg.velocity_decay * max(t - seg.t_start, 0.0))
-        g_v = (cfg.velocity_gamma_0 - cfg.velocity_gamma_inf) * decay + cfg.velocity_gamma_inf
-        g_w = (cfg.angular_velocity_gamma_0 - cfg.angular_velocity_gamma_inf) * decay + cfg.angular_velocity_gamma_inf
+        seg, g_p, g_eta, g_v, g_w = self._widths(t)
         lim = 1.0 - cfg.saturation
         # (16), (18): normalised pose error; (19): q = gamma_x^-1 r_x eps_x
         e = [p[0] - seg.target[0], p[1] - seg.target[1], p[2] - seg.target[2]]

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from ..actuation import ActuationConfig
 from ..stl.monitor import REWARD_MODES
 from ..sim import WorldConfig
+from .core import TerminationConfig
 
 __all__ = ["RandomizationConfig", "EnvConfig"]
 
@@ -64,7 +65,10 @@ class EnvConfig:
             True, as the script).
         world, actuation: physics and actuation settings.
         randomization: domain randomisation (default none).
-        drop_height, grasp_tolerance, max_pitch: termination thresholds (see SimulationConfig).
+        termination: when an episode has failed (:class:`~coopenv.envs.core.TerminationConfig`).
+        failure_penalty: subtracted from the reward of a step that ends the episode by a failure
+            (drop, broken grasp, singularity, physics), default 1.0. Without it a learner could
+            lock in a good held robustness by breaking the grasp.
     """
 
     task: str = "paper"
@@ -83,11 +87,12 @@ class EnvConfig:
     world: WorldConfig = field(default_factory=WorldConfig)
     actuation: ActuationConfig = field(default_factory=ActuationConfig)
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
-    drop_height: float = 0.1
-    grasp_tolerance: float = 0.02
-    max_pitch: float = 1.3
+    termination: TerminationConfig = field(default_factory=TerminationConfig)
+    failure_penalty: float = 1.0
 
     def __post_init__(self):
+        if not (isinstance(self.failure_penalty, (int, float)) and math.isfinite(self.failure_penalty) and self.failure_penalty >= 0):
+            raise ValueError(f"failure_penalty must be a non-negative number, got {self.failure_penalty!r}")
         if not isinstance(self.task, str):
             raise TypeError(f"task must be a str (family name or formula), got {type(self.task).__name__}")
         if self.reward_mode not in REWARD_MODES:

@@ -16,19 +16,16 @@ from ..actuation import ActuationConfig, Actuator
 from ..control.observation import FOLLOWER_LAYOUT
 from ..sim import SceneConfig, WorldConfig, build_scene
 
-__all__ = ["SimulationConfig", "CoopSimulation", "TERMINATION_REASONS"]
+__all__ = ["SimulationConfig", "TerminationConfig", "CoopSimulation", "TERMINATION_REASONS"]
 
 TERMINATION_REASONS = ("object_dropped", "grasp_broken", "orientation_singular", "physics_failed")
 
 
 @dataclass(frozen=True)
-class SimulationConfig:
-    """What an episode simulates and when it fails.
+class TerminationConfig:
+    """When an episode has failed.
 
     Attributes:
-        scene: robots, object and start pose (:class:`~coopenv.sim.SceneConfig`).
-        world: physics settings (:class:`~coopenv.sim.WorldConfig`).
-        actuation: the wrench-to-torque layer (:class:`~coopenv.actuation.ActuationConfig`).
         drop_height: the object counts as dropped when its height leaves z_o(0) +- this (default 0.1 m).
         grasp_tolerance: a grasp counts as broken when an end-effector is this far from its grasp
             point (default 0.02 m).
@@ -36,9 +33,6 @@ class SimulationConfig:
             singularity is at pi/2, Assumption 1).
     """
 
-    scene: SceneConfig = field(default_factory=SceneConfig)
-    world: WorldConfig = field(default_factory=WorldConfig)
-    actuation: ActuationConfig = field(default_factory=ActuationConfig)
     drop_height: float = 0.1
     grasp_tolerance: float = 0.02
     max_pitch: float = 1.3
@@ -50,6 +44,16 @@ class SimulationConfig:
                 raise ValueError(f"{name} must be positive, got {v!r}")
         if not (0 < self.max_pitch < math.pi / 2):
             raise ValueError(f"max_pitch must be in (0, pi/2), got {self.max_pitch!r}")
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    """What an episode simulates and when it fails: scene, physics, actuation, termination."""
+
+    scene: SceneConfig = field(default_factory=SceneConfig)
+    world: WorldConfig = field(default_factory=WorldConfig)
+    actuation: ActuationConfig = field(default_factory=ActuationConfig)
+    termination: TerminationConfig = field(default_factory=TerminationConfig)
 
 
 class CoopSimulation:
@@ -109,6 +113,11 @@ class CoopSimulation:
         obs[25:28] = grasp.offset_position
         return obs.copy()
 
+    def physics_ok(self) -> bool:
+        """The cheap per-step check: the object's state is finite."""
+        ps = self.scene.payload.state
+        return bool(np.isfinite(ps.p).all() and np.isfinite(ps.v).all())
+
     def health(self) -> str | None:
         """None while the episode may go on, else one of :data:`TERMINATION_REASONS`."""
         ps = self.scene.payload.state
@@ -116,11 +125,12 @@ class CoopSimulation:
             return "physics_failed"
         if not all(np.isfinite(r.state.q).all() for r in self.scene.robots):
             return "physics_failed"
-        if abs(ps.p[2] - self.z0) > self.config.drop_height:
+        term = self.config.termination
+        if abs(ps.p[2] - self.z0) > term.drop_height:
             return "object_dropped"
-        if abs(ps.eta[1]) > self.config.max_pitch:
+        if abs(ps.eta[1]) > term.max_pitch:
             return "orientation_singular"
-        tol2 = self.config.grasp_tolerance**2
+        tol2 = term.grasp_tolerance**2
         for g in self.scene.grasps:
             d = g.robot.state.ee_pos - ps.p - ps.R @ g.offset_position
             if float(d @ d) > tol2:

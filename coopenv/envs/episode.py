@@ -44,9 +44,7 @@ class Episode:
                 ),
                 world=config.world,
                 actuation=config.actuation,
-                drop_height=config.drop_height,
-                grasp_tolerance=config.grasp_tolerance,
-                max_pitch=config.max_pitch,
+                termination=config.termination,
             )
         )
         self.schedule: FunnelSchedule | None
@@ -113,6 +111,8 @@ class Episode:
             reward = 0.0
         else:
             reward = self.reward.step(self.sample(), episode_over=over)
+        if reason is not None:
+            reward -= self.config.failure_penalty
         self.termination_reason = reason
         return reward, reason is not None, truncated, self.info()
 

@@ -68,7 +68,7 @@ class CoopManipEnv(gym.Env):
             wrenches = [f.act(ep.sim.observation(i)) for i, f in enumerate(self._followers)]
             wrenches.append(u_leader)
             ep.sim.step(wrenches)
-            if ep.sim.health() is not None:
+            if not ep.sim.physics_ok():
                 break
         reward, terminated, truncated, info = ep.finish_step()
         info["mass_estimates"] = [f.m_hat for f in self._followers]

@@ -89,7 +89,7 @@ class CoopManipParallelEnv(ParallelEnv):
         wrenches = [action_to_wrench(actions[a], self._limits(a), a) for a in self.agents]
         for _ in range(self.config.control_substeps):
             ep.sim.step(wrenches)
-            if ep.sim.health() is not None:
+            if not ep.sim.physics_ok():
                 break
         reward, terminated, truncated, info = ep.finish_step()
         agents = self.agents

@@ -396,30 +396,30 @@ class _NAry(Formula):
     __hash__ = object.__hash__
 
 
-class And(_NAry):
+class _Lattice(_NAry):
+    """And / Or: the robustness is the min / max of the operands'."""
+
+    _pick = staticmethod(min)
+    _reduce = np.minimum
+
+    @property
+    def bounds(self):
+        bs = [o.bounds for o in self.operands]
+        return (self._pick(b[0] for b in bs), self._pick(b[1] for b in bs))
+
+    def _eval(self, ctx):
+        vals = [ctx.evaluate(o) for o in self.operands]
+        return self._reduce.reduce(vals) if len(vals) > 1 else vals[0]
+
+
+class And(_Lattice):
     symbol = "&"
 
-    @property
-    def bounds(self):
-        bs = [o.bounds for o in self.operands]
-        return (min(b[0] for b in bs), min(b[1] for b in bs))
 
-    def _eval(self, ctx):
-        vals = [ctx.evaluate(o) for o in self.operands]
-        return np.minimum.reduce(vals) if len(vals) > 1 else vals[0]
-
-
-class Or(_NAry):
+class Or(_Lattice):
     symbol = "|"
-
-    @property
-    def bounds(self):
-        bs = [o.bounds for o in self.operands]
-        return (max(b[0] for b in bs), max(b[1] for b in bs))
-
-    def _eval(self, ctx):
-        vals = [ctx.evaluate(o) for o in self.operands]
-        return np.maximum.reduce(vals) if len(vals) > 1 else vals[0]
+    _pick = staticmethod(max)
+    _reduce = np.maximum
 
 
 # ---------------------------------------------------------------------------- temporal

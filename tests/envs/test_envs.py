@@ -124,7 +124,7 @@ def test_out_of_range_actions_are_clipped():
 
 
 def test_termination_is_reported():
-    g = gym.make("CoopManipReach-v0", drop_height=0.01)
+    g = gym.make("CoopManip-v0", termination=coopenv.envs.TerminationConfig(drop_height=0.01))
     g.reset(seed=0)
     push_down = np.array([0, 0, -1.0, 0, 0, 0])
     for _ in range(200):

@@ -1,0 +1,60 @@
+"""A smoke training run: a few thousand steps save a model that loads, normalises and acts."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "train"))
+
+
+@pytest.mark.parametrize("algo, extra", [("ppo", "n_steps: 256\nbatch_size: 64\nn_epochs: 2\n"), ("sac", "learning_starts: 200\nbuffer_size: 5000\n")])
+def test_smoke_training_saves_a_model_that_loads_and_acts(tmp_path, algo, extra):
+    from common import CONFIG_DIR, load_leader
+
+    base = (CONFIG_DIR / f"{algo}_reach.yml").read_text()
+    cfg = tmp_path / "cfg.yml"
+    cfg.write_text("\n".join(l for l in base.splitlines() if not l.split(":")[0].strip() in {k.split(":")[0] for k in extra.splitlines()}) + "\n" + extra)
+    out = tmp_path / "run"
+    cmd = [sys.executable, str(ROOT / "train" / "train_leader.py"), "--algo", algo, "--task", "reach", "--config", str(cfg),
+           "--timesteps", "1024", "--n-envs", "2" if algo == "ppo" else "1", "--out", str(out), "--eval-freq", "512",
+           "--eval-episodes", "1", "--no-progress"]
+    subprocess.run(cmd, check=True, cwd=ROOT, timeout=600)
+    assert (out / "model.zip").is_file() and (out / "vecnormalize.pkl").is_file()
+    run = json.loads((out / "run.json").read_text())
+    assert run["timesteps"] == 1024 and run["steps_per_second"] > 0
+    predict, meta = load_leader(out)
+    assert meta["algo"] == algo
+    import gymnasium as gym
+
+    env = gym.make("CoopManipReach-v0")
+    obs, _ = env.reset(seed=10_001)
+    for _ in range(3):
+        action = predict(obs)
+        assert action.shape == (6,) and np.all(np.abs(action) <= 1.0)
+        obs, *_ = env.step(action)
+    env.close()
+
+
+def test_evaluate_runs_ppc_on_held_out_seeds(tmp_path):
+    cmd = [sys.executable, str(ROOT / "train" / "evaluate.py"), "--task", "reach", "--episodes", "2", "--out", str(tmp_path)]
+    subprocess.run(cmd, check=True, cwd=ROOT, timeout=600)
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert res["seeds"] == [10_000, 10_001]
+    row = res["leaders"][0]
+    assert row["leader"] == "ppc" and row["episodes"] == 2
+    assert 0.0 <= row["satisfaction_rate"] <= 1.0
+    assert (tmp_path / "results.csv").is_file() and (tmp_path / "robustness.png").is_file()
+
+
+def test_unknown_config_is_a_clear_error():
+    from common import load_config
+
+    with pytest.raises(ValueError, match="no hyperparameter file"):
+        load_config("ppo", "juggling")
+    with pytest.raises(ValueError, match="algo"):
+        load_config("dqn", "reach")

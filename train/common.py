@@ -1,0 +1,70 @@
+"""Helpers shared by the training and evaluation scripts: configs, environments, loading."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import yaml
+
+import coopenv  # noqa: F401  (registers the environments)
+
+CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+TASK_ENV_IDS = {"reach": "CoopManipReach-v0", "sequence": "CoopManipSequence-v0", "paper": "CoopManip-v0"}
+ALGOS = ("ppo", "sac")
+
+
+def load_config(algo: str, task: str, path: str | None = None) -> dict:
+    """The hyperparameters for (algo, task) from train/configs/{algo}_{task}.yml (or ``path``)."""
+    if algo not in ALGOS:
+        raise ValueError(f"algo must be one of {ALGOS}, got {algo!r}")
+    file = Path(path) if path else CONFIG_DIR / f"{algo}_{task}.yml"
+    if not file.is_file():
+        raise ValueError(f"no hyperparameter file {file} (tasks with configs: {sorted(TASK_ENV_IDS)})")
+    with open(file) as fh:
+        cfg = yaml.safe_load(fh)
+    if not isinstance(cfg, dict) or "env_id" not in cfg:
+        raise ValueError(f"{file} must be a mapping with an env_id")
+    return cfg
+
+
+def algo_class(algo: str):
+    from stable_baselines3 import PPO, SAC
+
+    return {"ppo": PPO, "sac": SAC}[algo]
+
+
+def make_env_fn(env_id: str, env_kwargs: dict | None = None):
+    def make():
+        from stable_baselines3.common.monitor import Monitor
+
+        return Monitor(gym.make(env_id, **(env_kwargs or {})))
+
+    return make
+
+
+def load_leader(model_dir: str | Path):
+    """A trained leader: ``(predict(obs) -> action, metadata)``, with its saved normalisation."""
+    import json
+
+    import numpy as np
+
+    d = Path(model_dir)
+    meta = json.loads((d / "run.json").read_text())
+    model = algo_class(meta["algo"]).load(d / "model.zip", device="cpu")
+    norm = None
+    if (d / "vecnormalize.pkl").is_file():
+        import pickle
+
+        with open(d / "vecnormalize.pkl", "rb") as fh:
+            norm = pickle.load(fh)
+        norm.training = False
+
+    def predict(obs):
+        o = np.asarray(obs, dtype=np.float64)[None, :]
+        if norm is not None:
+            o = norm.normalize_obs(o)
+        action, _ = model.predict(o, deterministic=True)
+        return action[0]
+
+    return predict, meta

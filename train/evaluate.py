@@ -1,0 +1,191 @@
+"""Benchmark learned leaders against the PPC baseline on the same held-out task seeds.
+
+    python train/evaluate.py --models runs/sac_reach [runs/other ...] --task reach --episodes 50
+
+Each leader runs the same episodes: task seeds from --seed-start (default 10000, never drawn in
+training) up. Prints a table and writes results.csv and results.json (one row per leader:
+satisfaction rate with a 95 % Wilson interval, mean robustness with a 95 % interval, minimum
+robustness, funnel-violation rate, control effort, time to reach each target, wall time), plus
+robustness.png (the distributions) and trajectory.png (one seed, each leader against its funnels).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import gymnasium as gym  # noqa: E402
+
+from common import TASK_ENV_IDS, load_leader  # noqa: E402
+
+from coopenv.control.observation import LEADER_LAYOUT  # noqa: E402
+from coopenv.envs import baseline_leader  # noqa: E402
+from coopenv.stl.funnels import _fragment_tasks  # noqa: E402
+
+
+def parse_args(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--models", nargs="*", default=[], help="training output folders (model.zip, run.json)")
+    ap.add_argument("--task", default="reach", help=f"task family: {sorted(TASK_ENV_IDS)} (default reach)")
+    ap.add_argument("--episodes", type=int, default=50)
+    ap.add_argument("--seed-start", type=int, default=10_000, help="first held-out task seed (default 10000)")
+    ap.add_argument("--no-ppc", action="store_true", help="leave the PPC baseline out")
+    ap.add_argument("--out", default=None, help="output folder (default runs/eval_{task})")
+    ap.add_argument("--no-plots", action="store_true")
+    ap.add_argument("--trajectory-seed", type=int, default=None, help="seed of the trajectory plot (default the first)")
+    args = ap.parse_args(argv)
+    if args.episodes < 1:
+        ap.error("--episodes must be at least 1")
+    if args.no_ppc and not args.models:
+        ap.error("nothing to evaluate: give --models or drop --no-ppc")
+    return args
+
+
+def run_episode(env_id: str, seed: int, leader: str, predict=None) -> dict:
+    env = gym.make(env_id, task_seed=seed)
+    obs, info = env.reset(seed=seed)
+    base = env.unwrapped
+    episode = base.episode
+    policy = baseline_leader(env) if leader == "ppc" else predict
+    limits = episode.leader_limits
+    P, T, Gm, U, times = [], [], [], [], []
+    t0 = time.perf_counter()
+    done = False
+    while not done:
+        action = policy(obs)
+        P.append(obs[LEADER_LAYOUT.slice("p_o")])
+        T.append(obs[LEADER_LAYOUT.slice("target")])
+        Gm.append(float(obs[LEADER_LAYOUT.slice("gamma")][0]))
+        times.append(float(obs[0]))
+        U.append(np.clip(action, -1, 1) * limits)
+        obs, reward, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+    wall = time.perf_counter() - t0
+    env.close()
+    P, T, Gm, U, times = map(np.asarray, (P, T, Gm, U, times))
+    ratio = np.max(np.abs(P - T), axis=1) / np.where(Gm > 0, Gm, np.inf)
+    reach_times = []
+    for need, end, center, radius, _ in _fragment_tasks(episode.task.formula):
+        inside = np.linalg.norm(P - center, axis=1) <= radius
+        reach_times.append(float(times[np.argmax(inside)]) if inside.any() else math.nan)
+    rho = float(info["robustness"])
+    failed = info["termination_reason"] is not None
+    final = bool(info["robustness_final"]) and not failed
+    if failed:  # a failed episode counts as unsatisfied, with its held robustness capped at 0
+        rho = min(rho, 0.0)
+    return {
+        "leader": leader, "seed": seed, "task": info["task"], "robustness": rho,
+        "final": final, "satisfied": bool(final and rho > 0), "termination": info["termination_reason"],
+        "violation_rate": float(np.mean(ratio >= 1.0)), "effort_N": float(np.mean(np.linalg.norm(U[:, :3], axis=1))),
+        "reach_times": reach_times, "wall_seconds": wall, "trace": {"t": times, "p": P, "target": T, "gamma": Gm},
+    }
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    p = k / n
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return max(0.0, c - h), min(1.0, c + h)
+
+
+def summarise(name: str, eps: list[dict], meta: dict | None) -> dict:
+    rho = np.array([e["robustness"] for e in eps])
+    n = len(eps)
+    k = int(sum(e["satisfied"] for e in eps))
+    half = 1.96 * rho.std(ddof=1) / math.sqrt(n) if n > 1 else math.nan
+    reach = np.array([np.nanmean(e["reach_times"]) if not all(map(math.isnan, e["reach_times"])) else math.nan for e in eps])
+    row = {
+        "leader": name, "episodes": n, "satisfaction_rate": k / n,
+        "satisfaction_ci95": list(wilson(k, n)), "robustness_mean": float(rho.mean()),
+        "robustness_ci95": [float(rho.mean() - half), float(rho.mean() + half)], "robustness_min": float(rho.min()),
+        "violation_rate": float(np.mean([e["violation_rate"] for e in eps])),
+        "effort_N": float(np.mean([e["effort_N"] for e in eps])),
+        "reach_time_s": float(np.nanmean(reach)) if np.isfinite(reach).any() else None,
+        "reached_fraction": float(np.mean(np.isfinite(reach))),
+        "failures": int(sum(e["termination"] is not None for e in eps)),
+        "wall_seconds_per_episode": float(np.mean([e["wall_seconds"] for e in eps])),
+    }
+    if meta:
+        row.update({"train_algo": meta["algo"], "train_timesteps": meta["timesteps"],
+                    "train_wall_seconds": meta["wall_seconds"], "train_n_envs": meta["n_envs"]})
+    return row
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    if args.task not in TASK_ENV_IDS:
+        raise SystemExit(f"--task must be one of {sorted(TASK_ENV_IDS)}")
+    env_id = TASK_ENV_IDS[args.task]
+    out = Path(args.out or f"runs/eval_{args.task}")
+    out.mkdir(parents=True, exist_ok=True)
+    seeds = list(range(args.seed_start, args.seed_start + args.episodes))
+    leaders = [] if args.no_ppc else [("ppc", None, None)]
+    for m in args.models:
+        predict, meta = load_leader(m)
+        leaders.append((f"{meta['algo']}:{Path(m).name}", predict, meta))
+    rows, episodes = [], {}
+    for name, predict, meta in leaders:
+        eps = [run_episode(env_id, s, "ppc" if predict is None else name, predict) for s in seeds]
+        episodes[name] = eps
+        rows.append(summarise(name, eps, meta))
+        print(f"{name}: satisfied {rows[-1]['satisfaction_rate']:.2%}, mean robustness {rows[-1]['robustness_mean']:.4f}", flush=True)
+    cols = ["leader", "episodes", "satisfaction_rate", "robustness_mean", "robustness_min", "violation_rate",
+            "effort_N", "reach_time_s", "failures", "wall_seconds_per_episode"]
+    print()
+    print(" | ".join(f"{c:>14s}" for c in cols))
+    for r in rows:
+        print(" | ".join(f"{r[c]:>14.4f}" if isinstance(r[c], float) else f"{str(r[c]):>14s}" for c in cols))
+    with open(out / "results.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0].keys()) + [k for r in rows[1:] for k in r if k not in rows[0]])
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (json.dumps(v) if isinstance(v, list) else v) for k, v in r.items()})
+    per_episode = {n: [{k: v for k, v in e.items() if k != "trace"} for e in eps] for n, eps in episodes.items()}
+    (out / "results.json").write_text(json.dumps({"env_id": env_id, "seeds": seeds, "leaders": rows, "episodes": per_episode}, indent=2))
+    if not args.no_plots:
+        plot(episodes, out, args.trajectory_seed if args.trajectory_seed is not None else seeds[0])
+    return 0
+
+
+def plot(episodes: dict, out: Path, seed: int) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(episodes)
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    ax.boxplot([[e["robustness"] for e in episodes[n]] for n in names], tick_labels=names, showmeans=True)
+    ax.axhline(0.0, color="k", lw=0.8, ls="--")
+    ax.set_ylabel("final STL robustness")
+    ax.set_title("Robustness on held-out seeds")
+    fig.tight_layout()
+    fig.savefig(out / "robustness.png", dpi=110)
+    plt.close(fig)
+    fig, axes = plt.subplots(len(names), 2, figsize=(9, 2.6 * len(names)), squeeze=False)
+    for row, n in zip(axes, names):
+        ep = next((e for e in episodes[n] if e["seed"] == seed), episodes[n][0])
+        tr = ep["trace"]
+        for j, ax in enumerate(row):
+            ax.plot(tr["t"], tr["p"][:, j] - tr["target"][:, j], label=f"e_{'xy'[j]}")
+            ax.plot(tr["t"], tr["gamma"], "k--", lw=0.8)
+            ax.plot(tr["t"], -tr["gamma"], "k--", lw=0.8)
+            ax.set_title(f"{n}, seed {ep['seed']}: e_{'xy'[j]} and the compiled funnel", fontsize=9)
+            ax.set_xlabel("t [s]")
+    fig.tight_layout()
+    fig.savefig(out / "trajectory.png", dpi=110)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
