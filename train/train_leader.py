@@ -33,6 +33,7 @@ def parse_args(argv=None):
     ap.add_argument("--eval-freq", type=int, default=20_000, help="evaluate every this many steps (0: never)")
     ap.add_argument("--eval-episodes", type=int, default=5)
     ap.add_argument("--checkpoint-freq", type=int, default=50_000)
+    ap.add_argument("--max-minutes", type=float, default=None, help="stop (and save) after this much wall time")
     ap.add_argument("--tensorboard", action="store_true", help="write TensorBoard logs under --out/tb")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
@@ -41,12 +42,32 @@ def parse_args(argv=None):
     return args
 
 
+def _wall_clock_budget_class():
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class WallClockBudget(BaseCallback):
+        """Stops training once the wall-clock budget is spent."""
+
+        def __init__(self, seconds: float):
+            super().__init__()
+            self.seconds = seconds
+
+        def _on_training_start(self) -> None:
+            self.t0 = time.perf_counter()
+
+        def _on_step(self) -> bool:
+            return time.perf_counter() - self.t0 < self.seconds
+
+    return WallClockBudget
+
+
 def train(args) -> dict:
     import torch
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     torch.set_num_threads(1)
+    WallClockBudget = _wall_clock_budget_class()
     cfg = load_config(args.algo, args.task, args.config)
     env_id = cfg.pop("env_id")
     norm_kwargs = cfg.pop("normalize", None)
@@ -59,7 +80,10 @@ def train(args) -> dict:
     venv.seed(args.seed)
     if norm_kwargs:
         venv = VecNormalize(venv, gamma=cfg.get("gamma", 0.99), **norm_kwargs)
-    callbacks = [CheckpointCallback(max(args.checkpoint_freq // args.n_envs, 1), str(out / "checkpoints"), name_prefix="model")]
+    callbacks = [CheckpointCallback(max(args.checkpoint_freq // args.n_envs, 1), str(out / "checkpoints"), name_prefix="model",
+                                    save_vecnormalize=bool(norm_kwargs))]
+    if args.max_minutes is not None:
+        callbacks.append(WallClockBudget(args.max_minutes * 60.0))
     eval_env = None
     if args.eval_freq > 0:
         eval_env = DummyVecEnv([make_env_fn(env_id)])
@@ -81,8 +105,9 @@ def train(args) -> dict:
     if norm_kwargs:
         venv.save(str(out / "vecnormalize.pkl"))
     run = {
-        "algo": args.algo, "task": args.task, "env_id": env_id, "timesteps": args.timesteps, "n_envs": args.n_envs,
-        "seed": args.seed, "wall_seconds": wall, "steps_per_second": args.timesteps / wall, "hyperparameters": cfg,
+        "algo": args.algo, "task": args.task, "env_id": env_id, "timesteps": int(model.num_timesteps),
+        "timesteps_asked": args.timesteps, "n_envs": args.n_envs, "seed": args.seed, "wall_seconds": wall,
+        "steps_per_second": model.num_timesteps / wall, "hyperparameters": cfg,
         "normalize": norm_kwargs, "command": " ".join(["python", "train/train_leader.py", *sys.argv[1:]]),
     }
     (out / "run.json").write_text(json.dumps(run, indent=2))

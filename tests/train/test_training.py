@@ -26,7 +26,7 @@ def test_smoke_training_saves_a_model_that_loads_and_acts(tmp_path, algo, extra)
     subprocess.run(cmd, check=True, cwd=ROOT, timeout=600)
     assert (out / "model.zip").is_file() and (out / "vecnormalize.pkl").is_file()
     run = json.loads((out / "run.json").read_text())
-    assert run["timesteps"] == 1024 and run["steps_per_second"] > 0
+    assert run["timesteps"] >= 1024 and run["steps_per_second"] > 0
     predict, meta = load_leader(out)
     assert meta["algo"] == algo
     import gymnasium as gym
