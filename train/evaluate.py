@@ -29,7 +29,7 @@ from common import TASK_ENV_IDS, load_leader  # noqa: E402
 
 from coopenv.control.observation import LEADER_LAYOUT  # noqa: E402
 from coopenv.envs import baseline_leader  # noqa: E402
-from coopenv.stl.funnels import _fragment_tasks  # noqa: E402
+from coopenv.stl import fragment_tasks  # noqa: E402
 
 
 def parse_args(argv=None):
@@ -74,7 +74,7 @@ def run_episode(env_id: str, seed: int, leader: str, predict=None) -> dict:
     P, T, Gm, U, times = map(np.asarray, (P, T, Gm, U, times))
     ratio = np.max(np.abs(P - T), axis=1) / np.where(Gm > 0, Gm, np.inf)
     reach_times = []
-    for need, end, center, radius, _ in _fragment_tasks(episode.task.formula):
+    for need, end, center, radius, _ in fragment_tasks(episode.task.formula):
         inside = np.linalg.norm(P - center, axis=1) <= radius
         reach_times.append(float(times[np.argmax(inside)]) if inside.any() else math.nan)
     rho = float(info["robustness"])

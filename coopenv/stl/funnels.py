@@ -28,7 +28,7 @@ import numpy as np
 
 from .formula import Always, And, Eventually, Formula, NormBall
 
-__all__ = ["FunnelSegment", "FunnelSchedule", "compile_funnels", "paper_funnel_schedule"]
+__all__ = ["FunnelSegment", "FunnelSchedule", "compile_funnels", "fragment_tasks", "paper_funnel_schedule"]
 
 
 @dataclass(frozen=True)
@@ -124,7 +124,9 @@ def paper_funnel_schedule(gamma_0: float = 15.0, gamma_inf: float = 3.0, decay: 
     )
 
 
-def _fragment_tasks(formula: Formula):
+def fragment_tasks(formula: Formula) -> list[tuple[float, float, np.ndarray, float, str]]:
+    """The conjuncts of a formula of the seed's fragment as (need, end, centre, radius, text),
+    sorted by the time each is needed (F[a,b]: b; G[a,b]: a). ValueError outside the fragment."""
     conj = formula.operands if isinstance(formula, And) else (formula,)
     tasks = []
     for c in conj:
@@ -173,7 +175,7 @@ def compile_funnels(
         raise ValueError(f"start_position must be 3 finite numbers, got {start_position!r}")
 
     groups: list[list] = []  # [need, end, center, radius, texts]
-    for need, end, center, radius, text in _fragment_tasks(formula):
+    for need, end, center, radius, text in fragment_tasks(formula):
         if groups and np.allclose(groups[-1][2], center):
             g = groups[-1]
             g[0], g[1], g[3] = min(g[0], need), max(g[1], end), min(g[3], radius)
