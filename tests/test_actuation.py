@@ -3,7 +3,7 @@ import pytest
 
 from coopenv import spatial
 from coopenv.actuation import ActuationConfig, Actuator
-from coopenv.sim import SceneConfig, build_scene
+from coopenv.sim import build_scene
 from tests.conftest import hold_wrenches
 
 

@@ -127,7 +127,7 @@ class AdaptiveStiffnessFollower:
         # object wrench: Y_o gamma_hat + J_or^-T K_x dx - K_v v_o
         K_x, K_v = self._K_x, self._K_v
         k = [K_x[i] * dx[i] for i in range(6)]
-        roll, pitch, yaw = x_o[3], x_o[4], x_o[5]
+        pitch, yaw = x_o[4], x_o[5]
         cp, sp, cy, sy = math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
         if abs(cp) < 1e-9:
             raise ValueError(f"object pitch {pitch!r} is at the roll-pitch-yaw singularity (Assumption 1)")

@@ -21,7 +21,6 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec, wrappers
 
 from ..control.observation import FOLLOWER_LAYOUT, LEADER_LAYOUT
-from ..sim import WorldConfig
 from .common import BaselineAgent, action_to_wrench, make_follower, make_leader
 from .config import EnvConfig
 from .episode import Episode
