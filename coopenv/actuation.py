@@ -71,7 +71,11 @@ def _dposv(A: np.ndarray, b: np.ndarray):
 
 def _approach_yaw(R: np.ndarray) -> float:
     """Heading of the end-effector's approach axis (its z column) on the floor."""
-    return float(np.arctan2(R[1, 2], R[0, 2]))
+    return math.atan2(R[1, 2], R[0, 2])
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 class Actuator:
@@ -96,7 +100,7 @@ class Actuator:
         """B_i p_i - B_i p_i^d (position, m, in the base frame) and the yaw drift (rad)."""
         st = state if state is not None else self.robot.state
         p_b, R_b = st.ee_in_base()
-        dyaw = (_approach_yaw(R_b) - self.ref_yaw + np.pi) % (2 * np.pi) - np.pi
+        dyaw = _wrap(_approach_yaw(R_b) - self.ref_yaw)
         return np.concatenate((p_b - self.ref_position, [dyaw]))
 
     def base_torque(self, st: RobotState) -> np.ndarray:
@@ -111,8 +115,7 @@ class Actuator:
         # drift of the end-effector in the base frame, rotated to the world frame
         ex = dx - (c * rx - s * ry)
         ey = dy - (s * rx + c * ry)
-        R = st.ee_rot
-        e_yaw = (math.atan2(R[1, 2], R[0, 2]) - yaw - self.ref_yaw + math.pi) % (2 * math.pi) - math.pi
+        e_yaw = _wrap(_approach_yaw(st.ee_rot) - yaw - self.ref_yaw)
         # its rate: the end-effector twist produced by the arm joints alone
         v_rel = st.jacobian[:, nb:] @ st.qd[nb:]
         fx = cfg.base_stiffness * ex + cfg.base_damping * v_rel[0]

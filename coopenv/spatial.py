@@ -19,6 +19,7 @@ __all__ = [
     "skew",
     "rpy_to_matrix",
     "matrix_to_rpy",
+    "rotate_rpy",
     "quat_to_rpy",
     "rpy_to_quat",
     "euler_rate_matrix",
@@ -60,8 +61,21 @@ def rpy_to_matrix(eta) -> np.ndarray:
 
 
 def matrix_to_rpy(R) -> np.ndarray:
-    """Roll-pitch-yaw of a rotation matrix (pitch in [-pi/2, pi/2])."""
-    return Rotation.from_matrix(np.asarray(R, dtype=float)).as_euler("xyz")
+    """Roll-pitch-yaw of a rotation matrix R = Rz Ry Rx (pitch in [-pi/2, pi/2]), closed form."""
+    pitch = -math.asin(max(-1.0, min(1.0, R[2][0])))
+    return np.array([math.atan2(R[2][1], R[2][2]), pitch, math.atan2(R[1][0], R[0][0])])
+
+
+def rotate_rpy(eta, x) -> tuple[float, float, float]:
+    """R(eta) x on plain floats (no arrays: the control loop's version of rpy_to_matrix(eta) @ x)."""
+    cr, sr = math.cos(eta[0]), math.sin(eta[0])
+    cp, sp = math.cos(eta[1]), math.sin(eta[1])
+    cy, sy = math.cos(eta[2]), math.sin(eta[2])
+    return (
+        cy * cp * x[0] + (cy * sp * sr - sy * cr) * x[1] + (cy * sp * cr + sy * sr) * x[2],
+        sy * cp * x[0] + (sy * sp * sr + cy * cr) * x[1] + (sy * sp * cr - cy * sr) * x[2],
+        -sp * x[0] + cp * sr * x[1] + cp * cr * x[2],
+    )
 
 
 def quat_to_rpy(quat) -> np.ndarray:

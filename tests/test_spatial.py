@@ -95,3 +95,8 @@ def test_wrap_angle(a):
     w = spatial.wrap_angle(a)
     assert -np.pi <= w < np.pi
     assert np.isclose(np.cos(w), np.cos(a)) and np.isclose(np.sin(w), np.sin(a))
+
+
+@given(eta_ok, vec3)
+def test_rotate_rpy_is_the_rotation_matrix_applied(eta, x):
+    np.testing.assert_allclose(spatial.rotate_rpy(eta, x), spatial.rpy_to_matrix(eta) @ x, atol=1e-12)

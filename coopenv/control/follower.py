@@ -8,8 +8,7 @@ import numpy as np
 
 import math
 
-from ..spatial import agent_wrench
-from .leader import _rotate
+from ..spatial import agent_wrench, rotate_rpy
 from .observation import FOLLOWER_LAYOUT, ObservationLayout
 
 __all__ = ["FollowerConfig", "AdaptiveStiffnessFollower"]
@@ -143,7 +142,7 @@ class AdaptiveStiffnessFollower:
             m1 - K_v[4] * v[4],
             m2 - K_v[5] * v[5],
         )
-        return agent_wrench(_rotate(x_o[3:], offset), w)
+        return agent_wrench(rotate_rpy(x_o[3:], offset), w)
 
     @property
     def set_point(self) -> np.ndarray | None:

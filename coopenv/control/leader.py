@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..spatial import agent_wrench
+from ..spatial import agent_wrench, rotate_rpy
 from ..stl.funnels import FunnelSchedule, paper_funnel_schedule
 from .observation import FOLLOWER_LAYOUT, ObservationLayout
 
@@ -184,7 +184,7 @@ class PrescribedPerformanceLeader:
         if ratio >= 1.0:
             self.violations += 1
         self.last = {"e": e, "gamma": gamma, "xi_v": xi_v, "v_r": v_r}
-        return agent_wrench(_rotate(eta, offset), w)
+        return agent_wrench(rotate_rpy(eta, offset), w)
 
 
 def _transform(xi: float, lim: float) -> tuple[float, float]:
@@ -192,14 +192,3 @@ def _transform(xi: float, lim: float) -> tuple[float, float]:
     x = lim if xi > lim else (-lim if xi < -lim else xi)
     return math.log((1.0 + x) / (1.0 - x)), 2.0 / (1.0 - x * x)
 
-
-def _rotate(eta, x):
-    """R(eta) x for R = Rz(yaw) Ry(pitch) Rx(roll), on plain floats."""
-    cr, sr = math.cos(eta[0]), math.sin(eta[0])
-    cp, sp = math.cos(eta[1]), math.sin(eta[1])
-    cy, sy = math.cos(eta[2]), math.sin(eta[2])
-    return (
-        cy * cp * x[0] + (cy * sp * sr - sy * cr) * x[1] + (cy * sp * cr + sy * sr) * x[2],
-        sy * cp * x[0] + (sy * sp * sr + cy * cr) * x[1] + (sy * sp * cr - cy * sr) * x[2],
-        -sp * x[0] + cp * sr * x[1] + cp * cr * x[2],
-    )

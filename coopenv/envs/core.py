@@ -15,6 +15,7 @@ import numpy as np
 from ..actuation import ActuationConfig, Actuator
 from ..control.observation import FOLLOWER_LAYOUT
 from ..sim import SceneConfig, WorldConfig, build_scene
+from ..spatial import matrix_to_rpy
 
 __all__ = ["SimulationConfig", "TerminationConfig", "CoopSimulation", "TERMINATION_REASONS"]
 
@@ -108,7 +109,7 @@ class CoopSimulation:
         obs[4:7] = ps.eta
         obs[7:13] = ps.v
         obs[13:16] = rs.ee_pos
-        obs[16:19] = _rpy(rs.ee_rot)
+        obs[16:19] = matrix_to_rpy(rs.ee_rot)
         obs[19:25] = rs.ee_twist
         obs[25:28] = grasp.offset_position
         return obs.copy()
@@ -130,18 +131,11 @@ class CoopSimulation:
             return "object_dropped"
         if abs(ps.eta[1]) > term.max_pitch:
             return "orientation_singular"
-        tol2 = term.grasp_tolerance**2
         for g in self.scene.grasps:
-            d = g.robot.state.ee_pos - ps.p - ps.R @ g.offset_position
-            if float(d @ d) > tol2:
+            if g.position_error() > term.grasp_tolerance:
                 return "grasp_broken"
         return None
 
     def close(self) -> None:
         self.scene.close()
 
-
-def _rpy(R: np.ndarray) -> np.ndarray:
-    """Roll-pitch-yaw of a rotation matrix (R = Rz Ry Rx), closed form."""
-    pitch = -math.asin(max(-1.0, min(1.0, R[2, 0])))
-    return np.array([math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0])])

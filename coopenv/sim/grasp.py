@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pybullet as pb
 
@@ -48,13 +50,18 @@ class Grasp:
         """p_i/o expressed in the world frame, R_o p_i/o (what eq. (6) takes)."""
         return R_o @ self.offset_position
 
+    def position_error(self) -> float:
+        """Distance (m) between the end-effector and its grasp point, from the current states."""
+        rs, ps = self.robot.state, self.payload.state
+        d = rs.ee_pos - ps.p - ps.R @ self.offset_position
+        return math.sqrt(float(d @ d))
+
     def error(self) -> tuple[float, float]:
         """(position error in m, rotation error in rad) between the end-effector and its grasp frame.
 
         Reads the current robot and payload states (call their ``update`` first)."""
         rs, ps = self.robot.state, self.payload.state
-        target = ps.p + ps.R @ self.offset_position
-        pos_err = float(np.linalg.norm(rs.ee_pos - target))
+        pos_err = self.position_error()
         R_err = rs.ee_rot.T @ (ps.R @ self.offset_rotation)
         cos_angle = np.clip((np.trace(R_err) - 1.0) / 2.0, -1.0, 1.0)
         return pos_err, float(np.arccos(cos_angle))
