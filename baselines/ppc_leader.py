@@ -1,4 +1,4 @@
-"""The seed paper's Section VI simulation: two adaptive stiffness followers and one PPC leader.
+"""The paper's Section VI simulation: two adaptive stiffness followers and one PPC leader.
 
     python baselines/ppc_leader.py [--duration 350] [--out runs/ppc_paper] [--task paper]
 
@@ -23,10 +23,11 @@ from tqdm import tqdm
 
 from coopenv.actuation import ActuationConfig
 from coopenv.control import AdaptiveStiffnessFollower, FollowerConfig, PrescribedPerformanceLeader
-from coopenv.envs import CoopSimulation, SimulationConfig
 from coopenv.envs.common import default_leader_config
 from coopenv.sim import SceneConfig, WorldConfig
 from coopenv.stl import make_task, paper_funnel_schedule
+from coopenv.team import CoopSimulation, SimulationConfig
+from coopenv.team.kernel import TRACE_SIZE
 
 
 def parse_args(argv=None):
@@ -62,57 +63,53 @@ def run(args) -> dict:
         world=WorldConfig(gui=args.gui),
         actuation=ActuationConfig(effort_scale=args.effort_scale),
     )
-    sim = CoopSimulation(config)
-    followers = [AdaptiveStiffnessFollower(FollowerConfig()) for _ in range(sim.n_followers)]
+    followers = [AdaptiveStiffnessFollower(FollowerConfig()) for _ in range(args.followers)]
+    sim = CoopSimulation(config, followers=followers)
     leader = PrescribedPerformanceLeader(schedule, default_leader_config(use_paper))
     nf = sim.n_followers
     n = int(round(duration / sim.dt))
+    stride = max(1, int(round(1.0 / (args.record_hz * config.world.time_step))))
+    # the object's trace at the physics rate (the STL robustness is computed on it), written by
+    # the team kernel itself; the rest at the record rate
+    trace = np.empty((n + 1, TRACE_SIZE))
+    m = n // stride + 1
     rec = {
-        "t": np.empty(n + 1), "p_o": np.empty((n + 1, 3)), "eta_o": np.empty((n + 1, 3)), "v_o": np.empty((n + 1, 6)),
-        "x_od": np.empty((n + 1, 6)), "e": np.zeros((n + 1, 3)), "gamma": np.zeros(n + 1),
-        "target": np.zeros((n + 1, 3)), "u_leader": np.zeros((n + 1, 6)), "m_hat": np.zeros((n + 1, nf)),
+        "t": np.empty(m), "x_od": np.empty((m, 6)), "e": np.zeros((m, 3)), "gamma": np.zeros(m),
+        "target": np.zeros((m, 3)), "u_leader": np.zeros((m, 6)), "m_hat": np.zeros((m, nf)),
     }
+    bar = tqdm(total=n, desc="ppc_leader", unit="step", unit_scale=True, mininterval=1.0, disable=None)
 
-    def record(k, u_leader):
-        ps = sim.scene.payload.state
-        rec["t"][k] = sim.time
-        rec["p_o"][k], rec["eta_o"][k], rec["v_o"][k] = ps.p, ps.eta, ps.v
-        rec["x_od"][k] = followers[0].set_point
-        rec["m_hat"][k] = [f.m_hat for f in followers]
-        rec["u_leader"][k] = u_leader
+    def record(s):
+        j = s.steps // stride
+        rec["t"][j] = s.time
+        rec["x_od"][j] = followers[0].set_point
+        rec["m_hat"][j] = s.mass_estimates
+        rec["u_leader"][j] = s.wrenches[nf]
         last = leader.last
-        rec["e"][k], rec["gamma"][k] = last["e"][:3], last["gamma"][0]
-        rec["target"][k] = schedule.target(sim.time)
+        rec["e"][j], rec["gamma"][j] = last["e"][:3], last["gamma"][0]
+        rec["target"][j] = schedule.target(s.time)
+        bar.update(s.steps - bar.n)
 
-    reason = None
-    steps_done = n
     wall0 = time.perf_counter()
-    with tqdm(total=n, desc="ppc_leader", unit="step", unit_scale=True, mininterval=1.0, disable=None) as bar:
-        for k in range(n + 1):
-            wrenches = [f.act(sim.observation(i)) for i, f in enumerate(followers)]
-            u_l = leader.act(sim.observation(nf))
-            wrenches.append(u_l)
-            record(k, u_l)
-            if k == n:
-                break
-            sim.step(wrenches)
-            reason = sim.health()
-            if reason is not None:
-                steps_done = k + 1
-                break
-            if k % 240 == 0:
-                bar.update(min(240, n - bar.n))
-        bar.update(n - bar.n)
+    result = sim.rollout(n, leader=leader, record=record, record_every=stride, trace=trace)
     wall = time.perf_counter() - wall0
+    reason, steps_done = result.reason, result.steps
+    if reason is None and steps_done % stride == 0:
+        u_final = leader.act(sim.observation(nf))  # the leader's command at the final state
+        record(sim)
+        rec["u_leader"][steps_done // stride] = u_final
+    bar.update(n - bar.n)
+    bar.close()
     sim.close()
-    m = steps_done + (1 if reason is None else 0)
+    trace = trace[: steps_done + 1]
+    rows = steps_done // stride + 1
     for key in rec:
-        rec[key] = rec[key][:m]
-    signals = {"p": rec["p_o"], "eta": rec["eta_o"], "v": rec["v_o"][:, :3], "w": rec["v_o"][:, 3:]}
-    times = rec["t"]
+        rec[key] = rec[key][:rows]
+    rec["p_o"], rec["eta_o"], rec["v_o"] = trace[::stride, 1:4], trace[::stride, 4:7], trace[::stride, 7:13]
+    times = trace[:, 0]
+    signals = {"p": trace[:, 1:4], "eta": trace[:, 4:7], "v": trace[:, 7:10], "w": trace[:, 10:13]}
     covered = times[-1] - times[0] >= task.horizon - 1e-9
     robustness = task.formula.robustness(times, signals) if covered else None
-    ratio = np.abs(rec["e"]) / rec["gamma"][:, None]
     sim_seconds = float(times[-1])
     summary = {
         "task": task.name,
@@ -120,14 +117,14 @@ def run(args) -> dict:
         "funnels": "paper" if use_paper else "compiled",
         "stl_robustness": robustness,
         "stl_satisfied": bool(robustness is not None and robustness > 0),
-        "funnel_violations": int(np.sum(np.any(ratio >= 1.0, axis=1))),
-        "max_funnel_ratio": float(ratio.max()),
+        "funnel_violations": leader.violations,
+        "max_funnel_ratio": leader.max_ratio,
         "mass_estimates": [float(v) for v in rec["m_hat"][-1]],
         "object_mass": args.mass,
         "mass_share": args.mass / nf,
         "n_followers": nf,
         "n_leaders": 1,
-        "max_height_error": float(np.max(np.abs(rec["p_o"][:, 2] - task.start[2]))),
+        "max_height_error": float(np.max(np.abs(trace[:, 2] - task.start[2]))),
         "terminated": reason,
         "sim_seconds": sim_seconds,
         "wall_seconds": wall,
@@ -137,8 +134,7 @@ def run(args) -> dict:
     }
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    stride = max(1, int(round(1.0 / (args.record_hz * config.world.time_step))))
-    np.savez_compressed(out / "trace.npz", **{k: v[::stride] for k, v in rec.items()})
+    np.savez_compressed(out / "trace.npz", **rec)
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     if not args.no_plots:
         plot(rec, summary, out)

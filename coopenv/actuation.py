@@ -19,16 +19,15 @@ The torques are clipped to the URDF effort limits (scaled by ``effort_scale``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
-import math
-
 import numpy as np
-from scipy.linalg.lapack import dposv as _lapack_dposv
 
+from .jit import kernel
 from .sim.robot import Robot, RobotState
 
-__all__ = ["ActuationConfig", "Actuator"]
+__all__ = ["ActuationConfig", "Actuator", "actuation_torques", "team_torques", "REFERENCE_SIZE"]
 
 
 @dataclass(frozen=True)
@@ -62,11 +61,105 @@ class ActuationConfig:
         if not (isinstance(self.effort_scale, (int, float)) and self.effort_scale > 0):
             raise ValueError(f"effort_scale must be positive, got {self.effort_scale!r}")
 
+    def gain_vector(self) -> np.ndarray:
+        """[K_b, D_b, K_b,yaw, D_b,yaw, pinv_damping], the ``gains`` of :func:`actuation_torques`."""
+        return np.array([self.base_stiffness, self.base_damping, self.base_yaw_stiffness, self.base_yaw_damping,
+                         self.pinv_damping], dtype=float)
 
-def _dposv(A: np.ndarray, b: np.ndarray):
-    """Solve A x = b for symmetric positive-definite A (LAPACK dposv, without numpy's overhead)."""
-    _, x, info = _lapack_dposv(A, b)
-    return x, info
+
+#: Columns of an actuator's reference row: B_i p_i^d (3, base frame) and the approach yaw (rad).
+REFERENCE_SIZE = 4
+
+
+@kernel
+def _wrap(angle):
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@kernel
+def actuation_torques(u, q, qd, ee_pos, ee_rot, jac, grav, reference, gains, effort, clip, n_base, tau):
+    """tau = J^T u + (I - J^+ J) [tau_b; 0] + g(q) for one robot, clipped to +-effort if ``clip``.
+
+    ``reference`` is [B_i p_i^d (3), approach yaw]; ``gains`` is [K_b, D_b, K_b,yaw, D_b,yaw,
+    pinv_damping]. tau_b = J_b^T (K_b e + D_b edot) (see the module docstring). The projection uses
+    (I - J^+ J) tb = tb - J^T (J J^T + lambda I)^-1 J tb, solved by a 6 x 6 Cholesky factorisation.
+    Returns False (tau untouched past the base term) when J J^T is not positive definite.
+    """
+    n = q.shape[0]
+    yaw = q[2]
+    c, s = math.cos(yaw), math.sin(yaw)
+    dx, dy = ee_pos[0] - q[0], ee_pos[1] - q[1]
+    rx, ry = reference[0], reference[1]
+    ex = dx - (c * rx - s * ry)
+    ey = dy - (s * rx + c * ry)
+    e_yaw = _wrap(math.atan2(ee_rot[1, 2], ee_rot[0, 2]) - yaw - reference[3])
+    # the rate of the drift: the end-effector twist produced by the arm joints alone
+    v0 = v1 = v5 = 0.0
+    for j in range(n_base, n):
+        v0 += jac[0, j] * qd[j]
+        v1 += jac[1, j] * qd[j]
+        v5 += jac[5, j] * qd[j]
+    fx = gains[0] * ex + gains[1] * v0
+    fy = gains[0] * ey + gains[1] * v1
+    m_z = gains[2] * e_yaw + gains[3] * v5
+    # tb = [J_b^T [f; m], 0]: base x, y forces and the yaw torque of f about the base plus m_z
+    for j in range(n):
+        tau[j] = 0.0
+    tau[0], tau[1], tau[2] = fx, fy, dx * fy - dy * fx + m_z
+    # A = J J^T + lambda I (lower triangle), b = J tb
+    A = np.empty((6, 6))
+    b = np.empty(6)
+    for r in range(6):
+        b[r] = jac[r, 0] * tau[0] + jac[r, 1] * tau[1] + jac[r, 2] * tau[2]
+        for k in range(r + 1):
+            acc = 0.0
+            for j in range(n):
+                acc += jac[r, j] * jac[k, j]
+            A[r, k] = acc
+        A[r, r] += gains[4]
+    # Cholesky A = L L^T in place, then y = A^-1 b by two triangular solves
+    for r in range(6):
+        for k in range(r + 1):
+            acc = A[r, k]
+            for m in range(k):
+                acc -= A[r, m] * A[k, m]
+            if r == k:
+                if not acc > 0.0:
+                    return False
+                A[r, r] = math.sqrt(acc)
+            else:
+                A[r, k] = acc / A[k, k]
+    for r in range(6):
+        acc = b[r]
+        for m in range(r):
+            acc -= A[r, m] * b[m]
+        b[r] = acc / A[r, r]
+    for r in range(5, -1, -1):
+        acc = b[r]
+        for m in range(r + 1, 6):
+            acc -= A[m, r] * b[m]
+        b[r] = acc / A[r, r]
+    # tau = J^T (u - y) + tb + g
+    for j in range(n):
+        acc = tau[j] + grav[j]
+        for r in range(6):
+            acc += jac[r, j] * (u[r] - b[r])
+        if clip:
+            lim = effort[j]
+            acc = lim if acc > lim else (-lim if acc < -lim else acc)
+        tau[j] = acc
+    return True
+
+
+@kernel
+def team_torques(W, Q, QD, ee_pos, ee_rot, jac, grav, references, gains, effort, clip, n_base, TAU):
+    """:func:`actuation_torques` for every robot (rows of W, Q, ... and TAU). Returns the index
+    of the first robot whose Jacobian is singular, or -1."""
+    for i in range(Q.shape[0]):
+        if not actuation_torques(W[i], Q[i], QD[i], ee_pos[i], ee_rot[i], jac[i], grav[i], references[i], gains,
+                                 effort[i], clip, n_base, TAU[i]):
+            return i
+    return -1
 
 
 def _approach_yaw(R: np.ndarray) -> float:
@@ -74,27 +167,34 @@ def _approach_yaw(R: np.ndarray) -> float:
     return math.atan2(R[1, 2], R[0, 2])
 
 
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
-
-
 class Actuator:
-    """Turns one robot's end-effector wrench into joint torques (Section V.C)."""
+    """Turns one robot's end-effector wrench into joint torques (Section V.C).
+
+    A single-robot front end to :func:`actuation_torques`; the team loop
+    (:mod:`coopenv.team`) calls :func:`team_torques` for all robots at once instead.
+    """
 
     def __init__(self, robot: Robot, config: ActuationConfig | None = None):
         self.robot = robot
         self.config = config if config is not None else ActuationConfig()
         self.effort = robot.effort_limits * self.config.effort_scale
-        self._eye6 = np.eye(6)
-        self._tau_b_full = np.zeros(robot.n)
+        self.gains = self.config.gain_vector()
+        self.reference = np.zeros(REFERENCE_SIZE)
         self.capture_reference()
 
     def capture_reference(self) -> None:
         """Store B_i p_i^d, the end-effector's pose in the base frame, from the current state."""
-        st = self.robot.state
-        p_b, R_b = st.ee_in_base()
-        self.ref_position = p_b.copy()
-        self.ref_yaw = _approach_yaw(R_b)
+        p_b, R_b = self.robot.state.ee_in_base()
+        self.reference[:3] = p_b
+        self.reference[3] = _approach_yaw(R_b)
+
+    @property
+    def ref_position(self) -> np.ndarray:
+        return self.reference[:3]
+
+    @property
+    def ref_yaw(self) -> float:
+        return float(self.reference[3])
 
     def base_drift(self, state: RobotState | None = None) -> np.ndarray:
         """B_i p_i - B_i p_i^d (position, m, in the base frame) and the yaw drift (rad)."""
@@ -102,27 +202,6 @@ class Actuator:
         p_b, R_b = st.ee_in_base()
         dyaw = _wrap(_approach_yaw(R_b) - self.ref_yaw)
         return np.concatenate((p_b - self.ref_position, [dyaw]))
-
-    def base_torque(self, st: RobotState) -> np.ndarray:
-        """tau_b = J_b^T (K_b e + D_b edot), with e and edot in the world frame."""
-        cfg = self.config
-        nb = self.robot.n_base
-        q = st.q
-        yaw = q[2]
-        c, s = math.cos(yaw), math.sin(yaw)
-        dx, dy = st.ee_pos[0] - q[0], st.ee_pos[1] - q[1]
-        rx, ry = self.ref_position[0], self.ref_position[1]
-        # drift of the end-effector in the base frame, rotated to the world frame
-        ex = dx - (c * rx - s * ry)
-        ey = dy - (s * rx + c * ry)
-        e_yaw = _wrap(_approach_yaw(st.ee_rot) - yaw - self.ref_yaw)
-        # its rate: the end-effector twist produced by the arm joints alone
-        v_rel = st.jacobian[:, nb:] @ st.qd[nb:]
-        fx = cfg.base_stiffness * ex + cfg.base_damping * v_rel[0]
-        fy = cfg.base_stiffness * ey + cfg.base_damping * v_rel[1]
-        m_z = cfg.base_yaw_stiffness * e_yaw + cfg.base_yaw_damping * v_rel[5]
-        # J_b^T [f; m]: base x, y forces and the yaw torque of f about the base plus m_z
-        return np.array((fx, fy, dx * fy - dy * fx + m_z))
 
     def torques(self, wrench, state: RobotState | None = None) -> np.ndarray:
         """tau_i for end-effector wrench u_i = [force (3); moment (3)] in the world frame."""
@@ -132,19 +211,29 @@ class Actuator:
             raise ValueError(f"wrench for {self.robot.name!r} must have shape (6,), got {u.shape}")
         if not np.isfinite(u).all():
             raise ValueError(f"wrench for {self.robot.name!r} is not finite: {u}")
-        J = st.jacobian
-        tb = self._tau_b_full
-        tb[: self.robot.n_base] = self.base_torque(st)
-        # (I - J^+ J) tb = tb - J^T (J J^T)^-1 J tb; J J^T is symmetric positive definite
-        JJt = J @ J.T
-        JJt.flat[::7] += self.config.pinv_damping
-        y, info = _dposv(JJt, J @ tb)
-        if info != 0:
+        tau = np.empty(self.robot.n)
+        ok = actuation_torques(u, st.q, st.qd, st.ee_pos, st.ee_rot, st.jacobian, st.gravity, self.reference,
+                               self.gains, self.effort, self.config.clip_torques, self.robot.n_base, tau)
+        if not ok:
             raise FloatingPointError(f"{self.robot.name!r}: Jacobian is singular (J J^T not positive definite)")
-        tau = J.T @ (u - y) + tb + st.gravity
-        if self.config.clip_torques:
-            np.clip(tau, -self.effort, self.effort, out=tau)
         return tau
+
+    def base_torque(self, state: RobotState | None = None) -> np.ndarray:
+        """tau_b = J_b^T (K_b e + D_b edot) alone: the torques of a zero wrench with no gravity,
+        before the null-space projection (for inspection)."""
+        st = state if state is not None else self.robot.state
+        cfg = self.config
+        nb = self.robot.n_base
+        q = st.q
+        c, s = math.cos(q[2]), math.sin(q[2])
+        dx, dy = st.ee_pos[0] - q[0], st.ee_pos[1] - q[1]
+        rx, ry = self.reference[0], self.reference[1]
+        e_yaw = _wrap(_approach_yaw(st.ee_rot) - q[2] - self.reference[3])
+        v_rel = st.jacobian[:, nb:] @ st.qd[nb:]
+        fx = cfg.base_stiffness * (dx - (c * rx - s * ry)) + cfg.base_damping * v_rel[0]
+        fy = cfg.base_stiffness * (dy - (s * rx + c * ry)) + cfg.base_damping * v_rel[1]
+        m_z = cfg.base_yaw_stiffness * e_yaw + cfg.base_yaw_damping * v_rel[5]
+        return np.array((fx, fy, dx * fy - dy * fx + m_z))
 
     def apply(self, wrench, state: RobotState | None = None) -> np.ndarray:
         tau = self.torques(wrench, state)

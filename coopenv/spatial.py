@@ -15,6 +15,8 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from .jit import kernel
+
 __all__ = [
     "skew",
     "rpy_to_matrix",
@@ -30,6 +32,8 @@ __all__ = [
     "object_to_agent_jacobian_inv_transpose",
     "agent_wrench",
     "wrap_angle",
+    "quat_to_matrix_rpy",
+    "matrix_to_rpy_into",
 ]
 
 
@@ -162,3 +166,30 @@ def object_to_agent_jacobian_inv_transpose(p_io) -> np.ndarray:
     J = np.eye(6)
     J[3:, :3] = -skew(_vec3(p_io, "p_io"))
     return J
+
+
+# ---------------------------------------------------------------------------- compiled helpers
+@kernel
+def matrix_to_rpy_into(R, eta):
+    """Compiled :func:`matrix_to_rpy`: roll-pitch-yaw of R = Rz Ry Rx into ``eta`` (3,)."""
+    s = R[2, 0]
+    s = -1.0 if s < -1.0 else (1.0 if s > 1.0 else s)
+    eta[0] = math.atan2(R[2, 1], R[2, 2])
+    eta[1] = -math.asin(s)
+    eta[2] = math.atan2(R[1, 0], R[0, 0])
+
+
+@kernel
+def quat_to_matrix_rpy(quat, R, eta):
+    """Rotation matrix and roll-pitch-yaw of a unit quaternion (x, y, z, w), in place."""
+    x, y, z, w = quat[0], quat[1], quat[2], quat[3]
+    R[0, 0] = 1.0 - 2.0 * (y * y + z * z)
+    R[0, 1] = 2.0 * (x * y - z * w)
+    R[0, 2] = 2.0 * (x * z + y * w)
+    R[1, 0] = 2.0 * (x * y + z * w)
+    R[1, 1] = 1.0 - 2.0 * (x * x + z * z)
+    R[1, 2] = 2.0 * (y * z - x * w)
+    R[2, 0] = 2.0 * (x * z - y * w)
+    R[2, 1] = 2.0 * (y * z + x * w)
+    R[2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    matrix_to_rpy_into(R, eta)

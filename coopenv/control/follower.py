@@ -1,17 +1,17 @@
-"""The follower's adaptive stiffness controller (the seed's Section V.A-V.B, eq. (12)-(14))."""
+"""The follower's adaptive stiffness controller (the paper's Section V.A-V.B, eq. (12)-(14))."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
-
 import math
 
-from ..spatial import agent_wrench, rotate_rpy
+import numpy as np
+
+from ..jit import kernel
 from .observation import FOLLOWER_LAYOUT, ObservationLayout
 
-__all__ = ["FollowerConfig", "AdaptiveStiffnessFollower"]
+__all__ = ["FollowerConfig", "AdaptiveStiffnessFollower", "follower_law", "STATE_SIZE", "GAIN_SIZE"]
 
 
 def _diag6(values, name):
@@ -63,6 +63,75 @@ class FollowerConfig:
             raise ValueError(f"initial_estimate must be a finite number, got {self.initial_estimate!r}")
 
 
+#: Layout of a follower's adaptive state: [m_hat, t_prev, started, x_od (6)].
+STATE_SIZE = 9
+#: Layout of a follower's gains: [K_x (6), K_v (6), Gamma, g, tau].
+GAIN_SIZE = 15
+
+# Offsets of the agent fields every observation layout starts with (FOLLOWER_LAYOUT's order).
+_T, _P, _V, _OFFSET = FOLLOWER_LAYOUT.slice("t").start, FOLLOWER_LAYOUT.slice("p_o").start, \
+    FOLLOWER_LAYOUT.slice("v_o").start, FOLLOWER_LAYOUT.slice("grasp_offset").start
+
+
+@kernel
+def follower_law(obs, gains, state, out):
+    """Eq. (12)-(14) for one follower: fills ``out`` with u_fi and advances ``state`` (m_hat,
+    the time of the last call, the set point x_od). Returns False at the Euler singularity
+    (|cos pitch| < 1e-9, Assumption 1) and leaves ``out`` untouched then.
+
+    (13): m_hat -= Gamma g v_z dt; set point: x_od += (1 - exp(-dt / tau)) (x_o - x_od), angles
+    wrapped; object wrench w = Y_o m_hat + J_or^-T K_x dx - K_v v_o; u_fi = J_oi^-T w.
+    """
+    t = obs[_T]
+    two_pi = 2.0 * math.pi
+    if state[2] == 0.0 or t < state[1]:
+        for i in range(6):
+            state[3 + i] = obs[_P + i]
+        state[2] = 1.0
+        dt = 0.0
+    else:
+        dt = t - state[1]
+    state[1] = t
+    gamma_gain, g, tau = gains[12], gains[13], gains[14]
+    state[0] -= gamma_gain * g * obs[_V + 2] * dt
+    alpha = 1.0 - math.exp(-dt / tau)
+    k = np.empty(6)
+    for i in range(6):
+        x = obs[_P + i]
+        d = x - state[3 + i]
+        if i >= 3:
+            d = (d + math.pi) % two_pi - math.pi
+            state[3 + i] = (state[3 + i] + alpha * d + math.pi) % two_pi - math.pi
+            dx = (state[3 + i] - x + math.pi) % two_pi - math.pi
+        else:
+            state[3 + i] += alpha * d
+            dx = state[3 + i] - x
+        k[i] = gains[i] * dx
+    roll, pitch, yaw = obs[_P + 3], obs[_P + 4], obs[_P + 5]
+    cp, sp, cy, sy = math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
+    if abs(cp) < 1e-9:
+        return False
+    # T(eta)^-T applied to the angular stiffness term
+    m0 = (cy / cp) * k[3] - sy * k[4] + (cy * sp / cp) * k[5]
+    m1 = (sy / cp) * k[3] + cy * k[4] + (sy * sp / cp) * k[5]
+    m2 = k[5]
+    v = obs[_V:_V + 6]
+    f0 = k[0] - gains[6] * v[0]
+    f1 = k[1] - gains[7] * v[1]
+    f2 = k[2] - gains[8] * v[2] + g * state[0]
+    # u_fi = J_oi^-T w: the force, and the moment less p_io x f (p_io = R(eta) p_i/o)
+    cr, sr = math.cos(roll), math.sin(roll)
+    o0, o1, o2 = obs[_OFFSET], obs[_OFFSET + 1], obs[_OFFSET + 2]
+    p0 = cy * cp * o0 + (cy * sp * sr - sy * cr) * o1 + (cy * sp * cr + sy * sr) * o2
+    p1 = sy * cp * o0 + (sy * sp * sr + cy * cr) * o1 + (sy * sp * cr - cy * sr) * o2
+    p2 = -sp * o0 + cp * sr * o1 + cp * cr * o2
+    out[0], out[1], out[2] = f0, f1, f2
+    out[3] = m0 - gains[9] * v[3] - (p1 * f2 - p2 * f1)
+    out[4] = m1 - gains[10] * v[4] - (p2 * f0 - p0 * f2)
+    out[5] = m2 - gains[11] * v[5] - (p0 * f1 - p1 * f0)
+    return True
+
+
 @dataclass
 class AdaptiveStiffnessFollower:
     """u_fi = J_oi^-T (Y_o gamma_hat + J_or^-T K_x Delta x_e - K_v v_o).
@@ -78,73 +147,49 @@ class AdaptiveStiffnessFollower:
       own Lyapunov proof (V_dot = v_o^T G_f^T u_f ...) need the inverse transposes, which is what
       is applied here. The robot's own gravity g_fi is added by the actuation layer.
 
-    Observation in (:data:`FOLLOWER_LAYOUT` or a layout that contains its fields), wrench out.
+    Observation in (:data:`FOLLOWER_LAYOUT`, or a layout that starts with its fields, such as
+    LEADER_LAYOUT), wrench out. The law itself is the compiled :func:`follower_law`; the team loop
+    runs the same function for all followers at once, on this object's :attr:`state` array.
     """
 
     config: FollowerConfig = field(default_factory=FollowerConfig)
     layout: ObservationLayout = FOLLOWER_LAYOUT
 
     def __post_init__(self):
+        for name, size in FOLLOWER_LAYOUT.fields:
+            if name not in self.layout._slices or self.layout.slice(name) != FOLLOWER_LAYOUT.slice(name):
+                raise ValueError(f"layout: the follower needs {name!r} where FOLLOWER_LAYOUT has it")
         self.K_x = _diag6(self.config.stiffness, "stiffness")
         self.K_v = _diag6(self.config.damping, "damping")
-        self._K_x, self._K_v = self.K_x.tolist(), self.K_v.tolist()
+        cfg = self.config
+        self.gains = np.concatenate((self.K_x, self.K_v, [cfg.adaptation_gain, cfg.gravity, cfg.set_point_time_constant]))
+        self.state = np.zeros(STATE_SIZE)
         self.reset()
 
     def reset(self) -> None:
-        self.m_hat = float(self.config.initial_estimate)
-        self._x_od: list[float] | None = None  # the set point x_od, from the first observation on
-        self._t_prev: float | None = None
+        self.state[:] = 0.0
+        self.state[0] = float(self.config.initial_estimate)
+
+    def bind_state(self, state: np.ndarray) -> None:
+        """Keep the adaptive state in ``state`` (a row of a team's array); values are copied."""
+        if state.shape != (STATE_SIZE,):
+            raise ValueError(f"state must have shape ({STATE_SIZE},), got {state.shape}")
+        state[:] = self.state
+        self.state = state
+
+    @property
+    def m_hat(self) -> float:
+        """gamma_hat_o, the weight estimate in kg."""
+        return float(self.state[0])
 
     def act(self, obs) -> np.ndarray:
-        L = self.layout
-        o = L.check(obs, "AdaptiveStiffnessFollower").tolist()  # scalar math: see the leader
-        t = o[L.slice("t").start]
-        i_p, i_v, i_g = (L.slice(n).start for n in ("p_o", "v_o", "grasp_offset"))
-        x_o, v, offset = o[i_p : i_p + 6], o[i_v : i_v + 6], o[i_g : i_g + 3]
-        cfg = self.config
-        if self._x_od is None or self._t_prev is None or t < self._t_prev:
-            self._x_od = list(x_o)
-            dt = 0.0
-        else:
-            dt = t - self._t_prev
-        self._t_prev = t
-        # (13): gamma_hat_dot = -Gamma Y_o^T v_o
-        self.m_hat -= cfg.adaptation_gain * cfg.gravity * v[2] * dt
-        # set point: tau xdot_od + x_od = x_o, exact over the step (angles wrapped)
-        alpha = 1.0 - math.exp(-dt / cfg.set_point_time_constant)
-        x_od = self._x_od
-        dx = [0.0] * 6
-        for i in range(6):
-            d = x_o[i] - x_od[i]
-            if i >= 3:
-                d = (d + math.pi) % (2 * math.pi) - math.pi
-                x_od[i] = (x_od[i] + alpha * d + math.pi) % (2 * math.pi) - math.pi
-                dx[i] = (x_od[i] - x_o[i] + math.pi) % (2 * math.pi) - math.pi
-            else:
-                x_od[i] += alpha * d
-                dx[i] = x_od[i] - x_o[i]
-        # object wrench: Y_o gamma_hat + J_or^-T K_x dx - K_v v_o
-        K_x, K_v = self._K_x, self._K_v
-        k = [K_x[i] * dx[i] for i in range(6)]
-        pitch, yaw = x_o[4], x_o[5]
-        cp, sp, cy, sy = math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
-        if abs(cp) < 1e-9:
-            raise ValueError(f"object pitch {pitch!r} is at the roll-pitch-yaw singularity (Assumption 1)")
-        # T(eta)^-T applied to the angular stiffness term
-        m0 = (cy / cp) * k[3] - sy * k[4] + (cy * sp / cp) * k[5]
-        m1 = (sy / cp) * k[3] + cy * k[4] + (sy * sp / cp) * k[5]
-        m2 = k[5]
-        w = (
-            k[0] - K_v[0] * v[0],
-            k[1] - K_v[1] * v[1],
-            k[2] - K_v[2] * v[2] + cfg.gravity * self.m_hat,
-            m0 - K_v[3] * v[3],
-            m1 - K_v[4] * v[4],
-            m2 - K_v[5] * v[5],
-        )
-        return agent_wrench(rotate_rpy(x_o[3:], offset), w)
+        o = self.layout.check(obs, "AdaptiveStiffnessFollower")
+        out = np.empty(6)
+        if not follower_law(o, self.gains, self.state, out):
+            raise ValueError(f"object pitch {o[5]!r} is at the roll-pitch-yaw singularity (Assumption 1)")
+        return out
 
     @property
     def set_point(self) -> np.ndarray | None:
         """x_od, the moving-average set point (None before the first observation)."""
-        return None if self._x_od is None else np.array(self._x_od)
+        return None if self.state[2] == 0.0 else self.state[3:].copy()

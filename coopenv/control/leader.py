@@ -1,4 +1,4 @@
-"""The leader's prescribed performance controller (the seed's Section V.D, eq. (16)-(22))."""
+"""The leader's prescribed performance controller (the paper's Section V.D, eq. (16)-(22))."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..spatial import agent_wrench, rotate_rpy
+from ..jit import kernel
 from ..stl.funnels import FunnelSchedule, paper_funnel_schedule
 from .observation import FOLLOWER_LAYOUT, ObservationLayout
 
@@ -86,6 +86,113 @@ def performance_transform(xi: np.ndarray, saturation: float):
     return np.log((1.0 + x) / (1.0 - x)), 2.0 / (1.0 - x * x), violated
 
 
+#: Layout of the leader's state: [started, eta_d (3), violations, max_ratio].
+LEADER_STATE_SIZE = 6
+#: Layout of the leader's last-call record: e (6), gamma (6), xi_v (6), v_r (6).
+LAST_SIZE = 24
+
+_T, _P, _V, _OFFSET = FOLLOWER_LAYOUT.slice("t").start, FOLLOWER_LAYOUT.slice("p_o").start, \
+    FOLLOWER_LAYOUT.slice("v_o").start, FOLLOWER_LAYOUT.slice("grasp_offset").start
+
+
+def _config_vector(cfg: LeaderConfig) -> np.ndarray:
+    """The gains of :func:`ppc_law` in its order (reference_width 0 means eq. (19) as written)."""
+    return np.array([
+        cfg.c1, cfg.c2, cfg.c2_rotation, cfg.reference_width or 0.0,
+        cfg.orientation_gamma_0, cfg.orientation_gamma_inf, cfg.orientation_decay,
+        cfg.velocity_gamma_0, cfg.velocity_gamma_inf, cfg.velocity_decay,
+        cfg.angular_velocity_gamma_0, cfg.angular_velocity_gamma_inf,
+        cfg.saturation, cfg.max_force, cfg.max_moment,
+    ], dtype=float)
+
+
+def _segment_table(schedule: FunnelSchedule) -> np.ndarray:
+    """(S, 7): t_start, target (3), gamma_0, gamma_inf, decay of each segment."""
+    return np.array([(s.t_start, *s.target, s.gamma_0, s.gamma_inf, s.decay) for s in schedule.segments], dtype=float)
+
+
+@kernel
+def _transform(xi, lim):
+    """Scalar epsilon and r of :func:`performance_transform`, xi clipped to [-lim, lim]."""
+    x = lim if xi > lim else (-lim if xi < -lim else xi)
+    return math.log((1.0 + x) / (1.0 - x)), 2.0 / (1.0 - x * x)
+
+
+@kernel
+def ppc_law(obs, segments, cfg, state, last, out):
+    """Eq. (16)-(22) for one leader: fills ``out`` with u_l, updates ``state`` (the held
+    orientation eta_d, the violation count, the largest |e_i| / gamma_i) and ``last``.
+
+    Segment i of the schedule is active on (t*_i, t*_{i+1}] (the first also at t*_0).
+    """
+    t = obs[_T]
+    if state[0] == 0.0:
+        state[1], state[2], state[3] = obs[_P + 3], obs[_P + 4], obs[_P + 5]
+        state[0] = 1.0
+    # the active segment and the funnel widths; the velocity funnels restart at every switch
+    s = 0
+    while s + 1 < segments.shape[0] and segments[s + 1, 0] < t:
+        s += 1
+    t0 = segments[s, 0]
+    g_p = (segments[s, 4] - segments[s, 5]) * math.exp(-segments[s, 6] * (t - t0)) + segments[s, 5]
+    g_eta = (cfg[4] - cfg[5]) * math.exp(-cfg[6] * t) + cfg[5]
+    decay = math.exp(-cfg[9] * max(t - t0, 0.0))
+    g_v = (cfg[7] - cfg[8]) * decay + cfg[8]
+    g_w = (cfg[10] - cfg[11]) * decay + cfg[11]
+    lim = 1.0 - cfg[12]
+    two_pi = 2.0 * math.pi
+    # (16), (18): normalised pose error; (19): q = gamma_x^-1 r_x eps_x
+    q = np.empty(6)
+    ratio = 0.0
+    for i in range(6):
+        if i < 3:
+            e = obs[_P + i] - segments[s, 1 + i]
+            gamma = g_p
+        else:
+            e = (obs[_P + i] - state[i - 2] + math.pi) % two_pi - math.pi
+            gamma = g_eta
+        last[i], last[6 + i] = e, gamma
+        xi = e / gamma
+        if i < 3 and abs(xi) > ratio:
+            ratio = abs(xi)
+        eps, r = _transform(xi, lim)
+        q[i] = r * eps / gamma
+    # (19): v_r = -c1 J_or q, J_or = diag(I, T(eta))
+    c1 = cfg[0]
+    c1p = c1 if cfg[3] == 0.0 else c1 * (g_p / cfg[3]) ** 2
+    pitch, yaw = obs[_P + 4], obs[_P + 5]
+    cp, sp, cy, sy = math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
+    last[18], last[19], last[20] = -c1p * q[0], -c1p * q[1], -c1p * q[2]
+    last[21] = -c1 * (cy * cp * q[3] - sy * q[4])
+    last[22] = -c1 * (sy * cp * q[3] + cy * q[4])
+    last[23] = -c1 * (-sp * q[3] + q[5])
+    # (20)-(22): velocity error, its transform, the object wrench (force and moment gains)
+    w = np.empty(6)
+    for i in range(6):
+        gv = g_v if i < 3 else g_w
+        xi_v = (obs[_V + i] - last[18 + i]) / gv
+        last[12 + i] = xi_v
+        eps, r = _transform(xi_v, lim)
+        gain, cap = (cfg[1], cfg[13]) if i < 3 else (cfg[2], cfg[14])
+        wi = -gain * r * eps / gv
+        w[i] = cap if wi > cap else (-cap if wi < -cap else wi)
+    if ratio > state[5]:
+        state[5] = ratio
+    if ratio >= 1.0:
+        state[4] += 1.0
+    # u_l = J_ol^-T w: the force, and the moment less p_ol x f (p_ol = R(eta) p_l/o)
+    roll = obs[_P + 3]
+    cr, sr = math.cos(roll), math.sin(roll)
+    o0, o1, o2 = obs[_OFFSET], obs[_OFFSET + 1], obs[_OFFSET + 2]
+    p0 = cy * cp * o0 + (cy * sp * sr - sy * cr) * o1 + (cy * sp * cr + sy * sr) * o2
+    p1 = sy * cp * o0 + (sy * sp * sr + cy * cr) * o1 + (sy * sp * cr - cy * sr) * o2
+    p2 = -sp * o0 + cp * sr * o1 + cp * cr * o2
+    out[0], out[1], out[2] = w[0], w[1], w[2]
+    out[3] = w[3] - (p1 * w[2] - p2 * w[1])
+    out[4] = w[4] - (p2 * w[0] - p0 * w[2])
+    out[5] = w[5] - (p0 * w[1] - p1 * w[0])
+
+
 @dataclass
 class PrescribedPerformanceLeader:
     """u_l = J_ol^-T ( -c2 gamma_v^-1 r_v eps_v ), after the reference velocity (19).
@@ -102,6 +209,10 @@ class PrescribedPerformanceLeader:
     default, or one compiled from an STL formula); the orientation is held at its start value.
     When an error reaches its funnel the transform is undefined: xi is saturated strictly inside
     (-1, 1) and the sample counted in ``violations``; the output is always finite.
+
+    Observation in (any layout that starts with FOLLOWER_LAYOUT's fields, LEADER_LAYOUT
+    included), wrench out; the law is the compiled :func:`ppc_law`. :meth:`act_unchecked` skips
+    the observation check, for callers (the team loop) whose observations are known to be finite.
     """
 
     schedule: FunnelSchedule = field(default_factory=paper_funnel_schedule)
@@ -111,84 +222,46 @@ class PrescribedPerformanceLeader:
     def __post_init__(self):
         if not isinstance(self.schedule, FunnelSchedule):
             raise TypeError(f"schedule must be a FunnelSchedule, got {type(self.schedule).__name__}")
+        for name, _ in FOLLOWER_LAYOUT.fields:
+            if name not in self.layout._slices or self.layout.slice(name) != FOLLOWER_LAYOUT.slice(name):
+                raise ValueError(f"layout: the leader needs {name!r} where FOLLOWER_LAYOUT has it")
+        self._segments = _segment_table(self.schedule)
+        self._cfg = _config_vector(self.config)
+        self.state = np.zeros(LEADER_STATE_SIZE)
+        self._last = np.zeros(LAST_SIZE)
         self.reset()
 
     def reset(self) -> None:
-        self.eta_d: np.ndarray | None = None
-        self.violations = 0
-        self.max_ratio = 0.0
-        self.last = {}
+        self.state[:] = 0.0
+        self._last[:] = 0.0
 
-    def _widths(self, t: float):
-        """The active segment and the funnel widths (position, orientation, linear and angular
-        velocity) at time t; the velocity funnels restart at every switch."""
-        cfg = self.config
-        seg = self.schedule.segments[self.schedule.index(t)]
-        g_p = (seg.gamma_0 - seg.gamma_inf) * math.exp(-seg.decay * (t - seg.t_start)) + seg.gamma_inf
-        g_eta = (cfg.orientation_gamma_0 - cfg.orientation_gamma_inf) * math.exp(-cfg.orientation_decay * t) + cfg.orientation_gamma_inf
-        decay = math.exp(-cfg.velocity_decay * max(t - seg.t_start, 0.0))
-        g_v = (cfg.velocity_gamma_0 - cfg.velocity_gamma_inf) * decay + cfg.velocity_gamma_inf
-        g_w = (cfg.angular_velocity_gamma_0 - cfg.angular_velocity_gamma_inf) * decay + cfg.angular_velocity_gamma_inf
-        return seg, g_p, g_eta, g_v, g_w
+    @property
+    def eta_d(self) -> np.ndarray | None:
+        """The orientation held (the first observation's), None before it."""
+        return self.state[1:4].copy() if self.state[0] else None
 
-    def funnels(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(x_d, gamma_x, gamma_v) at time t."""
-        seg, g_p, g_eta, g_v, g_w = self._widths(t)
-        eta_d = self.eta_d if self.eta_d is not None else (0.0, 0.0, 0.0)
-        x_d = np.array((*seg.target, *eta_d))
-        return x_d, np.array((g_p, g_p, g_p, g_eta, g_eta, g_eta)), np.array((g_v, g_v, g_v, g_w, g_w, g_w))
+    @property
+    def violations(self) -> int:
+        """Calls at which a position error was on or outside its funnel."""
+        return int(self.state[4])
+
+    @property
+    def max_ratio(self) -> float:
+        """The largest |e_i| / gamma_i over the position axes so far."""
+        return float(self.state[5])
+
+    @property
+    def last(self) -> dict:
+        """The last call's pose error e, funnel widths gamma, normalised velocity error xi_v and
+        reference velocity v_r (6 each)."""
+        L = self._last
+        return {"e": L[0:6].copy(), "gamma": L[6:12].copy(), "xi_v": L[12:18].copy(), "v_r": L[18:24].copy()}
 
     def act(self, obs) -> np.ndarray:
-        L = self.layout
-        o = L.check(obs, "PrescribedPerformanceLeader").tolist()  # scalar math: 6-vectors are too
-        cfg = self.config  # small for numpy's per-call overhead
-        t = o[L.slice("t").start]
-        i_p, i_eta, i_v, i_g = (L.slice(n).start for n in ("p_o", "eta_o", "v_o", "grasp_offset"))
-        p, eta, v, offset = o[i_p : i_p + 3], o[i_eta : i_eta + 3], o[i_v : i_v + 6], o[i_g : i_g + 3]
-        if self.eta_d is None:
-            self.eta_d = np.array(eta)
-        seg, g_p, g_eta, g_v, g_w = self._widths(t)
-        lim = 1.0 - cfg.saturation
-        # (16), (18): normalised pose error; (19): q = gamma_x^-1 r_x eps_x
-        e = [p[0] - seg.target[0], p[1] - seg.target[1], p[2] - seg.target[2]]
-        e += [(eta[i] - self.eta_d[i] + math.pi) % (2 * math.pi) - math.pi for i in range(3)]
-        gamma = (g_p, g_p, g_p, g_eta, g_eta, g_eta)
-        q = [0.0] * 6
-        ratio = 0.0
-        for i in range(6):
-            xi = e[i] / gamma[i]
-            if i < 3 and abs(xi) > ratio:
-                ratio = abs(xi)
-            eps, r = _transform(xi, lim)
-            q[i] = r * eps / gamma[i]
-        # (19): v_r = -c1 J_or q, J_or = diag(I, T(eta))
-        c1p = cfg.c1 if cfg.reference_width is None else cfg.c1 * (g_p / cfg.reference_width) ** 2
-        cp, sp, cy, sy = math.cos(eta[1]), math.sin(eta[1]), math.cos(eta[2]), math.sin(eta[2])
-        v_r = (
-            -c1p * q[0], -c1p * q[1], -c1p * q[2],
-            -cfg.c1 * (cy * cp * q[3] - sy * q[4]),
-            -cfg.c1 * (sy * cp * q[3] + cy * q[4]),
-            -cfg.c1 * (-sp * q[3] + q[5]),
-        )
-        # (20)-(22): velocity error, its transform, the object wrench (force and moment gains)
-        gamma_v = (g_v, g_v, g_v, g_w, g_w, g_w)
-        w = [0.0] * 6
-        xi_v = [0.0] * 6
-        for i in range(6):
-            xi_v[i] = (v[i] - v_r[i]) / gamma_v[i]
-            eps, r = _transform(xi_v[i], lim)
-            gain, cap = (cfg.c2, cfg.max_force) if i < 3 else (cfg.c2_rotation, cfg.max_moment)
-            w[i] = min(max(-gain * r * eps / gamma_v[i], -cap), cap)
-        if ratio > self.max_ratio:
-            self.max_ratio = ratio
-        if ratio >= 1.0:
-            self.violations += 1
-        self.last = {"e": e, "gamma": gamma, "xi_v": xi_v, "v_r": v_r}
-        return agent_wrench(rotate_rpy(eta, offset), w)
+        return self.act_unchecked(self.layout.check(obs, "PrescribedPerformanceLeader"))
 
-
-def _transform(xi: float, lim: float) -> tuple[float, float]:
-    """Scalar epsilon and r of :func:`performance_transform`, xi clipped to [-lim, lim]."""
-    x = lim if xi > lim else (-lim if xi < -lim else xi)
-    return math.log((1.0 + x) / (1.0 - x)), 2.0 / (1.0 - x * x)
-
+    def act_unchecked(self, obs: np.ndarray) -> np.ndarray:
+        """:meth:`act` for a float64 observation of the right shape, known to be finite."""
+        out = np.empty(6)
+        ppc_law(obs, self._segments, self._cfg, self.state, self._last, out)
+        return out

@@ -1,13 +1,13 @@
-"""Environments: the episode core, the PettingZoo ParallelEnv and the Gymnasium leader env."""
+"""Environments: the episode, the PettingZoo ParallelEnv and the Gymnasium leader env."""
 
 from .config import EnvConfig, RandomizationConfig
-from .core import TERMINATION_REASONS, CoopSimulation, SimulationConfig, TerminationConfig
+from ..team import TERMINATION_REASONS, TerminationConfig
 from .leader_env import CoopManipEnv, baseline_leader
 from .parallel import CoopManipParallelEnv, baseline_policies, env, parallel_env
 from .registration import VARIANTS, register_envs
 
 __all__ = [
-    "CoopSimulation", "SimulationConfig", "TerminationConfig", "TERMINATION_REASONS", "EnvConfig", "RandomizationConfig",
+    "TerminationConfig", "TERMINATION_REASONS", "EnvConfig", "RandomizationConfig",
     "CoopManipEnv", "CoopManipParallelEnv", "baseline_leader", "baseline_policies", "env", "parallel_env",
     "VARIANTS", "register_envs",
 ]

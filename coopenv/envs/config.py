@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from ..actuation import ActuationConfig
 from ..stl.monitor import REWARD_MODES
 from ..sim import WorldConfig
-from .core import TerminationConfig
+from ..team import TerminationConfig
 
 __all__ = ["RandomizationConfig", "EnvConfig"]
 
@@ -65,7 +65,7 @@ class EnvConfig:
             True, as the script).
         world, actuation: physics and actuation settings.
         randomization: domain randomisation (default none).
-        termination: when an episode has failed (:class:`~coopenv.envs.core.TerminationConfig`).
+        termination: when an episode has failed (:class:`~coopenv.team.TerminationConfig`).
         failure_penalty: subtracted from the reward of a step that ends the episode by a failure
             (drop, broken grasp, singularity, physics), default 1.0. Without it a learner could
             lock in a good held robustness by breaking the grasp.

@@ -13,7 +13,7 @@ from ..sim import SceneConfig
 from ..stl import EVAL_SEED_START, RobustnessReward, Task, make_task, paper_funnel_schedule
 from ..stl.funnels import FunnelSchedule
 from .config import EnvConfig
-from .core import CoopSimulation, SimulationConfig
+from ..team import CoopSimulation, SimulationConfig
 
 __all__ = ["Episode"]
 

@@ -56,6 +56,7 @@ class CoopManipEnv(gym.Env):
             self._episode.close()
         self._episode = Episode(self.config, self.np_random)
         self._followers = [make_follower(self.follower_config) for _ in range(self.config.n_followers)]
+        self._episode.sim.attach_followers(self._followers)
         return self._episode.observation(self.config.n_followers), self._episode.info()
 
     def step(self, action):
@@ -64,12 +65,8 @@ class CoopManipEnv(gym.Env):
         ep = self._episode
         nf = self.config.n_followers
         u_leader = action_to_wrench(action, ep.leader_limits, "leader_0")
-        for _ in range(self.config.control_substeps):
-            wrenches = [f.act(ep.sim.observation(i)) for i, f in enumerate(self._followers)]
-            wrenches.append(u_leader)
-            ep.sim.step(wrenches)
-            if not ep.sim.physics_ok():
-                break
+        substeps = self.config.control_substeps
+        ep.sim.rollout(substeps, wrenches=u_leader, check_every=substeps)
         reward, terminated, truncated, info = ep.finish_step()
         info["mass_estimates"] = [f.m_hat for f in self._followers]
         if self.render_mode == "human":

@@ -86,10 +86,8 @@ class CoopManipParallelEnv(ParallelEnv):
             raise ValueError(f"actions missing for agents {missing}")
         ep = self._episode
         wrenches = [action_to_wrench(actions[a], self._limits(a), a) for a in self.agents]
-        for _ in range(self.config.control_substeps):
-            ep.sim.step(wrenches)
-            if not ep.sim.physics_ok():
-                break
+        substeps = self.config.control_substeps
+        ep.sim.rollout(substeps, wrenches=np.array(wrenches), check_every=substeps)
         reward, terminated, truncated, info = ep.finish_step()
         agents = self.agents
         obs = {a: ep.observation(self._index[a]) for a in agents}

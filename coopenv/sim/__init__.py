@@ -4,10 +4,13 @@ from .assets import urdf_path
 from .grasp import Grasp
 from .payload import Payload, PayloadState
 from .robot import BASE_JOINT_NAMES, Robot, RobotState
-from .scene import DEFAULT_ARM_POSTURE, Scene, SceneConfig, build_scene
+from .kinematics import ChainModel
+from .scene import DEFAULT_ARM_POSTURE, Scene, SceneConfig, TeamState, build_scene
 from .world import World, WorldConfig
 
 __all__ = [
+    "ChainModel",
+    "TeamState",
     "BASE_JOINT_NAMES",
     "DEFAULT_ARM_POSTURE",
     "Grasp",

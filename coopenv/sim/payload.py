@@ -2,26 +2,36 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pybullet as pb
 
+from ..spatial import quat_to_matrix_rpy
 from .world import COLLISION_GROUP_FLOOR, COLLISION_GROUP_OBJECT, World
 
-__all__ = ["Payload", "PayloadState"]
+__all__ = ["Payload", "PayloadState", "PACKED_SIZE"]
 
 
-@dataclass
+#: Layout of :attr:`PayloadState.packed`: position, quaternion (x, y, z, w), twist, eta, R (row-major).
+PACKED_P, PACKED_QUAT, PACKED_V, PACKED_ETA, PACKED_R = slice(0, 3), slice(3, 7), slice(7, 13), slice(13, 16), slice(16, 25)
+PACKED_SIZE = 25
+
+
 class PayloadState:
-    """The object's measured state (world frame): p, rotation R, roll-pitch-yaw eta, twist v."""
+    """The object's measured state (world frame): p, quaternion, rotation R, roll-pitch-yaw eta
+    and twist v, all views of one array :attr:`packed` (layout ``PACKED_*``), refreshed in place
+    by :meth:`Payload.update` and by the team loop: a reference to ``state.p`` stays current."""
 
-    p: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    quat: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 0.0, 1.0]))
-    R: np.ndarray = field(default_factory=lambda: np.eye(3))
-    eta: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    v: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    def __init__(self):
+        self.packed = np.zeros(PACKED_SIZE)
+        self.p = self.packed[PACKED_P]
+        self.quat = self.packed[PACKED_QUAT]
+        self.v = self.packed[PACKED_V]
+        self.eta = self.packed[PACKED_ETA]
+        self.R = self.packed[PACKED_R].reshape(3, 3)
+        self.quat[3] = 1.0
+        self.R[:] = np.eye(3)
 
     @property
     def x(self) -> np.ndarray:
@@ -72,16 +82,16 @@ class Payload:
         self.mass = float(mass)
 
     def update(self) -> PayloadState:
-        """Read pose and twist (two pybullet calls)."""
+        """Read pose and twist (two pybullet calls); R and eta follow from the quaternion."""
         cid = self._cid
         pos, quat = pb.getBasePositionAndOrientation(self.body_id, physicsClientId=cid)
         lin, ang = pb.getBaseVelocity(self.body_id, physicsClientId=cid)
         st = self.state
-        st.p = np.array(pos)
-        st.quat = np.array(quat)
-        st.R = np.array(pb.getMatrixFromQuaternion(quat, physicsClientId=cid)).reshape(3, 3)
-        st.eta = np.array(pb.getEulerFromQuaternion(quat, physicsClientId=cid))
-        st.v = np.array(lin + ang)
+        st.p[:] = pos
+        st.quat[:] = quat
+        st.v[:3] = lin
+        st.v[3:] = ang
+        quat_to_matrix_rpy(st.quat, st.R, st.eta)
         return st
 
     def reset_pose(self, position, quaternion) -> None:

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pybullet as pb
 
+from .kinematics import ChainModel, chain_kinematics
 from .world import COLLISION_GROUP_ROBOT, World
 
 __all__ = ["Robot", "RobotState", "BASE_JOINT_NAMES"]
@@ -18,7 +19,9 @@ BASE_JOINT_NAMES = ("base_x", "base_y", "base_yaw")
 
 @dataclass
 class RobotState:
-    """One robot's measured state, refreshed in place by :meth:`Robot.update`.
+    """One robot's measured state, refreshed in place by :meth:`Robot.update` (or, for a whole
+    team at once, by :meth:`coopenv.sim.Scene.update`): the arrays keep their identity, so a
+    reference to ``state.q`` stays current.
 
     q, qd: joint positions and velocities (n = n_b + n_m; base joints first).
     ee_pos, ee_rot: end-effector position and rotation matrix (world frame).
@@ -29,11 +32,15 @@ class RobotState:
 
     q: np.ndarray
     qd: np.ndarray
-    ee_pos: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    ee_rot: np.ndarray = field(default_factory=lambda: np.eye(3))
-    ee_twist: np.ndarray = field(default_factory=lambda: np.zeros(6))
-    jacobian: np.ndarray = field(default_factory=lambda: np.zeros((6, 0)))
-    gravity: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    ee_pos: np.ndarray
+    ee_rot: np.ndarray
+    ee_twist: np.ndarray
+    jacobian: np.ndarray
+    gravity: np.ndarray
+
+    @classmethod
+    def zeros(cls, n: int) -> "RobotState":
+        return cls(np.zeros(n), np.zeros(n), np.zeros(3), np.eye(3), np.zeros(6), np.zeros((6, n)), np.zeros(n))
 
     @property
     def base_pose(self) -> np.ndarray:
@@ -117,8 +124,11 @@ class Robot:
         pb.setJointMotorControlArray(
             self.body_id, movable, pb.VELOCITY_CONTROL, forces=[0.0] * self.n, physicsClientId=cid
         )
-        self._zeros = [0.0] * self.n
-        self.state = RobotState(q=np.zeros(self.n), qd=np.zeros(self.n))
+        #: The chain's analytic model (joint origins, axes, masses from the URDF), in q's order.
+        self.model = ChainModel.from_urdf(path, ee_link_name, tuple(names))
+        self._gravity = world.config.gravity
+        self._work = np.zeros((len(self.model.kinds), 9))
+        self.state = RobotState.zeros(self.n)
 
     # ----------------------------------------------------------------------------------- setup
     def set_collision_group(self, group: int = COLLISION_GROUP_ROBOT, mask: int = COLLISION_GROUP_ROBOT) -> None:
@@ -137,26 +147,27 @@ class Robot:
 
     # ----------------------------------------------------------------------------------- state
     def update(self) -> RobotState:
-        """Read q, qd, the end-effector pose, Jacobian and gravity torques (four pybullet calls)."""
-        cid, body = self._cid, self.body_id
-        js = pb.getJointStates(body, self.joint_indices, physicsClientId=cid)
-        q = [s[0] for s in js]
+        """Read q and qd (one pybullet call), then the end-effector pose, twist, Jacobian and
+        gravity torques from the analytic model (:mod:`coopenv.sim.kinematics`), in place."""
         st = self.state
-        st.q = np.array(q)
-        st.qd = np.array([s[1] for s in js])
-        ls = pb.getLinkState(body, self.ee_link, computeForwardKinematics=1, physicsClientId=cid)
-        st.ee_pos = np.array(ls[4])
-        st.ee_rot = np.array(pb.getMatrixFromQuaternion(ls[5], physicsClientId=cid)).reshape(3, 3)
-        lin, ang = pb.calculateJacobian(body, self.ee_link, (0.0, 0.0, 0.0), q, self._zeros, self._zeros, physicsClientId=cid)
-        st.jacobian = np.array(lin + ang)
-        st.gravity = np.array(pb.calculateInverseDynamics(body, q, self._zeros, self._zeros, physicsClientId=cid))
-        st.ee_twist = st.jacobian @ st.qd
+        js = pb.getJointStates(self.body_id, self.joint_indices, physicsClientId=self._cid)
+        st.q[:] = [s[0] for s in js]
+        st.qd[:] = [s[1] for s in js]
+        m = self.model
+        chain_kinematics(m.origins, m.kinds, m.q_index, m.table, self._gravity, st.q, st.qd,
+                         st.ee_pos, st.ee_rot, st.jacobian, st.gravity, st.ee_twist, self._work)
         return st
 
-    def ee_pose(self) -> tuple[np.ndarray, np.ndarray]:
-        """End-effector position and quaternion (x, y, z, w) straight from pybullet."""
-        ls = pb.getLinkState(self.body_id, self.ee_link, computeForwardKinematics=1, physicsClientId=self._cid)
-        return np.array(ls[4]), np.array(ls[5])
+    def bind_state(self, state: RobotState) -> None:
+        """Keep this robot's state in the given arrays (views into a team's arrays, say): the
+        current values are copied over and :attr:`state` refers to the new arrays from now on."""
+        old = self.state
+        for name in ("q", "qd", "ee_pos", "ee_rot", "ee_twist", "jacobian", "gravity"):
+            arr = getattr(state, name)
+            if arr.shape != getattr(old, name).shape:
+                raise ValueError(f"bind_state: {name} must have shape {getattr(old, name).shape}, got {arr.shape}")
+            arr[...] = getattr(old, name)
+        self.state = state
 
     def ee_velocity(self) -> np.ndarray:
         """End-effector twist [pdot, omega] straight from pybullet (for checking J qd)."""
@@ -165,20 +176,10 @@ class Robot:
         )
         return np.concatenate((ls[6], ls[7]))
 
-    def jacobian(self, q) -> np.ndarray:
-        """6 x n geometric Jacobian of the end-effector at joint positions q."""
-        q = [float(v) for v in q]
-        lin, ang = pb.calculateJacobian(self.body_id, self.ee_link, (0.0, 0.0, 0.0), q, self._zeros, self._zeros, physicsClientId=self._cid)
-        return np.array(lin + ang)
-
-    def gravity_torques(self, q) -> np.ndarray:
-        """g_i(q_i): joint torques holding the robot's own weight at q."""
-        q = [float(v) for v in q]
-        return np.array(pb.calculateInverseDynamics(self.body_id, q, self._zeros, self._zeros, physicsClientId=self._cid))
-
     # ------------------------------------------------------------------------------- actuation
     def apply_torques(self, tau) -> None:
         """Command joint torques for the next physics step."""
         pb.setJointMotorControlArray(
-            self.body_id, self.joint_indices, pb.TORQUE_CONTROL, forces=list(tau), physicsClientId=self._cid
+            self.body_id, self.joint_indices, pb.TORQUE_CONTROL, forces=np.asarray(tau, dtype=float).tolist(),
+            physicsClientId=self._cid,
         )

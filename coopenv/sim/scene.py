@@ -11,16 +11,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pybullet as pb
 from scipy.spatial.transform import Rotation
 
 from ..spatial import rpy_to_matrix, rpy_to_quat
 from .assets import OBJECT_URDF, ROBOT_URDF, urdf_path
 from .grasp import Grasp
+from .kinematics import team_kinematics
 from .payload import Payload
-from .robot import Robot
+from .robot import Robot, RobotState
 from .world import World, WorldConfig
 
-__all__ = ["SceneConfig", "Scene", "build_scene", "DEFAULT_ARM_POSTURE"]
+__all__ = ["SceneConfig", "Scene", "TeamState", "build_scene", "DEFAULT_ARM_POSTURE"]
 
 #: Arm posture (candle zero) the initial configuration is solved near: shoulder leaning back,
 #: elbow forward, wrist horizontal, gripper rolled so the fingers close vertically on the slab
@@ -116,8 +118,42 @@ class SceneConfig:
 
 
 @dataclass
+class TeamState:
+    """Every robot's state in one array per quantity, robots along the first axis (followers
+    first). Each robot's :class:`RobotState` holds views of row i, so both stay in step.
+
+    q, qd: (N, n); ee_pos: (N, 3); ee_rot: (N, 3, 3); ee_twist: (N, 6); jacobian: (N, 6, n);
+    gravity: (N, n).
+    """
+
+    q: np.ndarray
+    qd: np.ndarray
+    ee_pos: np.ndarray
+    ee_rot: np.ndarray
+    ee_twist: np.ndarray
+    jacobian: np.ndarray
+    gravity: np.ndarray
+
+    @classmethod
+    def zeros(cls, n_robots: int, n: int) -> "TeamState":
+        return cls(
+            np.zeros((n_robots, n)), np.zeros((n_robots, n)), np.zeros((n_robots, 3)),
+            np.tile(np.eye(3), (n_robots, 1, 1)), np.zeros((n_robots, 6)), np.zeros((n_robots, 6, n)),
+            np.zeros((n_robots, n)),
+        )
+
+    def row(self, i: int) -> RobotState:
+        return RobotState(self.q[i], self.qd[i], self.ee_pos[i], self.ee_rot[i], self.ee_twist[i],
+                          self.jacobian[i], self.gravity[i])
+
+
+@dataclass
 class Scene:
-    """A built scene: the world, the payload, the robots (followers first), their grasps."""
+    """A built scene: the world, the payload, the robots (followers first), their grasps.
+
+    ``team`` holds every robot's state in shared arrays (see :class:`TeamState`); all robots are
+    built from one URDF, so one :class:`~coopenv.sim.kinematics.ChainModel` serves them all.
+    """
 
     world: World
     config: SceneConfig
@@ -125,6 +161,16 @@ class Scene:
     robots: list[Robot]
     grasps: list[Grasp]
     initial_q: list[np.ndarray] = field(default_factory=list)
+    team: TeamState | None = None
+
+    def __post_init__(self):
+        if self.team is None:
+            self.team = TeamState.zeros(len(self.robots), self.robots[0].n)
+            for i, robot in enumerate(self.robots):
+                robot.bind_state(self.team.row(i))
+        self.model = self.robots[0].model
+        self._work = np.zeros((len(self.model.kinds), 9))
+        self._joint_reads = [(r.body_id, r.joint_indices) for r in self.robots]
 
     @property
     def names(self) -> list[str]:
@@ -139,9 +185,17 @@ class Scene:
         return self.robots[self.config.n_followers :]
 
     def update(self) -> None:
-        """Refresh every robot's and the payload's state."""
-        for r in self.robots:
-            r.update()
+        """Refresh every robot's and the payload's state: one getJointStates per robot, then the
+        whole team's kinematics in one compiled call."""
+        cid = self.world.client_id
+        team = self.team
+        for i, (body, joints) in enumerate(self._joint_reads):
+            js = pb.getJointStates(body, joints, physicsClientId=cid)
+            team.q[i] = [s[0] for s in js]
+            team.qd[i] = [s[1] for s in js]
+        m = self.model
+        team_kinematics(m.origins, m.kinds, m.q_index, m.table, self.world.config.gravity, team.q, team.qd,
+                        team.ee_pos, team.ee_rot, team.jacobian, team.gravity, team.ee_twist, self._work)
         self.payload.update()
 
     def close(self) -> None:

@@ -7,27 +7,22 @@ import pytest
 
 from coopenv.actuation import ActuationConfig
 from coopenv.control import AdaptiveStiffnessFollower, PrescribedPerformanceLeader
-from coopenv.envs import CoopSimulation, SimulationConfig
 from coopenv.sim import SceneConfig
 from coopenv.stl import paper_funnel_schedule
+from coopenv.team import CoopSimulation, SimulationConfig
+from coopenv.team.kernel import TRACE_SIZE
 
 
 def run_team(sim, followers, leader, seconds, push=None):
-    """Step the team; returns the object positions and speeds per step."""
-    nf = len(followers)
-    ps, speeds = [], []
-    for k in range(int(round(seconds / sim.dt))):
-        w = [f.act(sim.observation(i)) for i, f in enumerate(followers)]
-        if leader is not None:
-            w.append(leader.act(sim.observation(nf)))
-        if push is not None:
-            push(k)
-        sim.step(w)
-        assert sim.health() is None, sim.health()
-        st = sim.scene.payload.state
-        ps.append(st.p.copy())
-        speeds.append(float(np.linalg.norm(st.v[:3])))
-    return np.array(ps), np.array(speeds)
+    """Run the team's rollout; returns the object positions and speeds after each step."""
+    sim.attach_followers(followers)
+    n = int(round(seconds / sim.dt))
+    trace = np.empty((sim.steps + n + 1, TRACE_SIZE))
+    start = sim.steps
+    result = sim.rollout(n, leader=leader, before_step=push, trace=trace)
+    assert result.reason is None, result.reason
+    rows = trace[start + 1 : start + n + 1]
+    return rows[:, 1:4].copy(), np.linalg.norm(rows[:, 7:10], axis=1)
 
 
 def test_paper_scenario_first_70_seconds():

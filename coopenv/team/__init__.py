@@ -1,0 +1,15 @@
+"""The team loop: the whole team's closed-loop step, below the environments.
+
+One physics step of the team is: read every robot's joints and the object (pybullet), run the
+followers' adaptive law (12)-(14) and the leader's law for all robots at once, map the wrenches to
+joint torques (Section V.C), check for failures, command the torques and step the physics. The
+math is one compiled kernel (:func:`team_step`) over arrays with the robots along the first axis;
+:class:`CoopSimulation` owns those arrays and runs :meth:`CoopSimulation.rollout`, the one
+closed-loop rollout that the paper's script, the benchmarks, the tests and the environments use.
+"""
+
+from .config import TERMINATION_REASONS, SimulationConfig, TerminationConfig
+from .kernel import team_step
+from .loop import CoopSimulation, RolloutResult
+
+__all__ = ["CoopSimulation", "RolloutResult", "SimulationConfig", "TerminationConfig", "TERMINATION_REASONS", "team_step"]

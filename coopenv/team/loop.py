@@ -1,0 +1,316 @@
+"""The team's closed loop: :class:`CoopSimulation` and its one rollout.
+
+Per physics step the loop does, in this order: one compiled :func:`~coopenv.team.kernel.team_step`
+(sense the state after the last step, run the followers' law, the compiled leader, the actuation);
+one ``setJointMotorControlArray`` per robot; ``stepSimulation``; one ``getJointStates`` per robot
+and two reads of the object. Nothing else touches pybullet, and nothing is allocated per step
+beyond the torque lists pybullet takes.
+
+Who drives which robot:
+
+* followers given to :meth:`CoopSimulation.attach_followers` run their law inside the kernel at
+  every physics step (rows 0 .. N_f - 1), on their own state arrays;
+* a :class:`~coopenv.control.PrescribedPerformanceLeader` passed as ``leader`` to
+  :meth:`~CoopSimulation.rollout` runs compiled inside the kernel, at every physics step;
+* any other ``leader`` (a callable or an object with ``act``, observation in, wrench out) is called
+  from Python at every physics step on its FOLLOWER_LAYOUT observation;
+* every other robot holds the wrench given in ``wrenches`` for the whole rollout.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import pybullet as pb
+
+from ..actuation import REFERENCE_SIZE, Actuator
+from ..control.follower import GAIN_SIZE, STATE_SIZE, AdaptiveStiffnessFollower
+from ..control.leader import LAST_SIZE, LEADER_STATE_SIZE, PrescribedPerformanceLeader
+from ..control.observation import FOLLOWER_LAYOUT
+from ..sim import build_scene
+from .config import SimulationConfig, TerminationConfig
+from .kernel import STATUS_OK, STATUS_PHYSICS, STATUS_REASONS, STATUS_SINGULAR_JACOBIAN, TRACE_SIZE, team_step
+
+__all__ = ["CoopSimulation", "RolloutResult"]
+
+_NO_LEADER = (np.zeros((0, 7)), np.zeros(15), np.zeros(LEADER_STATE_SIZE), np.zeros(LAST_SIZE))
+
+
+@dataclass(frozen=True)
+class RolloutResult:
+    """What a rollout did: the physics steps taken and why it stopped early (None: it did not)."""
+
+    steps: int
+    reason: str | None
+
+
+class CoopSimulation:
+    """The grasped scene with the team's arrays; :meth:`rollout` advances it.
+
+    Args:
+        config: scene, physics, actuation and termination (default: the paper's scenario).
+        followers: adaptive stiffness followers to run inside the loop (see :meth:`attach_followers`).
+    """
+
+    def __init__(self, config: SimulationConfig | None = None, followers=None):
+        self.config = config if config is not None else SimulationConfig()
+        self.scene = build_scene(self.config.scene, self.config.world)
+        scene = self.scene
+        self.actuators = [Actuator(r, self.config.actuation) for r in scene.robots]
+        n_robots, n = len(scene.robots), scene.robots[0].n
+        self.z0 = float(scene.payload.state.p[2])
+        self.steps = 0
+        self._cid = scene.world.client_id
+        self._bodies = [(r.body_id, r.joint_indices) for r in scene.robots]
+        self._payload_id = scene.payload.body_id
+        self._obj = scene.payload.state.packed
+        self._offsets = np.array([g.offset_position for g in scene.grasps])
+        self._obs = np.zeros((n_robots, FOLLOWER_LAYOUT.size))
+        self._W = np.zeros((n_robots, 6))
+        self._TAU = np.zeros((n_robots, n))
+        self._references = np.array([a.reference for a in self.actuators]).reshape(n_robots, REFERENCE_SIZE)
+        for a, row in zip(self.actuators, self._references):
+            a.reference = row  # the actuators keep their reference in the team's array
+        self._effort = np.array([a.effort for a in self.actuators])
+        self._gains = self.config.actuation.gain_vector()
+        self._clip = bool(self.config.actuation.clip_torques)
+        self._n_base = scene.robots[0].n_base
+        self._work = np.zeros((len(scene.model.kinds), 9))
+        self._no_trace = np.zeros((0, TRACE_SIZE))
+        self._followers: list[AdaptiveStiffnessFollower] = []
+        self._fstate = np.zeros((0, STATE_SIZE))
+        self._fgains = np.zeros((0, GAIN_SIZE))
+        self.set_termination(self.config.termination)
+        self._status = STATUS_OK
+        if followers is not None:
+            self.attach_followers(followers)
+        self._status = self._kernel(True, False, self._no_trace, -1)
+
+    # ---------------------------------------------------------------------- properties
+    @property
+    def dt(self) -> float:
+        return self.scene.world.time_step
+
+    @property
+    def time(self) -> float:
+        return self.steps * self.dt
+
+    @property
+    def names(self) -> list[str]:
+        return self.scene.names
+
+    @property
+    def n_followers(self) -> int:
+        return self.scene.config.n_followers
+
+    @property
+    def followers(self) -> list[AdaptiveStiffnessFollower]:
+        """The followers run inside the loop (empty if none are attached)."""
+        return list(self._followers)
+
+    @property
+    def mass_estimates(self) -> np.ndarray:
+        """m_hat of each attached follower (a copy)."""
+        return self._fstate[:, 0].copy()
+
+    @property
+    def follower_wrenches(self) -> np.ndarray:
+        """The wrenches the attached followers computed at the last sensed state (a copy)."""
+        return self._W[: len(self._followers)].copy()
+
+    def set_termination(self, termination: TerminationConfig) -> None:
+        self._limits = np.array([self.z0, termination.drop_height, termination.max_pitch, termination.grasp_tolerance])
+
+    def attach_followers(self, followers) -> None:
+        """Run these followers' law inside the loop on robots 0 .. len - 1, at every physics step.
+
+        Each follower's adaptive state is moved into the team's array (``follower.m_hat`` and
+        ``set_point`` stay current); pass an empty list to detach them."""
+        followers = list(followers)
+        if len(followers) > self.n_followers:
+            raise ValueError(f"followers: the scene has {self.n_followers} followers, got {len(followers)}")
+        for f in followers:
+            if not isinstance(f, AdaptiveStiffnessFollower):
+                raise TypeError(f"followers must be AdaptiveStiffnessFollower, got {type(f).__name__}")
+        self._fstate = np.zeros((len(followers), STATE_SIZE))
+        self._fgains = np.array([f.gains for f in followers]).reshape(len(followers), GAIN_SIZE)
+        for f, row in zip(followers, self._fstate):
+            f.bind_state(row)
+        self._followers = followers
+        self._W[: len(followers)] = 0.0
+        if len(followers):  # their first wrench, at the current state
+            self._status = self._kernel(True, False, self._no_trace, -1)
+
+    # ---------------------------------------------------------------------- stepping
+    def _kernel(self, sense: bool, actuate: bool, trace, trace_row: int, leader=_NO_LEADER) -> int:
+        m = self.scene.model
+        st = self.scene.team
+        return team_step(
+            sense, actuate, m.origins, m.kinds, m.q_index, m.table, self.config.world.gravity,
+            st.q, st.qd, st.ee_pos, st.ee_rot, st.jacobian, st.gravity, st.ee_twist, self._work,
+            self._obj, self._offsets, self.steps * self.dt, self._obs, self._fstate, self._fgains,
+            leader[0], leader[1], leader[2], leader[3],
+            self._W, self._references, self._gains, self._effort, self._clip, self._n_base, self._TAU,
+            self._limits, trace, trace_row,
+        )
+
+    def _set_wrenches(self, wrenches, first: int) -> None:
+        rows = self._W.shape[0] - first
+        if wrenches is None:
+            self._W[first:] = 0.0
+            return
+        w = np.asarray(wrenches, dtype=float)
+        if w.shape != (rows, 6):
+            if w.ndim == 2 or w.size != rows * 6:
+                raise ValueError(f"wrenches: need {rows} wrenches of shape (6,) (robots {first}..), got shape {w.shape}")
+            w = w.reshape(rows, 6)
+        if not np.all(np.isfinite(w)):
+            raise ValueError(f"wrenches hold NaN or inf: {w.tolist()}")
+        self._W[first:] = w
+
+    def rollout(
+        self,
+        steps: int,
+        wrenches=None,
+        leader=None,
+        before_step: Callable[[int], None] | None = None,
+        record: Callable[["CoopSimulation"], None] | None = None,
+        record_every: int = 1,
+        check_every: int = 1,
+        trace: np.ndarray | None = None,
+    ) -> RolloutResult:
+        """Advance up to ``steps`` physics steps with the team's closed loop.
+
+        Args:
+            steps: physics steps to take.
+            wrenches: end-effector wrenches (world frame) held by the robots that neither an
+                attached follower nor ``leader`` drives, in robot order (default zeros).
+            leader: the policy of the first robot after the attached followers, called at every
+                physics step (a PrescribedPerformanceLeader runs compiled; anything else with
+                ``act_unchecked``, ``act`` or a call gets its FOLLOWER_LAYOUT observation).
+            before_step: called with the step index just before each stepSimulation (external
+                forces, disturbances).
+            record: called with this simulation at the starting state and after every step whose
+                count is a multiple of ``record_every`` (the state sensed, the followers' and,
+                except after the last step, the leader's wrenches for it computed).
+            check_every: the failure checks end the rollout at steps that are multiples of this
+                (counted from the simulation's start) and at the last step; a non-finite state
+                ends it at once.
+            trace: an optional (T, 13) array; row k gets [t, p_o, eta_o, v_o] after step k
+                (row 0: the state before the first step), for the rows it has.
+
+        Returns the steps taken and the termination reason (None when all steps were taken and
+        the final state is healthy).
+        """
+        if not (isinstance(steps, (int, np.integer)) and steps >= 0):
+            raise ValueError(f"steps must be a non-negative int, got {steps!r}")
+        for name, v in (("record_every", record_every), ("check_every", check_every)):
+            if not (isinstance(v, (int, np.integer)) and v >= 1):
+                raise ValueError(f"{name} must be a positive int, got {v!r}")
+        nf = len(self._followers)
+        compiled = _NO_LEADER
+        act = None
+        if isinstance(leader, PrescribedPerformanceLeader):
+            compiled = (leader._segments, leader._cfg, leader.state, leader._last)
+        elif leader is not None:
+            act = getattr(leader, "act_unchecked", None) or getattr(leader, "act", None) or leader
+            if not callable(act):
+                raise TypeError(f"leader must be a policy (act or a call), got {type(leader).__name__}")
+        driven = nf + (leader is not None)
+        if driven > self._W.shape[0]:
+            raise ValueError("leader: every robot is already driven by an attached follower")
+        self._set_wrenches(wrenches, driven)
+        if trace is None:
+            trace = self._no_trace
+        elif trace.ndim != 2 or trace.shape[1] != TRACE_SIZE:
+            raise ValueError(f"trace must have shape (T, {TRACE_SIZE}), got {trace.shape}")
+        if self._status == STATUS_PHYSICS:
+            return RolloutResult(0, STATUS_REASONS[STATUS_PHYSICS])
+        if self.steps < trace.shape[0]:
+            trace[self.steps] = self._obs[0, :TRACE_SIZE]
+
+        cid, bodies, payload = self._cid, self._bodies, self._payload_id
+        team = self.scene.team
+        Q, QD, obj, TAU, W, obs = team.q, team.qd, self._obj, self._TAU, self._W, self._obs
+        torque, get_states, set_motors = pb.TORQUE_CONTROL, pb.getJointStates, pb.setJointMotorControlArray
+        get_pose, get_velocity, step_sim = pb.getBasePositionAndOrientation, pb.getBaseVelocity, pb.stepSimulation
+        kern = self._kernel
+        reason = None
+        taken = 0
+        status = STATUS_OK
+        for k in range(steps):
+            if act is None:
+                status = kern(k > 0, True, trace, self.steps, compiled)
+            else:
+                status = kern(k > 0, False, trace, self.steps)
+                if status != STATUS_PHYSICS:
+                    W[nf] = act(obs[nf])
+                    status = max(status, kern(False, True, trace, -1))
+            if record is not None and self.steps % record_every == 0:
+                record(self)
+            if status >= STATUS_SINGULAR_JACOBIAN or (
+                k > 0 and status and (status == STATUS_PHYSICS or self.steps % check_every == 0)
+            ):
+                break
+            for i, tau in enumerate(TAU.tolist()):
+                set_motors(bodies[i][0], bodies[i][1], torque, forces=tau, physicsClientId=cid)
+            if before_step is not None:
+                before_step(k)
+            step_sim(physicsClientId=cid)
+            self.scene.world.step_count += 1
+            self.steps += 1
+            taken += 1
+            for i, (body, joints) in enumerate(bodies):
+                js = get_states(body, joints, physicsClientId=cid)
+                Q[i] = [s[0] for s in js]
+                QD[i] = [s[1] for s in js]
+            pos, quat = get_pose(payload, physicsClientId=cid)
+            lin, ang = get_velocity(payload, physicsClientId=cid)
+            obj[0:3] = pos
+            obj[3:7] = quat
+            obj[7:10] = lin
+            obj[10:13] = ang
+        else:
+            if steps > 0:
+                status = kern(True, False, trace, self.steps)
+                if record is not None and self.steps % record_every == 0:
+                    record(self)
+        self._status = status
+        if status >= STATUS_SINGULAR_JACOBIAN:
+            name = self.names[status - STATUS_SINGULAR_JACOBIAN]
+            raise FloatingPointError(f"{name!r}: Jacobian is singular (J J^T not positive definite)")
+        if status:
+            reason = STATUS_REASONS[status]
+        return RolloutResult(taken, reason)
+
+    def step(self, wrenches) -> RolloutResult:
+        """One physics step, every robot not driven by an attached follower holding its wrench."""
+        return self.rollout(1, wrenches=wrenches)
+
+    # ---------------------------------------------------------------------- reading
+    def observation(self, i: int) -> np.ndarray:
+        """Agent i's measurements in :data:`FOLLOWER_LAYOUT` order (a fresh array)."""
+        return self._obs[i].copy()
+
+    @property
+    def torques(self) -> np.ndarray:
+        """The joint torques commanded for the last step (N, n; a copy)."""
+        return self._TAU.copy()
+
+    @property
+    def wrenches(self) -> np.ndarray:
+        """Every robot's end-effector wrench of the last step (N, 6; a copy)."""
+        return self._W.copy()
+
+    def physics_ok(self) -> bool:
+        """The cheap check: the object's and every joint's state are finite."""
+        return self._status != STATUS_PHYSICS
+
+    def health(self) -> str | None:
+        """None while the episode may go on, else one of :data:`TERMINATION_REASONS`."""
+        return STATUS_REASONS.get(self._status)
+
+    def close(self) -> None:
+        self.scene.close()

@@ -1,0 +1,61 @@
+"""Slow per-robot reference computations (numpy and LAPACK, one robot at a time), kept here to
+check the package's compiled, batched kernels against."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pybullet as pb
+from scipy.linalg.lapack import dposv
+
+from coopenv.actuation import ActuationConfig
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+def _approach_yaw(R) -> float:
+    return math.atan2(R[1, 2], R[0, 2])
+
+
+def reference_torques(config: ActuationConfig, n_base: int, effort, ref_position, ref_yaw, wrench,
+                      q, qd, ee_pos, ee_rot, jacobian, gravity) -> np.ndarray:
+    """tau = J^T u + (I - J^+ J) [tau_b; 0] + g (Section V.C), written out in numpy."""
+    yaw = q[2]
+    c, s = math.cos(yaw), math.sin(yaw)
+    dx, dy = ee_pos[0] - q[0], ee_pos[1] - q[1]
+    rx, ry = ref_position[0], ref_position[1]
+    ex = dx - (c * rx - s * ry)
+    ey = dy - (s * rx + c * ry)
+    e_yaw = _wrap(_approach_yaw(ee_rot) - yaw - ref_yaw)
+    v_rel = jacobian[:, n_base:] @ qd[n_base:]
+    fx = config.base_stiffness * ex + config.base_damping * v_rel[0]
+    fy = config.base_stiffness * ey + config.base_damping * v_rel[1]
+    m_z = config.base_yaw_stiffness * e_yaw + config.base_yaw_damping * v_rel[5]
+    tb = np.zeros(q.shape[0])
+    tb[:3] = (fx, fy, dx * fy - dy * fx + m_z)
+    JJt = jacobian @ jacobian.T + config.pinv_damping * np.eye(6)
+    _, y, info = dposv(JJt, jacobian @ tb)
+    if info != 0:
+        raise FloatingPointError("J J^T is not positive definite")
+    tau = jacobian.T @ (np.asarray(wrench, dtype=float) - y) + tb + gravity
+    if config.clip_torques:
+        tau = np.clip(tau, -effort, effort)
+    return tau
+
+
+def pybullet_kinematics(robot, q):
+    """End-effector position and rotation (getLinkState's centre-of-mass frame, which is the link
+    frame of the massless ee_link), Jacobian and gravity torques, all from pybullet."""
+    cid, body = robot.world.client_id, robot.body_id
+    for j, qi in zip(robot.joint_indices, q):
+        pb.resetJointState(body, j, float(qi), 0.0, physicsClientId=cid)
+    ls = pb.getLinkState(body, robot.ee_link, computeForwardKinematics=1, physicsClientId=cid)
+    zeros = [0.0] * robot.n
+    lin, ang = pb.calculateJacobian(body, robot.ee_link, (0.0, 0.0, 0.0), list(map(float, q)), zeros, zeros,
+                                    physicsClientId=cid)
+    grav = pb.calculateInverseDynamics(body, list(map(float, q)), zeros, zeros, physicsClientId=cid)
+    R = np.array(pb.getMatrixFromQuaternion(ls[1], physicsClientId=cid)).reshape(3, 3)
+    return np.array(ls[0]), R, np.array(lin + ang), np.array(grav)
