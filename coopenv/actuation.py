@@ -77,13 +77,13 @@ def _wrap(angle):
 
 
 @kernel
-def actuation_torques(u, q, qd, ee_pos, ee_rot, jac, grav, reference, gains, effort, clip, n_base, tau):
+def actuation_torques(u, q, qd, ee_pos, ee_rot, jac, grav, reference, gains, effort, clip, n_base, tau, scratch):
     """tau = J^T u + (I - J^+ J) [tau_b; 0] + g(q) for one robot, clipped to +-effort if ``clip``.
 
     ``reference`` is [B_i p_i^d (3), approach yaw]; ``gains`` is [K_b, D_b, K_b,yaw, D_b,yaw,
     pinv_damping]. tau_b = J_b^T (K_b e + D_b edot) (see the module docstring). The projection uses
     (I - J^+ J) tb = tb - J^T (J J^T + lambda I)^-1 J tb, solved by a 6 x 6 Cholesky factorisation.
-    Returns False (tau untouched past the base term) when J J^T is not positive definite.
+    ``scratch`` is a (7, 6) work array. Returns False when J J^T is not positive definite.
     """
     n = q.shape[0]
     yaw = q[2]
@@ -107,8 +107,8 @@ def actuation_torques(u, q, qd, ee_pos, ee_rot, jac, grav, reference, gains, eff
         tau[j] = 0.0
     tau[0], tau[1], tau[2] = fx, fy, dx * fy - dy * fx + m_z
     # A = J J^T + lambda I (lower triangle), b = J tb
-    A = np.empty((6, 6))
-    b = np.empty(6)
+    A = scratch[:6]
+    b = scratch[6]
     for r in range(6):
         b[r] = jac[r, 0] * tau[0] + jac[r, 1] * tau[1] + jac[r, 2] * tau[2]
         for k in range(r + 1):
@@ -155,9 +155,10 @@ def actuation_torques(u, q, qd, ee_pos, ee_rot, jac, grav, reference, gains, eff
 def team_torques(W, Q, QD, ee_pos, ee_rot, jac, grav, references, gains, effort, clip, n_base, TAU):
     """:func:`actuation_torques` for every robot (rows of W, Q, ... and TAU). Returns the index
     of the first robot whose Jacobian is singular, or -1."""
+    scratch = np.empty((7, 6))
     for i in range(Q.shape[0]):
         if not actuation_torques(W[i], Q[i], QD[i], ee_pos[i], ee_rot[i], jac[i], grav[i], references[i], gains,
-                                 effort[i], clip, n_base, TAU[i]):
+                                 effort[i], clip, n_base, TAU[i], scratch):
             return i
     return -1
 
@@ -180,6 +181,7 @@ class Actuator:
         self.effort = robot.effort_limits * self.config.effort_scale
         self.gains = self.config.gain_vector()
         self.reference = np.zeros(REFERENCE_SIZE)
+        self._scratch = np.empty((7, 6))
         self.capture_reference()
 
     def capture_reference(self) -> None:
@@ -213,7 +215,8 @@ class Actuator:
             raise ValueError(f"wrench for {self.robot.name!r} is not finite: {u}")
         tau = np.empty(self.robot.n)
         ok = actuation_torques(u, st.q, st.qd, st.ee_pos, st.ee_rot, st.jacobian, st.gravity, self.reference,
-                               self.gains, self.effort, self.config.clip_torques, self.robot.n_base, tau)
+                               self.gains, self.effort, self.config.clip_torques, self.robot.n_base, tau,
+                               self._scratch)
         if not ok:
             raise FloatingPointError(f"{self.robot.name!r}: Jacobian is singular (J J^T not positive definite)")
         return tau

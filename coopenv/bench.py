@@ -1,7 +1,12 @@
-"""Speed figures: ``python -m coopenv.bench`` prints a table, ``--json`` one JSON object.
+"""Speed figures of every layer, one registry and one command.
+
+    python -m coopenv.bench            # a table
+    python -m coopenv.bench --json     # one JSON object
+    python -m coopenv.bench --only closed_loop_step_us raw_step_us
+    python -m coopenv.bench --solver-table   # solver iterations vs step cost and grasp accuracy
 
 Each figure is the best of a few repeats on one core (the minimum is the least disturbed by other
-load on the machine). Run with ``--only KEY [KEY ...]`` to measure a subset.
+load). Keys marked optional (the rtamt oracle) run only when named with ``--only``.
 """
 
 from __future__ import annotations
@@ -9,28 +14,26 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import re
 import sys
 import time
 from typing import Callable
 
 import numpy as np
 
-#: key -> (unit, description, function); filled by this module and each layer's bench module.
-BENCHES: dict[str, tuple[str, str, Callable[[], float]]] = {}
+#: key -> (unit, description, function, runs by default)
+BENCHES: dict[str, tuple[str, str, Callable[[], object], bool]] = {}
 
 
-def bench(key: str, unit: str, description: str):
+def bench(key: str, unit: str, description: str, default: bool = True):
     def register(fn):
-        BENCHES[key] = (unit, description, fn)
+        BENCHES[key] = (unit, description, fn, default)
         return fn
 
     return register
 
 
-def _best_of(fn: Callable[[], float], repeats: int = 5) -> float:
-    return min(fn() for _ in range(repeats))
-
-
+# ------------------------------------------------------------------------------ simulation
 def _hold_scene():
     from .actuation import Actuator
     from .sim import build_scene
@@ -44,30 +47,29 @@ def _hold_scene():
     return scene, acts, wrenches
 
 
+def _raw_step_once(scene, acts, wrenches, n: int = 500) -> float:
+    """Per-step time of stepSimulation alone, the scene actuated as usual so that it holds still."""
+    spent = 0.0
+    for _ in range(n):
+        scene.update()
+        for a, w in zip(acts, wrenches):
+            a.apply(w)
+        t = time.perf_counter()
+        scene.world.step()
+        spent += time.perf_counter() - t
+    return spent / n * 1e6
+
+
 @bench("raw_step_us", "us", "one stepSimulation of the default grasped scene (2 followers + 1 leader)")
 def raw_step_us() -> float:
     scene, acts, wrenches = _hold_scene()
-    n = 500
-
-    def once():
-        # the scene is actuated as usual (so it holds still); only stepSimulation is timed
-        spent = 0.0
-        for _ in range(n):
-            scene.update()
-            for a, w in zip(acts, wrenches):
-                a.apply(w)
-            t = time.perf_counter()
-            scene.world.step()
-            spent += time.perf_counter() - t
-        return spent / n * 1e6
-
     try:
-        return _best_of(once)
+        return min(_raw_step_once(scene, acts, wrenches) for _ in range(5))
     finally:
         scene.close()
 
 
-@bench("actuation_step_us", "us", "one full step: read state, actuate every robot, stepSimulation")
+@bench("actuation_step_us", "us", "read state + actuate 3 robots one by one (Actuator) + stepSimulation")
 def actuation_step_us() -> float:
     scene, acts, wrenches = _hold_scene()
     n = 500
@@ -82,36 +84,231 @@ def actuation_step_us() -> float:
         return (time.perf_counter() - t) / n * 1e6
 
     try:
-        return _best_of(once)
+        return min(once() for _ in range(5))
     finally:
         scene.close()
 
 
-def _layer_benches() -> dict:
-    """The figures of the layers above the simulation (each module lists its own)."""
-    from .control.bench import BENCHES as control
-    from .envs.bench import BENCHES as envs
-    from .stl.bench import BENCHES as stl
+def _paper_team():
+    from .control import AdaptiveStiffnessFollower, PrescribedPerformanceLeader
+    from .stl import paper_funnel_schedule
+    from .team import CoopSimulation, SimulationConfig
 
-    out = dict(BENCHES)
-    for layer in (stl, control, envs):
-        out.update(layer)
-    return out
+    followers = [AdaptiveStiffnessFollower() for _ in range(2)]
+    sim = CoopSimulation(SimulationConfig(), followers=followers)
+    return sim, PrescribedPerformanceLeader(paper_funnel_schedule())
+
+
+@bench("closed_loop_step_us", "us", "the paper scenario's full step: followers, PPC leader, actuation, physics, checks")
+def closed_loop_step_us() -> dict:
+    """Measured together with raw_step_us (interleaved repeats in one run): also gives
+    closed_loop_overhead = closed_loop_step_us / raw_step_us."""
+    sim, leader = _paper_team()
+    scene, acts, wrenches = _hold_scene()
+    n = 1200
+    loop, raw = [], []
+    try:
+        for _ in range(5):
+            t = time.perf_counter()
+            result = sim.rollout(n, leader=leader)
+            loop.append((time.perf_counter() - t) / n * 1e6)
+            if result.reason is not None:
+                raise RuntimeError(f"the paper run failed: {result.reason}")
+            raw.append(_raw_step_once(scene, acts, wrenches))
+    finally:
+        sim.close()
+        scene.close()
+    step, base = min(loop), min(raw)
+    return {"closed_loop_step_us": step, "closed_loop_raw_step_us": base, "closed_loop_overhead": step / base}
+
+
+@bench("paper_real_time_factor", "x", "the full 350 s paper run, simulated / wall seconds")
+def paper_real_time_factor(duration: float = 350.0) -> float:
+    sim, leader = _paper_team()
+    n = int(round(duration / sim.dt))
+    try:
+        t = time.perf_counter()
+        result = sim.rollout(n, leader=leader)
+        wall = time.perf_counter() - t
+    finally:
+        sim.close()
+    if result.reason is not None:
+        raise RuntimeError(f"the paper run failed: {result.reason} after {result.steps} steps")
+    return duration / wall
+
+
+# ------------------------------------------------------------------------------ environments
+@bench("leader_env_steps_per_s", "1/s", "CoopManip-v0 env steps/s (20 Hz control, 240 Hz physics, zero actions)")
+def leader_env_steps_per_s(steps: int = 600) -> float:
+    from .envs import CoopManipEnv
+
+    env = CoopManipEnv()
+    env.reset(seed=0)
+    a = np.zeros(6)
+    t = time.perf_counter()
+    for _ in range(steps):
+        _, _, te, tr, _ = env.step(a)
+        if te or tr:
+            env.reset()
+    rate = steps / (time.perf_counter() - t)
+    env.close()
+    return rate
+
+
+@bench("parallel_env_steps_per_s", "1/s", "ParallelEnv env steps/s (20 Hz control, 240 Hz physics, zero actions)")
+def parallel_env_steps_per_s(steps: int = 600) -> float:
+    from .envs import CoopManipParallelEnv
+
+    env = CoopManipParallelEnv()
+    env.reset(seed=0)
+    actions = {a: np.zeros(6) for a in env.possible_agents}
+    t = time.perf_counter()
+    for _ in range(steps):
+        env.step(actions)
+        if not env.agents:
+            env.reset()
+    rate = steps / (time.perf_counter() - t)
+    env.close()
+    return rate
+
+
+# ------------------------------------------------------------------------------ STL
+STL_RATE = 240.0
+STL_DURATION = 350.0
+
+
+def _trace():
+    times = np.arange(0.0, STL_DURATION + 0.5 / STL_RATE, 1.0 / STL_RATE)
+    p = np.zeros((times.shape[0], 3))
+    p[:, 0] = np.sin(times / 30.0)
+    p[:, 1] = np.cos(times / 45.0)
+    p[:, 2] = 0.4
+    return times, p
+
+
+@bench("stl_offline_ms", "ms", "paper formula robustness on a 350 s x 240 Hz trace (84001 samples)")
+def stl_offline_ms(repeats: int = 5) -> float:
+    f = parse(PAPER_FORMULA)
+    times, p = _trace()
+    best = np.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        f.robustness(times, {"p": p})
+        best = min(best, time.perf_counter() - t)
+    return best * 1e3
+
+
+@bench("stl_online_us", "us", "online monitor, per sample, paper formula at 240 Hz")
+def stl_online_us(repeats: int = 3) -> float:
+    f = parse(PAPER_FORMULA)
+    times, p = _trace()
+    samples = [{"p": row} for row in p]
+    best = np.inf
+    for _ in range(repeats):
+        mon = OnlineMonitor(f, 1.0 / STL_RATE)
+        t = time.perf_counter()
+        for s in samples:
+            mon.update(s)
+        best = min(best, (time.perf_counter() - t) / len(samples))
+    return best * 1e6
+
+
+@bench("rtamt_offline_ms", "ms", "rtamt (the test oracle) on the same trace; optional: name it with --only", default=False)
+def rtamt_offline_ms() -> float:
+    import rtamt
+
+    times, p = _trace()
+    spec = rtamt.StlDiscreteTimeSpecification()
+    for name in ("x", "y", "z"):
+        spec.declare_var(name, "float")
+    # rtamt needs interval bounds that are exact multiples of its sampling period: give it
+    # sample indices (period 1) and the bounds in samples.
+    spec.set_sampling_period(1, "s", 0.1)
+    text = re.sub(
+        r"([FG])\[([^,\]]+),([^\]]+)\]",
+        lambda m: f"{'eventually' if m.group(1) == 'F' else 'always'}[{round(float(m.group(2)) * STL_RATE)},{round(float(m.group(3)) * STL_RATE)}]",
+        PAPER_FORMULA,
+    )
+
+    def ball(m):
+        c = [float(v) for v in m.group(1).split(",")]
+        return f"(sqrt((x - {c[0]})*(x - {c[0]}) + (y - {c[1]})*(y - {c[1]}) + (z - {c[2]})*(z - {c[2]}))"
+
+    text = re.sub(r"\(norm\(p - \[([^\]]+)\]\)", ball, text).replace("&", "and")
+    spec.spec = text
+    spec.parse()
+    data = {"time": list(range(times.shape[0])), "x": p[:, 0].tolist(), "y": p[:, 1].tolist(), "z": p[:, 2].tolist()}
+    t = time.perf_counter()
+    out = spec.evaluate(data)
+    elapsed = time.perf_counter() - t
+    ours = parse(PAPER_FORMULA).robustness(times, {"p": p})
+    if abs(out[0][1] - ours) > 1e-6:
+        raise AssertionError(f"rtamt {out[0][1]} != coopenv {ours}")
+    return elapsed * 1e3
+
+
+
+
+# ------------------------------------------------------------------------------ solver iterations
+def solver_table(iterations=(50, 20, 10, 5), seconds: float = 70.0) -> list[dict]:
+    """For each solver iteration count: raw step cost and the largest grasp error over the
+    first ``seconds`` of the paper run (followers + PPC leader)."""
+    from .control import AdaptiveStiffnessFollower, PrescribedPerformanceLeader
+    from .sim import WorldConfig
+    from .stl import paper_funnel_schedule
+    from .team import CoopSimulation, SimulationConfig, TerminationConfig
+
+    rows = []
+    for it in iterations:
+        cfg = SimulationConfig(world=WorldConfig(solver_iterations=it), termination=TerminationConfig(grasp_tolerance=1.0))
+        sim = CoopSimulation(cfg, followers=[AdaptiveStiffnessFollower() for _ in range(2)])
+        leader = PrescribedPerformanceLeader(paper_funnel_schedule())
+        worst = [0.0]
+
+        def grasp_error(s):
+            worst[0] = max(worst[0], max(g.position_error() for g in s.scene.grasps))
+
+        n = int(round(seconds / sim.dt))
+        result = sim.rollout(n, leader=leader, record=grasp_error, record_every=12)
+        cid = sim.scene.world.client_id
+        import pybullet as pb
+
+        t = time.perf_counter()
+        for _ in range(500):
+            pb.stepSimulation(physicsClientId=cid)
+        raw = (time.perf_counter() - t) / 500 * 1e6
+        rows.append({"solver_iterations": it, "raw_step_us": raw, "max_grasp_error_mm": worst[0] * 1e3,
+                     "terminated": result.reason, "violations": leader.violations})
+        sim.close()
+    return rows
 
 
 def main(argv: list[str] | None = None) -> int:
-    benches = _layer_benches()
-    parser = argparse.ArgumentParser(prog="python -m coopenv.bench", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m coopenv.bench", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--only", nargs="+", metavar="KEY", choices=sorted(benches), help="measure these keys only")
+    parser.add_argument("--only", nargs="+", metavar="KEY", choices=sorted(BENCHES), help="measure these keys only")
+    parser.add_argument("--solver-table", action="store_true", help="solver iterations vs raw step and grasp error")
     args = parser.parse_args(argv)
-    keys = args.only or list(benches)
+    if args.solver_table:
+        rows = solver_table()
+        if args.json:
+            print(json.dumps(rows))
+        else:
+            print(f"{'iterations':>10} {'raw step (us)':>14} {'max grasp error (mm)':>21} {'terminated':>12}")
+            for r in rows:
+                print(f"{r['solver_iterations']:>10} {r['raw_step_us']:>14.1f} {r['max_grasp_error_mm']:>21.2f} {str(r['terminated']):>12}")
+        return 0
+    keys = args.only or [k for k, v in BENCHES.items() if v[3]]
     results = {}
     for key in keys:
-        unit, description, fn = benches[key]
-        results[key] = round(float(fn()), 3)
-        if not args.json:
-            print(f"{key:28s} {results[key]:>12.3f} {unit:6s} {description}", flush=True)
+        unit, description, fn, _ = BENCHES[key]
+        value = fn()
+        values = value if isinstance(value, dict) else {key: value}
+        for k, v in values.items():
+            results[k] = round(float(v), 3)
+            if not args.json:
+                print(f"{k:28s} {results[k]:>12.3f} {unit if k == key else '':6s} {description if k == key else ''}", flush=True)
     if args.json:
         results["python"] = platform.python_version()
         print(json.dumps(results))

@@ -77,7 +77,7 @@ _T, _P, _V, _OFFSET = FOLLOWER_LAYOUT.slice("t").start, FOLLOWER_LAYOUT.slice("p
 def follower_law(obs, gains, state, out):
     """Eq. (12)-(14) for one follower: fills ``out`` with u_fi and advances ``state`` (m_hat,
     the time of the last call, the set point x_od). Returns False at the Euler singularity
-    (|cos pitch| < 1e-9, Assumption 1) and leaves ``out`` untouched then.
+    (|cos pitch| < 1e-9, Assumption 1); ``out`` is then scratch.
 
     (13): m_hat -= Gamma g v_z dt; set point: x_od += (1 - exp(-dt / tau)) (x_o - x_od), angles
     wrapped; object wrench w = Y_o m_hat + J_or^-T K_x dx - K_v v_o; u_fi = J_oi^-T w.
@@ -95,7 +95,7 @@ def follower_law(obs, gains, state, out):
     gamma_gain, g, tau = gains[12], gains[13], gains[14]
     state[0] -= gamma_gain * g * obs[_V + 2] * dt
     alpha = 1.0 - math.exp(-dt / tau)
-    k = np.empty(6)
+    k = out  # K_x dx, kept in the output until the wrench overwrites it
     for i in range(6):
         x = obs[_P + i]
         d = x - state[3 + i]

@@ -141,8 +141,8 @@ def ppc_law(obs, segments, cfg, state, last, out):
     g_w = (cfg[10] - cfg[11]) * decay + cfg[11]
     lim = 1.0 - cfg[12]
     two_pi = 2.0 * math.pi
-    # (16), (18): normalised pose error; (19): q = gamma_x^-1 r_x eps_x
-    q = np.empty(6)
+    # (16), (18): normalised pose error; (19): q = gamma_x^-1 r_x eps_x (kept in v_r's slots)
+    q = last[18:24]
     ratio = 0.0
     for i in range(6):
         if i < 3:
@@ -162,12 +162,13 @@ def ppc_law(obs, segments, cfg, state, last, out):
     c1p = c1 if cfg[3] == 0.0 else c1 * (g_p / cfg[3]) ** 2
     pitch, yaw = obs[_P + 4], obs[_P + 5]
     cp, sp, cy, sy = math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
+    q3, q4, q5 = q[3], q[4], q[5]
     last[18], last[19], last[20] = -c1p * q[0], -c1p * q[1], -c1p * q[2]
-    last[21] = -c1 * (cy * cp * q[3] - sy * q[4])
-    last[22] = -c1 * (sy * cp * q[3] + cy * q[4])
-    last[23] = -c1 * (-sp * q[3] + q[5])
+    last[21] = -c1 * (cy * cp * q3 - sy * q4)
+    last[22] = -c1 * (sy * cp * q3 + cy * q4)
+    last[23] = -c1 * (-sp * q3 + q5)
     # (20)-(22): velocity error, its transform, the object wrench (force and moment gains)
-    w = np.empty(6)
+    w = out  # the object wrench, mapped to the grasp in place below
     for i in range(6):
         gv = g_v if i < 3 else g_w
         xi_v = (obs[_V + i] - last[18 + i]) / gv
@@ -187,10 +188,10 @@ def ppc_law(obs, segments, cfg, state, last, out):
     p0 = cy * cp * o0 + (cy * sp * sr - sy * cr) * o1 + (cy * sp * cr + sy * sr) * o2
     p1 = sy * cp * o0 + (sy * sp * sr + cy * cr) * o1 + (sy * sp * cr - cy * sr) * o2
     p2 = -sp * o0 + cp * sr * o1 + cp * cr * o2
-    out[0], out[1], out[2] = w[0], w[1], w[2]
-    out[3] = w[3] - (p1 * w[2] - p2 * w[1])
-    out[4] = w[4] - (p2 * w[0] - p0 * w[2])
-    out[5] = w[5] - (p0 * w[1] - p1 * w[0])
+    f0, f1, f2 = w[0], w[1], w[2]
+    out[3] = w[3] - (p1 * f2 - p2 * f1)
+    out[4] = w[4] - (p2 * f0 - p0 * f2)
+    out[5] = w[5] - (p0 * f1 - p1 * f0)
 
 
 @dataclass

@@ -163,28 +163,31 @@ def chain_kinematics(origins, kinds, q_index, table, gravity, q, qd, ee_pos, ee_
     """
     K = kinds.shape[0]
     n = q.shape[0]
-    R = np.eye(3)
-    p = np.zeros(3)
-    Rn = np.empty((3, 3))
+    # the running frame (rotation R, origin p), in scalars: no allocation per call
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+    p0 = p1 = p2 = 0.0
     for k in range(K):
         T = origins[k]
         # frame of joint k = parent frame * origin
-        for r in range(3):
-            for c in range(3):
-                Rn[r, c] = R[r, 0] * T[0, c] + R[r, 1] * T[1, c] + R[r, 2] * T[2, c]
-        p0 = p[0] + R[0, 0] * T[0, 3] + R[0, 1] * T[1, 3] + R[0, 2] * T[2, 3]
-        p1 = p[1] + R[1, 0] * T[0, 3] + R[1, 1] * T[1, 3] + R[1, 2] * T[2, 3]
-        p2 = p[2] + R[2, 0] * T[0, 3] + R[2, 1] * T[1, 3] + R[2, 2] * T[2, 3]
-        p[0], p[1], p[2] = p0, p1, p2
-        R[:, :] = Rn
+        p0, p1, p2 = (p0 + R00 * T[0, 3] + R01 * T[1, 3] + R02 * T[2, 3],
+                      p1 + R10 * T[0, 3] + R11 * T[1, 3] + R12 * T[2, 3],
+                      p2 + R20 * T[0, 3] + R21 * T[1, 3] + R22 * T[2, 3])
+        R00, R01, R02, R10, R11, R12, R20, R21, R22 = (
+            R00 * T[0, 0] + R01 * T[1, 0] + R02 * T[2, 0], R00 * T[0, 1] + R01 * T[1, 1] + R02 * T[2, 1],
+            R00 * T[0, 2] + R01 * T[1, 2] + R02 * T[2, 2],
+            R10 * T[0, 0] + R11 * T[1, 0] + R12 * T[2, 0], R10 * T[0, 1] + R11 * T[1, 1] + R12 * T[2, 1],
+            R10 * T[0, 2] + R11 * T[1, 2] + R12 * T[2, 2],
+            R20 * T[0, 0] + R21 * T[1, 0] + R22 * T[2, 0], R20 * T[0, 1] + R21 * T[1, 1] + R22 * T[2, 1],
+            R20 * T[0, 2] + R21 * T[1, 2] + R22 * T[2, 2],
+        )
         kind = kinds[k]
         if kind != 0:
             ax, ay, az = table[k, 0], table[k, 1], table[k, 2]
-            wx = R[0, 0] * ax + R[0, 1] * ay + R[0, 2] * az
-            wy = R[1, 0] * ax + R[1, 1] * ay + R[1, 2] * az
-            wz = R[2, 0] * ax + R[2, 1] * ay + R[2, 2] * az
+            wx = R00 * ax + R01 * ay + R02 * az
+            wy = R10 * ax + R11 * ay + R12 * az
+            wz = R20 * ax + R21 * ay + R22 * az
             work[k, 0], work[k, 1], work[k, 2] = wx, wy, wz
-            work[k, 3], work[k, 4], work[k, 5] = p[0], p[1], p[2]
+            work[k, 3], work[k, 4], work[k, 5] = p0, p1, p2
             qk = q[q_index[k]]
             if kind == 1:
                 # R <- R * rot(axis, qk) (Rodrigues, in the joint frame)
@@ -193,21 +196,23 @@ def chain_kinematics(origins, kinds, q_index, table, gravity, q, qd, ee_pos, ee_
                 M00, M01, M02 = c + ax * ax * v, ax * ay * v - az * s, ax * az * v + ay * s
                 M10, M11, M12 = ay * ax * v + az * s, c + ay * ay * v, ay * az * v - ax * s
                 M20, M21, M22 = az * ax * v - ay * s, az * ay * v + ax * s, c + az * az * v
-                for r in range(3):
-                    a0, a1, a2 = R[r, 0], R[r, 1], R[r, 2]
-                    R[r, 0] = a0 * M00 + a1 * M10 + a2 * M20
-                    R[r, 1] = a0 * M01 + a1 * M11 + a2 * M21
-                    R[r, 2] = a0 * M02 + a1 * M12 + a2 * M22
+                R00, R01, R02, R10, R11, R12, R20, R21, R22 = (
+                    R00 * M00 + R01 * M10 + R02 * M20, R00 * M01 + R01 * M11 + R02 * M21, R00 * M02 + R01 * M12 + R02 * M22,
+                    R10 * M00 + R11 * M10 + R12 * M20, R10 * M01 + R11 * M11 + R12 * M21, R10 * M02 + R11 * M12 + R12 * M22,
+                    R20 * M00 + R21 * M10 + R22 * M20, R20 * M01 + R21 * M11 + R22 * M21, R20 * M02 + R21 * M12 + R22 * M22,
+                )
             else:
-                p[0] += wx * qk
-                p[1] += wy * qk
-                p[2] += wz * qk
+                p0 += wx * qk
+                p1 += wy * qk
+                p2 += wz * qk
         cx, cy, cz = table[k, 3], table[k, 4], table[k, 5]
-        work[k, 6] = p[0] + R[0, 0] * cx + R[0, 1] * cy + R[0, 2] * cz
-        work[k, 7] = p[1] + R[1, 0] * cx + R[1, 1] * cy + R[1, 2] * cz
-        work[k, 8] = p[2] + R[2, 0] * cx + R[2, 1] * cy + R[2, 2] * cz
-    ee_pos[:] = p
-    ee_rot[:, :] = R
+        work[k, 6] = p0 + R00 * cx + R01 * cy + R02 * cz
+        work[k, 7] = p1 + R10 * cx + R11 * cy + R12 * cz
+        work[k, 8] = p2 + R20 * cx + R21 * cy + R22 * cz
+    ee_pos[0], ee_pos[1], ee_pos[2] = p0, p1, p2
+    ee_rot[0, 0], ee_rot[0, 1], ee_rot[0, 2] = R00, R01, R02
+    ee_rot[1, 0], ee_rot[1, 1], ee_rot[1, 2] = R10, R11, R12
+    ee_rot[2, 0], ee_rot[2, 1], ee_rot[2, 2] = R20, R21, R22
     # Jacobian columns and gravity torques (links beyond joint k accumulated from the tip)
     m_sum = 0.0
     mx = my = 0.0  # sum m_k c_k (x and y: the z-component of a x (C - M o) needs only these)
@@ -222,7 +227,7 @@ def chain_kinematics(origins, kinds, q_index, table, gravity, q, qd, ee_pos, ee_
         j = q_index[k]
         wx, wy, wz = work[k, 0], work[k, 1], work[k, 2]
         if kind == 1:
-            dx, dy, dz = p[0] - work[k, 3], p[1] - work[k, 4], p[2] - work[k, 5]
+            dx, dy, dz = p0 - work[k, 3], p1 - work[k, 4], p2 - work[k, 5]
             jac[0, j] = wy * dz - wz * dy
             jac[1, j] = wz * dx - wx * dz
             jac[2, j] = wx * dy - wy * dx

@@ -49,16 +49,16 @@ def _finite(a):
 
 @kernel
 def team_step(
-    sense, actuate,
+    sense, actuate, t, trace, trace_row, leader_segments, leader_cfg, leader_state, leader_last,
     origins, kinds, q_index, table, gravity,
     Q, QD, ee_pos, ee_rot, jac, grav, twist, work,
-    obj, offsets, t, obs,
-    follower_state, follower_gains,
-    leader_segments, leader_cfg, leader_state, leader_last,
-    W, references, actuation_gains, effort, clip, n_base, TAU,
-    limits, trace, trace_row,
+    obj, offsets, obs, follower_state, follower_gains,
+    W, references, actuation_gains, effort, clip, n_base, TAU, limits,
 ):
     """One team step; see the module docstring. Returns a ``STATUS_*`` code.
+
+    The arguments that change from call to call come first (the stages, the time t, the trace
+    and the compiled leader's arrays), the team's own arrays after them.
 
     Arrays (N robots, n joints, followers first): Q, QD, grav, TAU (N, n); ee_pos (N, 3); ee_rot
     (N, 3, 3); jac (N, 6, n); twist, W (N, 6); obs (N, 28); offsets (N, 3) grasp offsets p_i/o in

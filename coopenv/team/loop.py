@@ -31,6 +31,7 @@ from ..control.leader import LAST_SIZE, LEADER_STATE_SIZE, PrescribedPerformance
 from ..control.observation import FOLLOWER_LAYOUT
 from ..sim import build_scene
 from .config import SimulationConfig, TerminationConfig
+from ..jit import entry_point
 from .kernel import STATUS_OK, STATUS_PHYSICS, STATUS_REASONS, STATUS_SINGULAR_JACOBIAN, TRACE_SIZE, team_step
 
 __all__ = ["CoopSimulation", "RolloutResult"]
@@ -84,6 +85,7 @@ class CoopSimulation:
         self._fgains = np.zeros((0, GAIN_SIZE))
         self.set_termination(self.config.termination)
         self._status = STATUS_OK
+        self._bind_kernel()
         if followers is not None:
             self.attach_followers(followers)
         self._status = self._kernel(True, False, self._no_trace, -1)
@@ -121,7 +123,11 @@ class CoopSimulation:
         return self._W[: len(self._followers)].copy()
 
     def set_termination(self, termination: TerminationConfig) -> None:
-        self._limits = np.array([self.z0, termination.drop_height, termination.max_pitch, termination.grasp_tolerance])
+        limits = [self.z0, termination.drop_height, termination.max_pitch, termination.grasp_tolerance]
+        if hasattr(self, "_limits"):
+            self._limits[:] = limits
+        else:
+            self._limits = np.array(limits, dtype=float)
 
     def attach_followers(self, followers) -> None:
         """Run these followers' law inside the loop on robots 0 .. len - 1, at every physics step.
@@ -140,21 +146,25 @@ class CoopSimulation:
             f.bind_state(row)
         self._followers = followers
         self._W[: len(followers)] = 0.0
+        self._bind_kernel()
         if len(followers):  # their first wrench, at the current state
             self._status = self._kernel(True, False, self._no_trace, -1)
 
     # ---------------------------------------------------------------------- stepping
-    def _kernel(self, sense: bool, actuate: bool, trace, trace_row: int, leader=_NO_LEADER) -> int:
+    def _bind_kernel(self) -> None:
+        """Fix the team's own arrays of :func:`team_step` and take its compiled entry point."""
         m = self.scene.model
         st = self.scene.team
-        return team_step(
-            sense, actuate, m.origins, m.kinds, m.q_index, m.table, self.config.world.gravity,
+        self._static = (
+            m.origins, m.kinds, m.q_index, m.table, float(self.config.world.gravity),
             st.q, st.qd, st.ee_pos, st.ee_rot, st.jacobian, st.gravity, st.ee_twist, self._work,
-            self._obj, self._offsets, self.steps * self.dt, self._obs, self._fstate, self._fgains,
-            leader[0], leader[1], leader[2], leader[3],
-            self._W, self._references, self._gains, self._effort, self._clip, self._n_base, self._TAU,
-            self._limits, trace, trace_row,
+            self._obj, self._offsets, self._obs, self._fstate, self._fgains,
+            self._W, self._references, self._gains, self._effort, self._clip, self._n_base, self._TAU, self._limits,
         )
+        self._entry = entry_point(team_step, False, False, 0.0, self._no_trace, -1, *_NO_LEADER, *self._static)
+
+    def _kernel(self, sense: bool, actuate: bool, trace, trace_row: int, leader=_NO_LEADER) -> int:
+        return self._entry(sense, actuate, self.steps * self.dt, trace, trace_row, *leader, *self._static)
 
     def _set_wrenches(self, wrenches, first: int) -> None:
         rows = self._W.shape[0] - first
@@ -224,8 +234,9 @@ class CoopSimulation:
         self._set_wrenches(wrenches, driven)
         if trace is None:
             trace = self._no_trace
-        elif trace.ndim != 2 or trace.shape[1] != TRACE_SIZE:
-            raise ValueError(f"trace must have shape (T, {TRACE_SIZE}), got {trace.shape}")
+        elif not (isinstance(trace, np.ndarray) and trace.dtype == np.float64 and trace.ndim == 2
+                  and trace.shape[1] == TRACE_SIZE and trace.flags.c_contiguous and trace.flags.writeable):
+            raise ValueError(f"trace must be a writeable C-contiguous float64 array of shape (T, {TRACE_SIZE})")
         if self._status == STATUS_PHYSICS:
             return RolloutResult(0, STATUS_REASONS[STATUS_PHYSICS])
         if self.steps < trace.shape[0]:
@@ -268,10 +279,7 @@ class CoopSimulation:
                 QD[i] = [s[1] for s in js]
             pos, quat = get_pose(payload, physicsClientId=cid)
             lin, ang = get_velocity(payload, physicsClientId=cid)
-            obj[0:3] = pos
-            obj[3:7] = quat
-            obj[7:10] = lin
-            obj[10:13] = ang
+            obj[0:13] = pos + quat + lin + ang
         else:
             if steps > 0:
                 status = kern(True, False, trace, self.steps)
