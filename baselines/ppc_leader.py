@@ -22,12 +22,10 @@ import numpy as np
 from tqdm import tqdm
 
 from coopenv.actuation import ActuationConfig
-from coopenv.control import AdaptiveStiffnessFollower, FollowerConfig, PrescribedPerformanceLeader
-from coopenv.envs.common import default_leader_config
+from coopenv.control import AdaptiveStiffnessFollower, FollowerConfig, PrescribedPerformanceLeader, default_leader_config
 from coopenv.sim import SceneConfig, WorldConfig
 from coopenv.stl import make_task, paper_funnel_schedule
-from coopenv.team import CoopSimulation, SimulationConfig
-from coopenv.team.kernel import TRACE_SIZE
+from coopenv.team import TRACE_SIZE, CoopSimulation, SimulationConfig
 
 
 def parse_args(argv=None):

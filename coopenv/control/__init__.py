@@ -1,7 +1,7 @@
-"""Policies: the seed's follower and leader controllers. Pure numpy: observation in, wrench out."""
+"""Policies: the paper's follower and leader controllers. Pure numpy: observation in, wrench out."""
 
 from .follower import AdaptiveStiffnessFollower, FollowerConfig
-from .leader import LeaderConfig, PrescribedPerformanceLeader, performance_transform
+from .leader import LeaderConfig, PrescribedPerformanceLeader, default_leader_config, performance_transform
 from .observation import FOLLOWER_LAYOUT, LEADER_LAYOUT, ObservationLayout
 
 __all__ = [
@@ -10,6 +10,7 @@ __all__ = [
     "LeaderConfig",
     "PrescribedPerformanceLeader",
     "performance_transform",
+    "default_leader_config",
     "FOLLOWER_LAYOUT",
     "LEADER_LAYOUT",
     "ObservationLayout",

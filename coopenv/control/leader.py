@@ -11,7 +11,7 @@ from ..jit import kernel
 from ..stl.funnels import FunnelSchedule, paper_funnel_schedule
 from .observation import FOLLOWER_LAYOUT, ObservationLayout
 
-__all__ = ["LeaderConfig", "PrescribedPerformanceLeader", "performance_transform"]
+__all__ = ["LeaderConfig", "PrescribedPerformanceLeader", "performance_transform", "ppc_law", "default_leader_config", "COMPILED_FUNNEL_LEADER"]
 
 
 @dataclass(frozen=True)
@@ -266,3 +266,12 @@ class PrescribedPerformanceLeader:
         out = np.empty(6)
         ppc_law(obs, self._segments, self._cfg, self.state, self._last, out)
         return out
+
+
+#: The leader's gains for funnels compiled from a task (not the paper's hand-made ones).
+COMPILED_FUNNEL_LEADER = LeaderConfig(reference_width=3.0)
+
+
+def default_leader_config(paper_funnels: bool) -> LeaderConfig:
+    """The paper's eq. (19) for its own funnels; width-scaled c1 for compiled (tighter) funnels."""
+    return LeaderConfig() if paper_funnels else COMPILED_FUNNEL_LEADER

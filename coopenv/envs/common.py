@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..control import AdaptiveStiffnessFollower, FollowerConfig, LeaderConfig, PrescribedPerformanceLeader
+from ..control import AdaptiveStiffnessFollower, FollowerConfig, LeaderConfig, PrescribedPerformanceLeader, default_leader_config
 from ..control.observation import LEADER_LAYOUT
 
 __all__ = ["action_to_wrench", "BaselineAgent"]
@@ -41,19 +41,10 @@ def make_follower(config: FollowerConfig | None = None) -> AdaptiveStiffnessFoll
     return AdaptiveStiffnessFollower(config or FollowerConfig())
 
 
-#: The leader's gains for funnels compiled from a task (not the paper's hand-made ones).
-COMPILED_FUNNEL_LEADER = LeaderConfig(reference_width=3.0)
-
-
-def default_leader_config(paper_funnels: bool) -> LeaderConfig:
-    """The paper's eq. (19) for its own funnels; width-scaled c1 for compiled (tighter) funnels."""
-    return LeaderConfig() if paper_funnels else COMPILED_FUNNEL_LEADER
-
-
 def make_leader(schedule, config: LeaderConfig | None = None, paper_funnels: bool = False) -> PrescribedPerformanceLeader:
     if schedule is None:
         raise ValueError(
-            "the PPC baseline needs funnels, and this task is outside the seed's fragment "
+            "the PPC baseline needs funnels, and this task is outside the paper's fragment "
             "(a conjunction of F/G over norm(p - c) <= r)"
         )
     return PrescribedPerformanceLeader(schedule, config or default_leader_config(paper_funnels), layout=LEADER_LAYOUT)

@@ -9,7 +9,7 @@ closed-loop rollout that the paper's script, the benchmarks, the tests and the e
 """
 
 from .config import TERMINATION_REASONS, SimulationConfig, TerminationConfig
-from .kernel import team_step
+from .kernel import TRACE_SIZE, team_step
 from .loop import CoopSimulation, RolloutResult
 
-__all__ = ["CoopSimulation", "RolloutResult", "SimulationConfig", "TerminationConfig", "TERMINATION_REASONS", "team_step"]
+__all__ = ["CoopSimulation", "RolloutResult", "TRACE_SIZE", "SimulationConfig", "TerminationConfig", "TERMINATION_REASONS", "team_step"]

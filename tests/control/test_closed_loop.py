@@ -9,8 +9,7 @@ from coopenv.actuation import ActuationConfig
 from coopenv.control import AdaptiveStiffnessFollower, PrescribedPerformanceLeader
 from coopenv.sim import SceneConfig
 from coopenv.stl import paper_funnel_schedule
-from coopenv.team import CoopSimulation, SimulationConfig
-from coopenv.team.kernel import TRACE_SIZE
+from coopenv.team import TRACE_SIZE, CoopSimulation, SimulationConfig
 
 
 def run_team(sim, followers, leader, seconds, push=None):
