@@ -27,7 +27,7 @@ import numpy as np
 from .jit import kernel
 from .sim.robot import Robot, RobotState
 
-__all__ = ["ActuationConfig", "Actuator", "actuation_torques", "team_torques", "REFERENCE_SIZE"]
+__all__ = ["ActuationConfig", "Actuator", "actuation_torques", "base_term", "team_torques", "REFERENCE_SIZE"]
 
 
 @dataclass(frozen=True)
@@ -77,6 +77,32 @@ def _wrap(angle):
 
 
 @kernel
+def base_term(q, qd, ee_pos, ee_rot, jac, reference, gains, n_base):
+    """tau_b = J_b^T (K_b e + D_b edot): the base's x and y forces and yaw torque.
+
+    e is the drift of B_i p_i from ``reference`` rotated to the world frame (planar position) and
+    the yaw drift of the approach axis; edot is the end-effector twist the arm joints alone produce.
+    """
+    yaw = q[2]
+    c, s = math.cos(yaw), math.sin(yaw)
+    dx, dy = ee_pos[0] - q[0], ee_pos[1] - q[1]
+    rx, ry = reference[0], reference[1]
+    ex = dx - (c * rx - s * ry)
+    ey = dy - (s * rx + c * ry)
+    e_yaw = _wrap(math.atan2(ee_rot[1, 2], ee_rot[0, 2]) - yaw - reference[3])
+    v0 = v1 = v5 = 0.0
+    for j in range(n_base, q.shape[0]):
+        v0 += jac[0, j] * qd[j]
+        v1 += jac[1, j] * qd[j]
+        v5 += jac[5, j] * qd[j]
+    fx = gains[0] * ex + gains[1] * v0
+    fy = gains[0] * ey + gains[1] * v1
+    m_z = gains[2] * e_yaw + gains[3] * v5
+    # J_b^T [f; m]: base x, y forces and the yaw torque of f about the base plus m_z
+    return fx, fy, dx * fy - dy * fx + m_z
+
+
+@kernel
 def actuation_torques(u, q, qd, ee_pos, ee_rot, jac, grav, reference, gains, effort, clip, n_base, tau, scratch):
     """tau = J^T u + (I - J^+ J) [tau_b; 0] + g(q) for one robot, clipped to +-effort if ``clip``.
 
@@ -86,26 +112,11 @@ def actuation_torques(u, q, qd, ee_pos, ee_rot, jac, grav, reference, gains, eff
     ``scratch`` is a (7, 6) work array. Returns False when J J^T is not positive definite.
     """
     n = q.shape[0]
-    yaw = q[2]
-    c, s = math.cos(yaw), math.sin(yaw)
-    dx, dy = ee_pos[0] - q[0], ee_pos[1] - q[1]
-    rx, ry = reference[0], reference[1]
-    ex = dx - (c * rx - s * ry)
-    ey = dy - (s * rx + c * ry)
-    e_yaw = _wrap(math.atan2(ee_rot[1, 2], ee_rot[0, 2]) - yaw - reference[3])
-    # the rate of the drift: the end-effector twist produced by the arm joints alone
-    v0 = v1 = v5 = 0.0
-    for j in range(n_base, n):
-        v0 += jac[0, j] * qd[j]
-        v1 += jac[1, j] * qd[j]
-        v5 += jac[5, j] * qd[j]
-    fx = gains[0] * ex + gains[1] * v0
-    fy = gains[0] * ey + gains[1] * v1
-    m_z = gains[2] * e_yaw + gains[3] * v5
+    fx, fy, t_yaw = base_term(q, qd, ee_pos, ee_rot, jac, reference, gains, n_base)
     # tb = [J_b^T [f; m], 0]: base x, y forces and the yaw torque of f about the base plus m_z
     for j in range(n):
         tau[j] = 0.0
-    tau[0], tau[1], tau[2] = fx, fy, dx * fy - dy * fx + m_z
+    tau[0], tau[1], tau[2] = fx, fy, t_yaw
     # A = J J^T + lambda I (lower triangle), b = J tb
     A = scratch[:6]
     b = scratch[6]
@@ -222,21 +233,10 @@ class Actuator:
         return tau
 
     def base_torque(self, state: RobotState | None = None) -> np.ndarray:
-        """tau_b = J_b^T (K_b e + D_b edot) alone: the torques of a zero wrench with no gravity,
-        before the null-space projection (for inspection)."""
+        """tau_b = J_b^T (K_b e + D_b edot) alone, before the null-space projection (for inspection)."""
         st = state if state is not None else self.robot.state
-        cfg = self.config
-        nb = self.robot.n_base
-        q = st.q
-        c, s = math.cos(q[2]), math.sin(q[2])
-        dx, dy = st.ee_pos[0] - q[0], st.ee_pos[1] - q[1]
-        rx, ry = self.reference[0], self.reference[1]
-        e_yaw = _wrap(_approach_yaw(st.ee_rot) - q[2] - self.reference[3])
-        v_rel = st.jacobian[:, nb:] @ st.qd[nb:]
-        fx = cfg.base_stiffness * (dx - (c * rx - s * ry)) + cfg.base_damping * v_rel[0]
-        fy = cfg.base_stiffness * (dy - (s * rx + c * ry)) + cfg.base_damping * v_rel[1]
-        m_z = cfg.base_yaw_stiffness * e_yaw + cfg.base_yaw_damping * v_rel[5]
-        return np.array((fx, fy, dx * fy - dy * fx + m_z))
+        return np.array(base_term(st.q, st.qd, st.ee_pos, st.ee_rot, st.jacobian, self.reference, self.gains,
+                                  self.robot.n_base))
 
     def apply(self, wrench, state: RobotState | None = None) -> np.ndarray:
         tau = self.torques(wrench, state)

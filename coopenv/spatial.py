@@ -30,7 +30,7 @@ __all__ = [
     "representation_jacobian_inv",
     "object_to_agent_jacobian",
     "object_to_agent_jacobian_inv_transpose",
-    "agent_wrench",
+    "agent_wrench_into",
     "wrap_angle",
     "quat_to_matrix_rpy",
     "matrix_to_rpy_into",
@@ -149,13 +149,6 @@ def object_to_agent_jacobian(p_io) -> np.ndarray:
     return J
 
 
-def agent_wrench(p_io, w) -> np.ndarray:
-    """u_i = J_oi^-T w without forming the matrix: [f; m - p_io x f] (for the control loop)."""
-    f0, f1, f2 = w[0], w[1], w[2]
-    p0, p1, p2 = p_io[0], p_io[1], p_io[2]
-    return np.array((f0, f1, f2, w[3] - (p1 * f2 - p2 * f1), w[4] - (p2 * f0 - p0 * f2), w[5] - (p0 * f1 - p1 * f0)))
-
-
 def object_to_agent_jacobian_inv_transpose(p_io) -> np.ndarray:
     """J_oi^-T: the agent wrench u_i that produces the object wrench w, u_i = J_oi^-T w.
 
@@ -193,3 +186,21 @@ def quat_to_matrix_rpy(quat, R, eta):
     R[2, 1] = 2.0 * (y * z + x * w)
     R[2, 2] = 1.0 - 2.0 * (x * x + y * y)
     matrix_to_rpy_into(R, eta)
+
+
+@kernel
+def agent_wrench_into(eta, p_local, w, out):
+    """u_i = J_oi^-T w (eq. (6)) without forming the matrix: the force f, and the moment less
+    p_io x f, with p_io = R(eta) p_local the grasp offset in the world frame. ``out`` may be ``w``."""
+    cr, sr = math.cos(eta[0]), math.sin(eta[0])
+    cp, sp = math.cos(eta[1]), math.sin(eta[1])
+    cy, sy = math.cos(eta[2]), math.sin(eta[2])
+    o0, o1, o2 = p_local[0], p_local[1], p_local[2]
+    p0 = cy * cp * o0 + (cy * sp * sr - sy * cr) * o1 + (cy * sp * cr + sy * sr) * o2
+    p1 = sy * cp * o0 + (sy * sp * sr + cy * cr) * o1 + (sy * sp * cr - cy * sr) * o2
+    p2 = -sp * o0 + cp * sr * o1 + cp * cr * o2
+    f0, f1, f2, m0, m1, m2 = w[0], w[1], w[2], w[3], w[4], w[5]
+    out[0], out[1], out[2] = f0, f1, f2
+    out[3] = m0 - (p1 * f2 - p2 * f1)
+    out[4] = m1 - (p2 * f0 - p0 * f2)
+    out[5] = m2 - (p0 * f1 - p1 * f0)

@@ -9,6 +9,7 @@ import math
 import numpy as np
 
 from ..jit import kernel
+from ..spatial import agent_wrench_into
 from .observation import FOLLOWER_LAYOUT, ObservationLayout
 
 __all__ = ["FollowerConfig", "AdaptiveStiffnessFollower", "follower_law", "STATE_SIZE", "GAIN_SIZE"]
@@ -107,7 +108,7 @@ def follower_law(obs, gains, state, out):
             state[3 + i] += alpha * d
             dx = state[3 + i] - x
         k[i] = gains[i] * dx
-    roll, pitch, yaw = obs[_P + 3], obs[_P + 4], obs[_P + 5]
+    pitch, yaw = obs[_P + 4], obs[_P + 5]
     cp, sp, cy, sy = math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
     if abs(cp) < 1e-9:
         return False
@@ -116,19 +117,14 @@ def follower_law(obs, gains, state, out):
     m1 = (sy / cp) * k[3] + cy * k[4] + (sy * sp / cp) * k[5]
     m2 = k[5]
     v = obs[_V:_V + 6]
-    f0 = k[0] - gains[6] * v[0]
-    f1 = k[1] - gains[7] * v[1]
-    f2 = k[2] - gains[8] * v[2] + g * state[0]
-    # u_fi = J_oi^-T w: the force, and the moment less p_io x f (p_io = R(eta) p_i/o)
-    cr, sr = math.cos(roll), math.sin(roll)
-    o0, o1, o2 = obs[_OFFSET], obs[_OFFSET + 1], obs[_OFFSET + 2]
-    p0 = cy * cp * o0 + (cy * sp * sr - sy * cr) * o1 + (cy * sp * cr + sy * sr) * o2
-    p1 = sy * cp * o0 + (sy * sp * sr + cy * cr) * o1 + (sy * sp * cr - cy * sr) * o2
-    p2 = -sp * o0 + cp * sr * o1 + cp * cr * o2
-    out[0], out[1], out[2] = f0, f1, f2
-    out[3] = m0 - gains[9] * v[3] - (p1 * f2 - p2 * f1)
-    out[4] = m1 - gains[10] * v[4] - (p2 * f0 - p0 * f2)
-    out[5] = m2 - gains[11] * v[5] - (p0 * f1 - p1 * f0)
+    # the object wrench (written over K_x dx in place), then u_fi = J_oi^-T w
+    out[0] = k[0] - gains[6] * v[0]
+    out[1] = k[1] - gains[7] * v[1]
+    out[2] = k[2] - gains[8] * v[2] + g * state[0]
+    out[3] = m0 - gains[9] * v[3]
+    out[4] = m1 - gains[10] * v[4]
+    out[5] = m2 - gains[11] * v[5]
+    agent_wrench_into(obs[_P + 3:_P + 6], obs[_OFFSET:_OFFSET + 3], out, out)
     return True
 
 

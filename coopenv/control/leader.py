@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..jit import kernel
+from ..spatial import agent_wrench_into
 from ..stl.funnels import FunnelSchedule, paper_funnel_schedule
 from .observation import FOLLOWER_LAYOUT, ObservationLayout
 
@@ -181,17 +182,8 @@ def ppc_law(obs, segments, cfg, state, last, out):
         state[5] = ratio
     if ratio >= 1.0:
         state[4] += 1.0
-    # u_l = J_ol^-T w: the force, and the moment less p_ol x f (p_ol = R(eta) p_l/o)
-    roll = obs[_P + 3]
-    cr, sr = math.cos(roll), math.sin(roll)
-    o0, o1, o2 = obs[_OFFSET], obs[_OFFSET + 1], obs[_OFFSET + 2]
-    p0 = cy * cp * o0 + (cy * sp * sr - sy * cr) * o1 + (cy * sp * cr + sy * sr) * o2
-    p1 = sy * cp * o0 + (sy * sp * sr + cy * cr) * o1 + (sy * sp * cr - cy * sr) * o2
-    p2 = -sp * o0 + cp * sr * o1 + cp * cr * o2
-    f0, f1, f2 = w[0], w[1], w[2]
-    out[3] = w[3] - (p1 * f2 - p2 * f1)
-    out[4] = w[4] - (p2 * f0 - p0 * f2)
-    out[5] = w[5] - (p0 * f1 - p1 * f0)
+    # u_l = J_ol^-T w, in place
+    agent_wrench_into(obs[_P + 3:_P + 6], obs[_OFFSET:_OFFSET + 3], out, out)
 
 
 @dataclass
