@@ -173,6 +173,13 @@ def parallel_env_steps_per_s(steps: int = 600) -> float:
 
 
 # ------------------------------------------------------------------------------ STL
+def _stl_imports():
+    from .stl import OnlineMonitor, parse
+    from .stl.tasks import PAPER_FORMULA
+
+    return OnlineMonitor, parse, PAPER_FORMULA
+
+
 STL_RATE = 240.0
 STL_DURATION = 350.0
 
@@ -188,6 +195,7 @@ def _trace():
 
 @bench("stl_offline_ms", "ms", "paper formula robustness on a 350 s x 240 Hz trace (84001 samples)")
 def stl_offline_ms(repeats: int = 5) -> float:
+    OnlineMonitor, parse, PAPER_FORMULA = _stl_imports()
     f = parse(PAPER_FORMULA)
     times, p = _trace()
     best = np.inf
@@ -200,6 +208,7 @@ def stl_offline_ms(repeats: int = 5) -> float:
 
 @bench("stl_online_us", "us", "online monitor, per sample, paper formula at 240 Hz")
 def stl_online_us(repeats: int = 3) -> float:
+    OnlineMonitor, parse, PAPER_FORMULA = _stl_imports()
     f = parse(PAPER_FORMULA)
     times, p = _trace()
     samples = [{"p": row} for row in p]
@@ -217,6 +226,7 @@ def stl_online_us(repeats: int = 3) -> float:
 def rtamt_offline_ms() -> float:
     import rtamt
 
+    _, parse, PAPER_FORMULA = _stl_imports()
     times, p = _trace()
     spec = rtamt.StlDiscreteTimeSpecification()
     for name in ("x", "y", "z"):
@@ -258,6 +268,8 @@ def solver_table(iterations=(50, 20, 10, 5), seconds: float = 70.0) -> list[dict
     from .stl import paper_funnel_schedule
     from .team import CoopSimulation, SimulationConfig, TerminationConfig
 
+    import pybullet as pb
+
     rows = []
     for it in iterations:
         cfg = SimulationConfig(world=WorldConfig(solver_iterations=it), termination=TerminationConfig(grasp_tolerance=1.0))
@@ -271,8 +283,6 @@ def solver_table(iterations=(50, 20, 10, 5), seconds: float = 70.0) -> list[dict
         n = int(round(seconds / sim.dt))
         result = sim.rollout(n, leader=leader, record=grasp_error, record_every=12)
         cid = sim.scene.world.client_id
-        import pybullet as pb
-
         t = time.perf_counter()
         for _ in range(500):
             pb.stepSimulation(physicsClientId=cid)

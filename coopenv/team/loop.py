@@ -242,49 +242,57 @@ class CoopSimulation:
         if self.steps < trace.shape[0]:
             trace[self.steps] = self._obs[0, :TRACE_SIZE]
 
-        cid, bodies, payload = self._cid, self._bodies, self._payload_id
+        # the hot loop: locals only, pybullet's client id passed positionally
+        cid, payload = self._cid, self._payload_id
+        reads = [(body, joints, i) for i, (body, joints) in enumerate(self._bodies)]
+        motors = [(body, joints) for body, joints in self._bodies]
         team = self.scene.team
         Q, QD, obj, TAU, W, obs = team.q, team.qd, self._obj, self._TAU, self._W, self._obs
         torque, get_states, set_motors = pb.TORQUE_CONTROL, pb.getJointStates, pb.setJointMotorControlArray
         get_pose, get_velocity, step_sim = pb.getBasePositionAndOrientation, pb.getBaseVelocity, pb.stepSimulation
-        kern = self._kernel
+        entry, static, dt = self._entry, self._static, self.dt
+        no_trace = self._no_trace
         reason = None
         taken = 0
         status = STATUS_OK
-        for k in range(steps):
-            if act is None:
-                status = kern(k > 0, True, trace, self.steps, compiled)
-            else:
-                status = kern(k > 0, False, trace, self.steps)
-                if status != STATUS_PHYSICS:
-                    W[nf] = act(obs[nf])
-                    status = max(status, kern(False, True, trace, -1))
-            if record is not None and self.steps % record_every == 0:
-                record(self)
-            if status >= STATUS_SINGULAR_JACOBIAN or (
-                k > 0 and status and (status == STATUS_PHYSICS or self.steps % check_every == 0)
-            ):
-                break
-            for i, tau in enumerate(TAU.tolist()):
-                set_motors(bodies[i][0], bodies[i][1], torque, forces=tau, physicsClientId=cid)
-            if before_step is not None:
-                before_step(k)
-            step_sim(physicsClientId=cid)
-            self.scene.world.step_count += 1
-            self.steps += 1
-            taken += 1
-            for i, (body, joints) in enumerate(bodies):
-                js = get_states(body, joints, physicsClientId=cid)
-                Q[i] = [s[0] for s in js]
-                QD[i] = [s[1] for s in js]
-            pos, quat = get_pose(payload, physicsClientId=cid)
-            lin, ang = get_velocity(payload, physicsClientId=cid)
-            obj[0:13] = pos + quat + lin + ang
-        else:
-            if steps > 0:
-                status = kern(True, False, trace, self.steps)
-                if record is not None and self.steps % record_every == 0:
+        n0 = self.steps
+        try:
+            for k in range(steps):
+                n = n0 + k
+                if act is None:
+                    status = entry(k > 0, True, n * dt, trace, n, *compiled, *static)
+                else:
+                    status = entry(k > 0, False, n * dt, trace, n, *_NO_LEADER, *static)
+                    if status != STATUS_PHYSICS:
+                        W[nf] = act(obs[nf])
+                        status = max(status, entry(False, True, n * dt, no_trace, -1, *_NO_LEADER, *static))
+                if record is not None and n % record_every == 0:
                     record(self)
+                if status >= STATUS_SINGULAR_JACOBIAN or (
+                    k > 0 and status and (status == STATUS_PHYSICS or n % check_every == 0)
+                ):
+                    break
+                for (body, joints), tau in zip(motors, TAU.tolist()):
+                    set_motors(body, joints, torque, forces=tau, physicsClientId=cid)
+                if before_step is not None:
+                    before_step(k)
+                step_sim(cid)
+                taken += 1
+                self.steps = n + 1
+                for body, joints, i in reads:
+                    js = get_states(body, joints, cid)
+                    Q[i] = [s[0] for s in js]
+                    QD[i] = [s[1] for s in js]
+                pos, quat = get_pose(payload, cid)
+                lin, ang = get_velocity(payload, cid)
+                obj[0:13] = pos + quat + lin + ang
+            else:
+                if steps > 0:
+                    status = self._kernel(True, False, trace, self.steps)
+                    if record is not None and self.steps % record_every == 0:
+                        record(self)
+        finally:
+            self.scene.world.step_count += taken
         self._status = status
         if status >= STATUS_SINGULAR_JACOBIAN:
             name = self.names[status - STATUS_SINGULAR_JACOBIAN]
