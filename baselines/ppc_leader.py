@@ -22,7 +22,12 @@ import numpy as np
 from tqdm import tqdm
 
 from coopenv.actuation import ActuationConfig
-from coopenv.control import AdaptiveStiffnessFollower, FollowerConfig, PrescribedPerformanceLeader, default_leader_config
+from coopenv.control import (
+    AdaptiveStiffnessFollower,
+    FollowerConfig,
+    PrescribedPerformanceLeader,
+    default_leader_config,
+)
 from coopenv.sim import SceneConfig, WorldConfig
 from coopenv.stl import make_task, paper_funnel_schedule
 from coopenv.team import TRACE_SIZE, CoopSimulation, SimulationConfig
@@ -30,7 +35,9 @@ from coopenv.team import TRACE_SIZE, CoopSimulation, SimulationConfig
 
 def parse_args(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the task's horizon, 350 s for paper)")
+    ap.add_argument(
+        "--duration", type=float, default=None, help="simulated seconds (default: the task's horizon, 350 s for paper)"
+    )
     ap.add_argument("--out", default="runs/ppc_paper", help="output folder (default runs/ppc_paper)")
     ap.add_argument("--no-plots", action="store_true", help="skip the figures")
     ap.add_argument("--gui", action="store_true", help="open the pybullet GUI")
@@ -38,8 +45,13 @@ def parse_args(argv=None):
     ap.add_argument("--mass", type=float, default=0.05, help="object mass in kg (default 0.05)")
     ap.add_argument("--followers", type=int, default=2, help="number of followers (default 2)")
     ap.add_argument("--task", default="paper", help="paper, reach, sequence, or an STL formula (default paper)")
-    ap.add_argument("--funnels", choices=("auto", "paper", "compiled"), default="auto",
-                    help="leader funnels: the paper's hand-made ones, or compiled from the formula (auto: paper for the paper task)")
+    ap.add_argument(
+        "--funnels",
+        choices=("auto", "paper", "compiled"),
+        default="auto",
+        help="leader funnels: the paper's hand-made ones, or compiled from the formula "
+        "(auto: paper for the paper task)",
+    )
     ap.add_argument("--margin", type=float, default=0.02, help="robustness margin of compiled funnels (default 0.02 m)")
     ap.add_argument("--effort-scale", type=float, default=1.0, help="multiplies the URDF effort limits (default 1)")
     ap.add_argument("--record-hz", type=float, default=20.0, help="trace.npz sample rate (default 20 Hz, at least 10)")
@@ -57,7 +69,9 @@ def run(args) -> dict:
     use_paper = args.funnels == "paper" or (args.funnels == "auto" and task.name == "paper")
     schedule = paper_funnel_schedule() if use_paper else task.schedule(margin=args.margin)
     config = SimulationConfig(
-        scene=SceneConfig(n_followers=args.followers, n_leaders=1, object_mass=args.mass, object_pose=(*task.start, 0.0, 0.0, 0.0)),
+        scene=SceneConfig(
+            n_followers=args.followers, n_leaders=1, object_mass=args.mass, object_pose=(*task.start, 0.0, 0.0, 0.0)
+        ),
         world=WorldConfig(gui=args.gui),
         actuation=ActuationConfig(effort_scale=args.effort_scale),
     )
@@ -72,8 +86,13 @@ def run(args) -> dict:
     trace = np.empty((n + 1, TRACE_SIZE))
     m = n // stride + 1
     rec = {
-        "t": np.empty(m), "x_od": np.empty((m, 6)), "e": np.zeros((m, 3)), "gamma": np.zeros(m),
-        "target": np.zeros((m, 3)), "u_leader": np.zeros((m, 6)), "m_hat": np.zeros((m, nf)),
+        "t": np.empty(m),
+        "x_od": np.empty((m, 6)),
+        "e": np.zeros((m, 3)),
+        "gamma": np.zeros(m),
+        "target": np.zeros((m, 3)),
+        "u_leader": np.zeros((m, 6)),
+        "m_hat": np.zeros((m, nf)),
     }
     bar = tqdm(total=n, desc="ppc_leader", unit="step", unit_scale=True, mininterval=1.0, disable=None)
 
@@ -175,7 +194,7 @@ def plot(rec, summary, out: Path) -> None:
 
     fig, ax = plt.subplots(figsize=(8, 4))
     for i, name in enumerate("xyz"):
-        line, = ax.plot(t, rec["p_o"][:, i], label=f"$p_{{o,{name}}}$")
+        (line,) = ax.plot(t, rec["p_o"][:, i], label=f"$p_{{o,{name}}}$")
         ax.plot(t, rec["x_od"][:, i], ":", color=line.get_color(), label=f"moving average ({name})")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("position [m]")
@@ -201,9 +220,9 @@ def plot(rec, summary, out: Path) -> None:
 def main(argv=None) -> int:
     args = parse_args(argv)
     summary = run(args)
-    print(json.dumps({k: summary[k] for k in (
-        "stl_robustness", "stl_satisfied", "funnel_violations", "max_funnel_ratio", "mass_estimates",
-        "terminated", "sim_seconds", "wall_seconds", "real_time_factor")}, indent=2))
+    keys = ("stl_robustness", "stl_satisfied", "funnel_violations", "max_funnel_ratio", "mass_estimates",
+            "terminated", "sim_seconds", "wall_seconds", "real_time_factor")
+    print(json.dumps({k: summary[k] for k in keys}, indent=2))
     print(f"real-time factor: {summary['real_time_factor']:.1f}x; outputs in {args.out}")
     return 0 if summary["terminated"] is None else 1
 

@@ -17,7 +17,7 @@ import platform
 import re
 import sys
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -222,7 +222,7 @@ def stl_online_us(repeats: int = 3) -> float:
     return best * 1e6
 
 
-@bench("rtamt_offline_ms", "ms", "rtamt (the test oracle) on the same trace; optional: name it with --only", default=False)
+@bench("rtamt_offline_ms", "ms", "rtamt (the test oracle) on the same trace; optional: --only", default=False)
 def rtamt_offline_ms() -> float:
     import rtamt
 
@@ -236,7 +236,10 @@ def rtamt_offline_ms() -> float:
     spec.set_sampling_period(1, "s", 0.1)
     text = re.sub(
         r"([FG])\[([^,\]]+),([^\]]+)\]",
-        lambda m: f"{'eventually' if m.group(1) == 'F' else 'always'}[{round(float(m.group(2)) * STL_RATE)},{round(float(m.group(3)) * STL_RATE)}]",
+        lambda m: (
+            f"{'eventually' if m.group(1) == 'F' else 'always'}"
+            f"[{round(float(m.group(2)) * STL_RATE)},{round(float(m.group(3)) * STL_RATE)}]"
+        ),
         PAPER_FORMULA,
     )
 
@@ -257,27 +260,27 @@ def rtamt_offline_ms() -> float:
     return elapsed * 1e3
 
 
-
-
 # ------------------------------------------------------------------------------ solver iterations
 def solver_table(iterations=(50, 20, 10, 5), seconds: float = 70.0) -> list[dict]:
     """For each solver iteration count: raw step cost and the largest grasp error over the
     first ``seconds`` of the paper run (followers + PPC leader)."""
+    import pybullet as pb
+
     from .control import AdaptiveStiffnessFollower, PrescribedPerformanceLeader
     from .sim import WorldConfig
     from .stl import paper_funnel_schedule
     from .team import CoopSimulation, SimulationConfig, TerminationConfig
 
-    import pybullet as pb
-
     rows = []
     for it in iterations:
-        cfg = SimulationConfig(world=WorldConfig(solver_iterations=it), termination=TerminationConfig(grasp_tolerance=1.0))
+        cfg = SimulationConfig(
+            world=WorldConfig(solver_iterations=it), termination=TerminationConfig(grasp_tolerance=1.0)
+        )
         sim = CoopSimulation(cfg, followers=[AdaptiveStiffnessFollower() for _ in range(2)])
         leader = PrescribedPerformanceLeader(paper_funnel_schedule())
         worst = [0.0]
 
-        def grasp_error(s):
+        def grasp_error(s, worst=worst):
             worst[0] = max(worst[0], max(g.position_error() for g in s.scene.grasps))
 
         n = int(round(seconds / sim.dt))
@@ -287,15 +290,23 @@ def solver_table(iterations=(50, 20, 10, 5), seconds: float = 70.0) -> list[dict
         for _ in range(500):
             pb.stepSimulation(physicsClientId=cid)
         raw = (time.perf_counter() - t) / 500 * 1e6
-        rows.append({"solver_iterations": it, "raw_step_us": raw, "max_grasp_error_mm": worst[0] * 1e3,
-                     "terminated": result.reason, "violations": leader.violations})
+        rows.append(
+            {
+                "solver_iterations": it,
+                "raw_step_us": raw,
+                "max_grasp_error_mm": worst[0] * 1e3,
+                "terminated": result.reason,
+                "violations": leader.violations,
+            }
+        )
         sim.close()
     return rows
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m coopenv.bench", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="python -m coopenv.bench", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--only", nargs="+", metavar="KEY", choices=sorted(BENCHES), help="measure these keys only")
     parser.add_argument("--solver-table", action="store_true", help="solver iterations vs raw step and grasp error")
@@ -307,7 +318,10 @@ def main(argv: list[str] | None = None) -> int:
         else:
             print(f"{'iterations':>10} {'raw step (us)':>14} {'max grasp error (mm)':>21} {'terminated':>12}")
             for r in rows:
-                print(f"{r['solver_iterations']:>10} {r['raw_step_us']:>14.1f} {r['max_grasp_error_mm']:>21.2f} {str(r['terminated']):>12}")
+                print(
+                    f"{r['solver_iterations']:>10} {r['raw_step_us']:>14.1f} "
+                    f"{r['max_grasp_error_mm']:>21.2f} {str(r['terminated']):>12}"
+                )
         return 0
     keys = args.only or [k for k, v in BENCHES.items() if v[3]]
     results = {}
@@ -318,7 +332,10 @@ def main(argv: list[str] | None = None) -> int:
         for k, v in values.items():
             results[k] = round(float(v), 3)
             if not args.json:
-                print(f"{k:28s} {results[k]:>12.3f} {unit if k == key else '':6s} {description if k == key else ''}", flush=True)
+                print(
+                    f"{k:28s} {results[k]:>12.3f} {unit if k == key else '':6s} {description if k == key else ''}",
+                    flush=True,
+                )
     if args.json:
         results["python"] = platform.python_version()
         print(json.dumps(results))

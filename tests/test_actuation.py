@@ -116,7 +116,7 @@ def test_two_worlds_in_one_process_are_isolated():
         acts = [Actuator(r) for r in scene.robots]
         hold = hold_wrenches(scene)
         out = []
-        for k in range(steps):
+        for _ in range(steps):
             for i, a in enumerate(acts):
                 a.apply(hold[i] if i < 2 else push)
             scene.world.step()

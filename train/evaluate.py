@@ -24,7 +24,6 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import gymnasium as gym  # noqa: E402
-
 from common import TASK_ENV_IDS, load_leader  # noqa: E402
 
 from coopenv.control.observation import LEADER_LAYOUT  # noqa: E402
@@ -74,7 +73,7 @@ def run_episode(env_id: str, seed: int, leader: str, predict=None) -> dict:
     P, T, Gm, U, times = map(np.asarray, (P, T, Gm, U, times))
     ratio = np.max(np.abs(P - T), axis=1) / np.where(Gm > 0, Gm, np.inf)
     reach_times = []
-    for need, end, center, radius, _ in fragment_tasks(episode.task.formula):
+    for _, _, center, radius, _ in fragment_tasks(episode.task.formula):
         inside = np.linalg.norm(P - center, axis=1) <= radius
         reach_times.append(float(times[np.argmax(inside)]) if inside.any() else math.nan)
     rho = float(info["robustness"])
@@ -103,11 +102,17 @@ def summarise(name: str, eps: list[dict], meta: dict | None) -> dict:
     n = len(eps)
     k = int(sum(e["satisfied"] for e in eps))
     half = 1.96 * rho.std(ddof=1) / math.sqrt(n) if n > 1 else math.nan
-    reach = np.array([np.nanmean(e["reach_times"]) if not all(map(math.isnan, e["reach_times"])) else math.nan for e in eps])
+    reach = np.array(
+        [np.nanmean(e["reach_times"]) if not all(map(math.isnan, e["reach_times"])) else math.nan for e in eps]
+    )
     row = {
-        "leader": name, "episodes": n, "satisfaction_rate": k / n,
-        "satisfaction_ci95": list(wilson(k, n)), "robustness_mean": float(rho.mean()),
-        "robustness_ci95": [float(rho.mean() - half), float(rho.mean() + half)], "robustness_min": float(rho.min()),
+        "leader": name,
+        "episodes": n,
+        "satisfaction_rate": k / n,
+        "satisfaction_ci95": list(wilson(k, n)),
+        "robustness_mean": float(rho.mean()),
+        "robustness_ci95": [float(rho.mean() - half), float(rho.mean() + half)],
+        "robustness_min": float(rho.min()),
         "violation_rate": float(np.mean([e["violation_rate"] for e in eps])),
         "effort_N": float(np.mean([e["effort_N"] for e in eps])),
         "reach_time_s": float(np.nanmean(reach)) if np.isfinite(reach).any() else None,
@@ -116,8 +121,14 @@ def summarise(name: str, eps: list[dict], meta: dict | None) -> dict:
         "wall_seconds_per_episode": float(np.mean([e["wall_seconds"] for e in eps])),
     }
     if meta:
-        row.update({"train_algo": meta["algo"], "train_timesteps": meta["timesteps"],
-                    "train_wall_seconds": meta["wall_seconds"], "train_n_envs": meta["n_envs"]})
+        row.update(
+            {
+                "train_algo": meta["algo"],
+                "train_timesteps": meta["timesteps"],
+                "train_wall_seconds": meta["wall_seconds"],
+                "train_n_envs": meta["n_envs"],
+            }
+        )
     return row
 
 
@@ -138,9 +149,22 @@ def main(argv=None) -> int:
         eps = [run_episode(env_id, s, "ppc" if predict is None else name, predict) for s in seeds]
         episodes[name] = eps
         rows.append(summarise(name, eps, meta))
-        print(f"{name}: satisfied {rows[-1]['satisfaction_rate']:.2%}, mean robustness {rows[-1]['robustness_mean']:.4f}", flush=True)
-    cols = ["leader", "episodes", "satisfaction_rate", "robustness_mean", "robustness_min", "violation_rate",
-            "effort_N", "reach_time_s", "failures", "wall_seconds_per_episode"]
+        print(
+            f"{name}: satisfied {rows[-1]['satisfaction_rate']:.2%}, mean robustness {rows[-1]['robustness_mean']:.4f}",
+            flush=True,
+        )
+    cols = [
+        "leader",
+        "episodes",
+        "satisfaction_rate",
+        "robustness_mean",
+        "robustness_min",
+        "violation_rate",
+        "effort_N",
+        "reach_time_s",
+        "failures",
+        "wall_seconds_per_episode",
+    ]
     print()
     print(" | ".join(f"{c:>14s}" for c in cols))
     for r in rows:
@@ -151,7 +175,9 @@ def main(argv=None) -> int:
         for r in rows:
             w.writerow({k: (json.dumps(v) if isinstance(v, list) else v) for k, v in r.items()})
     per_episode = {n: [{k: v for k, v in e.items() if k != "trace"} for e in eps] for n, eps in episodes.items()}
-    (out / "results.json").write_text(json.dumps({"env_id": env_id, "seeds": seeds, "leaders": rows, "episodes": per_episode}, indent=2))
+    (out / "results.json").write_text(
+        json.dumps({"env_id": env_id, "seeds": seeds, "leaders": rows, "episodes": per_episode}, indent=2)
+    )
     if not args.no_plots:
         plot(episodes, out, args.trajectory_seed if args.trajectory_seed is not None else seeds[0])
     return 0

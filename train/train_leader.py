@@ -24,7 +24,9 @@ from common import TASK_ENV_IDS, algo_class, load_config, make_env_fn  # noqa: E
 def parse_args(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--algo", choices=("ppo", "sac"), default="ppo")
-    ap.add_argument("--task", default="reach", help=f"task family with a config: {sorted(TASK_ENV_IDS)} (default reach)")
+    ap.add_argument(
+        "--task", default="reach", help=f"task family with a config: {sorted(TASK_ENV_IDS)} (default reach)"
+    )
     ap.add_argument("--config", default=None, help="a hyperparameter YAML instead of train/configs/{algo}_{task}.yml")
     ap.add_argument("--timesteps", type=int, default=300_000)
     ap.add_argument("--n-envs", type=int, default=2, help="parallel environments (SubprocVecEnv when > 1)")
@@ -80,8 +82,14 @@ def train(args) -> dict:
     venv.seed(args.seed)
     if norm_kwargs:
         venv = VecNormalize(venv, gamma=cfg.get("gamma", 0.99), **norm_kwargs)
-    callbacks = [CheckpointCallback(max(args.checkpoint_freq // args.n_envs, 1), str(out / "checkpoints"), name_prefix="model",
-                                    save_vecnormalize=bool(norm_kwargs))]
+    callbacks = [
+        CheckpointCallback(
+            max(args.checkpoint_freq // args.n_envs, 1),
+            str(out / "checkpoints"),
+            name_prefix="model",
+            save_vecnormalize=bool(norm_kwargs),
+        )
+    ]
     if args.max_minutes is not None:
         callbacks.append(WallClockBudget(args.max_minutes * 60.0))
     eval_env = None
@@ -89,13 +97,32 @@ def train(args) -> dict:
         eval_env = DummyVecEnv([make_env_fn(env_id)])
         eval_env.seed(args.seed + 1000)  # separate seeds (held-out evaluation uses task seeds >= 10000)
         if norm_kwargs:
-            eval_env = VecNormalize(eval_env, training=False, norm_reward=False, **{k: v for k, v in norm_kwargs.items() if k not in ("norm_reward",)})
+            eval_env = VecNormalize(
+                eval_env,
+                training=False,
+                norm_reward=False,
+                **{k: v for k, v in norm_kwargs.items() if k not in ("norm_reward",)},
+            )
         callbacks.append(
-            EvalCallback(eval_env, n_eval_episodes=args.eval_episodes, eval_freq=max(args.eval_freq // args.n_envs, 1),
-                         log_path=str(out / "eval"), best_model_save_path=str(out / "eval"), deterministic=True, verbose=0)
+            EvalCallback(
+                eval_env,
+                n_eval_episodes=args.eval_episodes,
+                eval_freq=max(args.eval_freq // args.n_envs, 1),
+                log_path=str(out / "eval"),
+                best_model_save_path=str(out / "eval"),
+                deterministic=True,
+                verbose=0,
+            )
         )
-    model = algo_class(args.algo)(policy, venv, seed=args.seed, verbose=0, device="cpu",
-                                  tensorboard_log=str(out / "tb") if args.tensorboard else None, **cfg)
+    model = algo_class(args.algo)(
+        policy,
+        venv,
+        seed=args.seed,
+        verbose=0,
+        device="cpu",
+        tensorboard_log=str(out / "tb") if args.tensorboard else None,
+        **cfg,
+    )
     if eval_env is not None and norm_kwargs:
         callbacks[-1].eval_env.obs_rms = venv.obs_rms  # evaluate with the training statistics
     t0 = time.perf_counter()
@@ -105,10 +132,18 @@ def train(args) -> dict:
     if norm_kwargs:
         venv.save(str(out / "vecnormalize.pkl"))
     run = {
-        "algo": args.algo, "task": args.task, "env_id": env_id, "timesteps": int(model.num_timesteps),
-        "timesteps_asked": args.timesteps, "n_envs": args.n_envs, "seed": args.seed, "wall_seconds": wall,
-        "steps_per_second": model.num_timesteps / wall, "hyperparameters": cfg,
-        "normalize": norm_kwargs, "command": " ".join(["python", "train/train_leader.py", *sys.argv[1:]]),
+        "algo": args.algo,
+        "task": args.task,
+        "env_id": env_id,
+        "timesteps": int(model.num_timesteps),
+        "timesteps_asked": args.timesteps,
+        "n_envs": args.n_envs,
+        "seed": args.seed,
+        "wall_seconds": wall,
+        "steps_per_second": model.num_timesteps / wall,
+        "hyperparameters": cfg,
+        "normalize": norm_kwargs,
+        "command": " ".join(["python", "train/train_leader.py", *sys.argv[1:]]),
     }
     (out / "run.json").write_text(json.dumps(run, indent=2))
     venv.close()
@@ -119,7 +154,9 @@ def train(args) -> dict:
 
 def main(argv=None) -> int:
     run = train(parse_args(argv))
-    print(json.dumps({k: run[k] for k in ("algo", "env_id", "timesteps", "wall_seconds", "steps_per_second")}, indent=2))
+    print(
+        json.dumps({k: run[k] for k in ("algo", "env_id", "timesteps", "wall_seconds", "steps_per_second")}, indent=2)
+    )
     return 0
 
 

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -152,13 +151,14 @@ class AdaptiveStiffnessFollower:
     layout: ObservationLayout = FOLLOWER_LAYOUT
 
     def __post_init__(self):
-        for name, size in FOLLOWER_LAYOUT.fields:
+        for name, _ in FOLLOWER_LAYOUT.fields:
             if name not in self.layout._slices or self.layout.slice(name) != FOLLOWER_LAYOUT.slice(name):
                 raise ValueError(f"layout: the follower needs {name!r} where FOLLOWER_LAYOUT has it")
         self.K_x = _diag6(self.config.stiffness, "stiffness")
         self.K_v = _diag6(self.config.damping, "damping")
         cfg = self.config
-        self.gains = np.concatenate((self.K_x, self.K_v, [cfg.adaptation_gain, cfg.gravity, cfg.set_point_time_constant]))
+        scalars = [cfg.adaptation_gain, cfg.gravity, cfg.set_point_time_constant]
+        self.gains = np.concatenate((self.K_x, self.K_v, scalars))
         self.state = np.zeros(STATE_SIZE)
         self.reset()
 

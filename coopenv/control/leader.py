@@ -12,7 +12,14 @@ from ..spatial import agent_wrench_into
 from ..stl.funnels import FunnelSchedule, paper_funnel_schedule
 from .observation import FOLLOWER_LAYOUT, ObservationLayout
 
-__all__ = ["LeaderConfig", "PrescribedPerformanceLeader", "performance_transform", "ppc_law", "default_leader_config", "COMPILED_FUNNEL_LEADER"]
+__all__ = [
+    "LeaderConfig",
+    "PrescribedPerformanceLeader",
+    "performance_transform",
+    "ppc_law",
+    "default_leader_config",
+    "COMPILED_FUNNEL_LEADER",
+]
 
 
 @dataclass(frozen=True)
@@ -92,19 +99,36 @@ LEADER_STATE_SIZE = 6
 #: Layout of the leader's last-call record: e (6), gamma (6), xi_v (6), v_r (6).
 LAST_SIZE = 24
 
-_T, _P, _V, _OFFSET = FOLLOWER_LAYOUT.slice("t").start, FOLLOWER_LAYOUT.slice("p_o").start, \
-    FOLLOWER_LAYOUT.slice("v_o").start, FOLLOWER_LAYOUT.slice("grasp_offset").start
+_T, _P, _V, _OFFSET = (
+    FOLLOWER_LAYOUT.slice("t").start,
+    FOLLOWER_LAYOUT.slice("p_o").start,
+    FOLLOWER_LAYOUT.slice("v_o").start,
+    FOLLOWER_LAYOUT.slice("grasp_offset").start,
+)
 
 
 def _config_vector(cfg: LeaderConfig) -> np.ndarray:
     """The gains of :func:`ppc_law` in its order (reference_width 0 means eq. (19) as written)."""
-    return np.array([
-        cfg.c1, cfg.c2, cfg.c2_rotation, cfg.reference_width or 0.0,
-        cfg.orientation_gamma_0, cfg.orientation_gamma_inf, cfg.orientation_decay,
-        cfg.velocity_gamma_0, cfg.velocity_gamma_inf, cfg.velocity_decay,
-        cfg.angular_velocity_gamma_0, cfg.angular_velocity_gamma_inf,
-        cfg.saturation, cfg.max_force, cfg.max_moment,
-    ], dtype=float)
+    return np.array(
+        [
+            cfg.c1,
+            cfg.c2,
+            cfg.c2_rotation,
+            cfg.reference_width or 0.0,
+            cfg.orientation_gamma_0,
+            cfg.orientation_gamma_inf,
+            cfg.orientation_decay,
+            cfg.velocity_gamma_0,
+            cfg.velocity_gamma_inf,
+            cfg.velocity_decay,
+            cfg.angular_velocity_gamma_0,
+            cfg.angular_velocity_gamma_inf,
+            cfg.saturation,
+            cfg.max_force,
+            cfg.max_moment,
+        ],
+        dtype=float,
+    )
 
 
 def _segment_table(schedule: FunnelSchedule) -> np.ndarray:
@@ -183,7 +207,7 @@ def ppc_law(obs, segments, cfg, state, last, out):
     if ratio >= 1.0:
         state[4] += 1.0
     # u_l = J_ol^-T w, in place
-    agent_wrench_into(obs[_P + 3:_P + 6], obs[_OFFSET:_OFFSET + 3], out, out)
+    agent_wrench_into(obs[_P + 3 : _P + 6], obs[_OFFSET : _OFFSET + 3], out, out)
 
 
 @dataclass

@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..control import AdaptiveStiffnessFollower, FollowerConfig, LeaderConfig, PrescribedPerformanceLeader, default_leader_config
+from ..control import (
+    AdaptiveStiffnessFollower,
+    FollowerConfig,
+    LeaderConfig,
+    PrescribedPerformanceLeader,
+    default_leader_config,
+)
 from ..control.observation import LEADER_LAYOUT
 
 __all__ = ["action_to_wrench", "BaselineAgent"]
@@ -41,7 +47,9 @@ def make_follower(config: FollowerConfig | None = None) -> AdaptiveStiffnessFoll
     return AdaptiveStiffnessFollower(config or FollowerConfig())
 
 
-def make_leader(schedule, config: LeaderConfig | None = None, paper_funnels: bool = False) -> PrescribedPerformanceLeader:
+def make_leader(
+    schedule, config: LeaderConfig | None = None, paper_funnels: bool = False
+) -> PrescribedPerformanceLeader:
     if schedule is None:
         raise ValueError(
             "the PPC baseline needs funnels, and this task is outside the paper's fragment "

@@ -6,8 +6,8 @@ import math
 from dataclasses import dataclass, field
 
 from ..actuation import ActuationConfig
-from ..stl.monitor import REWARD_MODES
 from ..sim import WorldConfig
+from ..stl.monitor import REWARD_MODES
 from ..team import TerminationConfig
 
 __all__ = ["RandomizationConfig", "EnvConfig"]
@@ -91,7 +91,11 @@ class EnvConfig:
     failure_penalty: float = 1.0
 
     def __post_init__(self):
-        if not (isinstance(self.failure_penalty, (int, float)) and math.isfinite(self.failure_penalty) and self.failure_penalty >= 0):
+        if not (
+            isinstance(self.failure_penalty, (int, float))
+            and math.isfinite(self.failure_penalty)
+            and self.failure_penalty >= 0
+        ):
             raise ValueError(f"failure_penalty must be a non-negative number, got {self.failure_penalty!r}")
         if not isinstance(self.task, str):
             raise TypeError(f"task must be a str (family name or formula), got {type(self.task).__name__}")
@@ -99,7 +103,13 @@ class EnvConfig:
             raise ValueError(f"reward_mode must be one of {REWARD_MODES}, got {self.reward_mode!r}")
         if not (isinstance(self.control_substeps, int) and self.control_substeps >= 1):
             raise ValueError(f"control_substeps must be a positive int, got {self.control_substeps!r}")
-        for name in ("follower_force_limit", "follower_moment_limit", "leader_force_limit", "leader_moment_limit", "object_mass"):
+        for name in (
+            "follower_force_limit",
+            "follower_moment_limit",
+            "leader_force_limit",
+            "leader_moment_limit",
+            "object_mass",
+        ):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a positive number, got {v!r}")

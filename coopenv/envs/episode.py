@@ -12,8 +12,8 @@ from ..control.observation import FOLLOWER_LAYOUT, LEADER_LAYOUT, ROBUSTNESS_CLI
 from ..sim import SceneConfig
 from ..stl import EVAL_SEED_START, RobustnessReward, Task, make_task, paper_funnel_schedule
 from ..stl.funnels import FunnelSchedule
-from .config import EnvConfig
 from ..team import CoopSimulation, SimulationConfig
+from .config import EnvConfig
 
 __all__ = ["Episode"]
 
@@ -137,7 +137,9 @@ class Episode:
             cameraTargetPosition=list(target), distance=2.6, yaw=35.0, pitch=-35.0, roll=0.0, upAxisIndex=2,
             physicsClientId=cid,
         )
-        proj = pb.computeProjectionMatrixFOV(fov=60.0, aspect=width / height, nearVal=0.05, farVal=20.0, physicsClientId=cid)
+        proj = pb.computeProjectionMatrixFOV(
+            fov=60.0, aspect=width / height, nearVal=0.05, farVal=20.0, physicsClientId=cid
+        )
         _, _, rgba, _, _ = pb.getCameraImage(
             width, height, view, proj, renderer=pb.ER_TINY_RENDERER, physicsClientId=cid
         )

@@ -12,8 +12,6 @@ horizon.
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
@@ -29,7 +27,12 @@ __all__ = ["CoopManipParallelEnv", "parallel_env", "env", "baseline_policies"]
 
 
 class CoopManipParallelEnv(ParallelEnv):
-    metadata = {"name": "coopmanip_v0", "render_modes": ["rgb_array", "human"], "render_fps": 20, "is_parallelizable": True}
+    metadata = {
+        "name": "coopmanip_v0",
+        "render_modes": ["rgb_array", "human"],
+        "render_fps": 20,
+        "is_parallelizable": True,
+    }
 
     def __init__(self, config: EnvConfig | None = None, render_mode: str | None = None, **kwargs):
         if config is not None and kwargs:
@@ -51,16 +54,20 @@ class CoopManipParallelEnv(ParallelEnv):
         self._np_random, _ = seeding.np_random(None)
         n_state = 1 + 12 + 16 * len(self.possible_agents) + (LEADER_LAYOUT.size - FOLLOWER_LAYOUT.size)
         self.state_space = spaces.Box(-np.inf, np.inf, (n_state,), np.float64)
+        def layout(agent):
+            return LEADER_LAYOUT if agent.startswith("leader") else FOLLOWER_LAYOUT
+
+        self.observation_spaces = {
+            a: spaces.Box(-np.inf, np.inf, (layout(a).size,), np.float64) for a in self.possible_agents
+        }
+        self.action_spaces = {a: spaces.Box(-1.0, 1.0, (6,), np.float64) for a in self.possible_agents}
 
     # ---------------------------------------------------------------------- spaces
-    @functools.lru_cache(maxsize=None)
     def observation_space(self, agent: str) -> spaces.Box:
-        size = LEADER_LAYOUT.size if agent.startswith("leader") else FOLLOWER_LAYOUT.size
-        return spaces.Box(-np.inf, np.inf, (size,), np.float64)
+        return self.observation_spaces[agent]
 
-    @functools.lru_cache(maxsize=None)
     def action_space(self, agent: str) -> spaces.Box:
-        return spaces.Box(-1.0, 1.0, (6,), np.float64)
+        return self.action_spaces[agent]
 
     def _limits(self, agent: str) -> np.ndarray:
         ep = self._episode

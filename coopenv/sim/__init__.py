@@ -2,9 +2,9 @@
 
 from .assets import urdf_path
 from .grasp import Grasp
+from .kinematics import ChainModel
 from .payload import Payload, PayloadState
 from .robot import BASE_JOINT_NAMES, Robot, RobotState
-from .kinematics import ChainModel
 from .scene import DEFAULT_ARM_POSTURE, Scene, SceneConfig, TeamState, build_scene
 from .world import World, WorldConfig
 

@@ -84,7 +84,7 @@ class ChainModel:
         return len(self.joint_names)
 
     @classmethod
-    def from_urdf(cls, path: str | Path, tip_link: str, joint_order: tuple[str, ...] | None = None) -> "ChainModel":
+    def from_urdf(cls, path: str | Path, tip_link: str, joint_order: tuple[str, ...] | None = None) -> ChainModel:
         """Read the chain root -> ``tip_link``. ``joint_order`` (default: the chain's order) is the
         order of q, for example pybullet's movable-joint order."""
         return _load_chain(str(Path(path).resolve()), tip_link, tuple(joint_order) if joint_order else None)
@@ -197,9 +197,15 @@ def chain_kinematics(origins, kinds, q_index, table, gravity, q, qd, ee_pos, ee_
                 M10, M11, M12 = ay * ax * v + az * s, c + ay * ay * v, ay * az * v - ax * s
                 M20, M21, M22 = az * ax * v - ay * s, az * ay * v + ax * s, c + az * az * v
                 R00, R01, R02, R10, R11, R12, R20, R21, R22 = (
-                    R00 * M00 + R01 * M10 + R02 * M20, R00 * M01 + R01 * M11 + R02 * M21, R00 * M02 + R01 * M12 + R02 * M22,
-                    R10 * M00 + R11 * M10 + R12 * M20, R10 * M01 + R11 * M11 + R12 * M21, R10 * M02 + R11 * M12 + R12 * M22,
-                    R20 * M00 + R21 * M10 + R22 * M20, R20 * M01 + R21 * M11 + R22 * M21, R20 * M02 + R21 * M12 + R22 * M22,
+                    R00 * M00 + R01 * M10 + R02 * M20,
+                    R00 * M01 + R01 * M11 + R02 * M21,
+                    R00 * M02 + R01 * M12 + R02 * M22,
+                    R10 * M00 + R11 * M10 + R12 * M20,
+                    R10 * M01 + R11 * M11 + R12 * M21,
+                    R10 * M02 + R11 * M12 + R12 * M22,
+                    R20 * M00 + R21 * M10 + R22 * M20,
+                    R20 * M01 + R21 * M11 + R22 * M21,
+                    R20 * M02 + R21 * M12 + R22 * M22,
                 )
             else:
                 p0 += wx * qk
@@ -249,5 +255,6 @@ def chain_kinematics(origins, kinds, q_index, table, gravity, q, qd, ee_pos, ee_
 def team_kinematics(origins, kinds, q_index, table, gravity, Q, QD, ee_pos, ee_rot, jac, grav, twist, work):
     """:func:`chain_kinematics` for every robot of a team (robots along the first axis)."""
     for i in range(Q.shape[0]):
-        chain_kinematics(origins, kinds, q_index, table, gravity, Q[i], QD[i], ee_pos[i], ee_rot[i], jac[i],
-                         grav[i], twist[i], work)
+        chain_kinematics(
+            origins, kinds, q_index, table, gravity, Q[i], QD[i], ee_pos[i], ee_rot[i], jac[i], grav[i], twist[i], work
+        )

@@ -14,7 +14,13 @@ __all__ = ["Payload", "PayloadState", "PACKED_SIZE"]
 
 
 #: Layout of :attr:`PayloadState.packed`: position, quaternion (x, y, z, w), twist, eta, R (row-major).
-PACKED_P, PACKED_QUAT, PACKED_V, PACKED_ETA, PACKED_R = slice(0, 3), slice(3, 7), slice(7, 13), slice(13, 16), slice(16, 25)
+PACKED_P, PACKED_QUAT, PACKED_V, PACKED_ETA, PACKED_R = (
+    slice(0, 3),
+    slice(3, 7),
+    slice(7, 13),
+    slice(13, 16),
+    slice(16, 25),
+)
 PACKED_SIZE = 25
 
 

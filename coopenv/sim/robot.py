@@ -39,7 +39,7 @@ class RobotState:
     gravity: np.ndarray
 
     @classmethod
-    def zeros(cls, n: int) -> "RobotState":
+    def zeros(cls, n: int) -> RobotState:
         return cls(np.zeros(n), np.zeros(n), np.zeros(3), np.eye(3), np.zeros(6), np.zeros((6, n)), np.zeros(n))
 
     @property

@@ -135,7 +135,7 @@ class TeamState:
     gravity: np.ndarray
 
     @classmethod
-    def zeros(cls, n_robots: int, n: int) -> "TeamState":
+    def zeros(cls, n_robots: int, n: int) -> TeamState:
         return cls(
             np.zeros((n_robots, n)), np.zeros((n_robots, n)), np.zeros((n_robots, 3)),
             np.tile(np.eye(3), (n_robots, 1, 1)), np.zeros((n_robots, 6)), np.zeros((n_robots, 6, n)),
@@ -251,7 +251,7 @@ def build_scene(config: SceneConfig | None = None, world_config: WorldConfig | N
         p_o, R_o = pose[:3], rpy_to_matrix(pose[3:])
         payload = Payload(world, object_file, config.object_mass, p_o, rpy_to_quat(pose[3:]))
         robots, grasps, q_init = [], [], []
-        for k, (name, angle) in enumerate(zip(config.agent_names, config.angles())):
+        for name, angle in zip(config.agent_names, config.angles()):
             robot = Robot(world, robot_file, name=name)
             robot.set_collision_group()
             if len(config.arm_posture) != robot.n_arm:
@@ -262,7 +262,8 @@ def build_scene(config: SceneConfig | None = None, world_config: WorldConfig | N
             g_local, R_local, p_des, R_des = _ee_target(config, float(angle), p_o, R_o)
             yaw = math.atan2(R_des[1, 2], R_des[0, 2])
             c, s = math.cos(yaw), math.sin(yaw)
-            base_xy = p_des[:2] - np.array([c * ee_in_base[0] - s * ee_in_base[1], s * ee_in_base[0] + c * ee_in_base[1]])
+            ex, ey = ee_in_base[0], ee_in_base[1]
+            base_xy = p_des[:2] - np.array([c * ex - s * ey, s * ex + c * ey])
             q_nominal = np.concatenate(([base_xy[0], base_xy[1], yaw], arm))
             q, err = _solve_configuration(robot, p_des, R_des, q_nominal, q_nominal, config.ik_tolerance)
             if err > config.ik_tolerance:

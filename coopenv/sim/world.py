@@ -103,7 +103,7 @@ class World:
                 pb.disconnect(physicsClientId=self.client_id)
             self.client_id = -1
 
-    def __enter__(self) -> "World":
+    def __enter__(self) -> World:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -23,8 +23,8 @@ Costs: O(N) per G/F node (van Herk / Gil-Werman), O(N log W) per until node.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Mapping
 
 import numpy as np
 
@@ -89,20 +89,20 @@ class Formula:
     """Base class. Compose with ``&``, ``|`` and ``~``; evaluate with :meth:`robustness`."""
 
     # ------------------------------------------------------------------ composition
-    def __and__(self, other: "Formula") -> "Formula":
+    def __and__(self, other: Formula) -> Formula:
         _check_formula(other)
         return And(*(_flatten(self, And) + _flatten(other, And)))
 
-    def __or__(self, other: "Formula") -> "Formula":
+    def __or__(self, other: Formula) -> Formula:
         _check_formula(other)
         return Or(*(_flatten(self, Or) + _flatten(other, Or)))
 
-    def __invert__(self) -> "Formula":
+    def __invert__(self) -> Formula:
         return Not(self)
 
     # ------------------------------------------------------------------ structure
     @property
-    def children(self) -> tuple["Formula", ...]:
+    def children(self) -> tuple[Formula, ...]:
         return ()
 
     @property
@@ -121,7 +121,7 @@ class Formula:
             out |= c.signals()
         return out
 
-    def predicates(self) -> list["Predicate"]:
+    def predicates(self) -> list[Predicate]:
         out: list[Predicate] = []
         for c in self.children:
             out.extend(c.predicates())
@@ -132,7 +132,7 @@ class Formula:
         return max((c.temporal_depth for c in self.children), default=0)
 
     # ------------------------------------------------------------------ evaluation
-    def _eval(self, ctx: "_Context") -> np.ndarray:
+    def _eval(self, ctx: _Context) -> np.ndarray:
         raise NotImplementedError
 
     def robustness_signal(self, times, signals: Mapping[str, np.ndarray]) -> np.ndarray:
@@ -177,7 +177,7 @@ class _Context:
         self.cache: dict[int, np.ndarray] = {}
 
     @classmethod
-    def from_signals(cls, formula: Formula, times, signals: Mapping[str, np.ndarray]) -> "_Context":
+    def from_signals(cls, formula: Formula, times, signals: Mapping[str, np.ndarray]) -> _Context:
         dt = sample_period(times)
         n = len(times)
         if not isinstance(signals, Mapping):
@@ -224,7 +224,7 @@ class Predicate(Formula):
     def signals(self) -> set[str]:
         return {self.signal}
 
-    def predicates(self) -> list["Predicate"]:
+    def predicates(self) -> list[Predicate]:
         return [self]
 
     def _eval(self, ctx: _Context) -> np.ndarray:

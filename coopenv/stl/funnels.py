@@ -200,7 +200,9 @@ def compile_funnels(
         g_inf = gamma_inf_fraction * bound
         if gamma_0 is not None:
             if gamma_0 <= worst:
-                raise ValueError(f"compile_funnels: gamma_0={gamma_0} does not exceed the initial error bound {worst:.4g}")
+                raise ValueError(
+                    f"compile_funnels: gamma_0={gamma_0} does not exceed the initial error bound {worst:.4g}"
+                )
             g0 = float(gamma_0)
         else:
             g0 = max(1.25 * worst + 0.05, bound)

@@ -29,7 +29,7 @@ Rewards (:class:`RobustnessReward`), with Phi_k = ``hold`` after sample k:
 from __future__ import annotations
 
 import math
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 

@@ -23,6 +23,7 @@ Strict and non-strict comparisons have the same robustness. Errors raise :class:
 
 from __future__ import annotations
 
+import functools
 import re
 
 from .formula import SIGNALS, Always, And, Component, Eventually, Formula, NormBall, Not, Or, TrueFormula, Until
@@ -157,7 +158,7 @@ class _Parser:
             if self.accept(op):
                 a, b, pos = self.interval()
                 operand = self.unary()
-                return self.build(lambda: cls(a, b, operand), pos)
+                return self.build(functools.partial(cls, a, b, operand), pos)
         return self.primary()
 
     def primary(self):

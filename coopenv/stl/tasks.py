@@ -12,8 +12,8 @@ start position. Families draw their parameters from a seed: training draws seeds
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -21,7 +21,16 @@ from .formula import Formula
 from .funnels import FunnelSchedule, compile_funnels
 from .parser import parse
 
-__all__ = ["Task", "PAPER_FORMULA", "EVAL_SEED_START", "TASK_FAMILIES", "make_task", "paper_task", "reach_task", "sequence_task"]
+__all__ = [
+    "Task",
+    "PAPER_FORMULA",
+    "EVAL_SEED_START",
+    "TASK_FAMILIES",
+    "make_task",
+    "paper_task",
+    "reach_task",
+    "sequence_task",
+]
 
 PAPER_FORMULA = (
     "F[0,55](norm(p - [1,1,0.4]) <= 3) & F[55,105](norm(p - [0,1.414,0.4]) <= 3) & "
@@ -81,7 +90,7 @@ def sequence_task(seed: int, k: int = 3, start=DEFAULT_START, radius: float = 0.
         raise ValueError(f"k (waypoints) must be a positive int, got {k!r}")
     rng = np.random.default_rng(seed)
     parts, t, pos = [], 0.0, np.asarray(start, dtype=float)
-    for i in range(k):
+    for _ in range(k):
         d, bearing = rng.uniform(0.4, 1.0), rng.uniform(-np.pi, np.pi)
         pos = np.round(pos + [d * np.cos(bearing), d * np.sin(bearing), 0.0], 3)
         t_next = round(t + float(rng.uniform(10.0, 15.0)), 1)

@@ -12,4 +12,12 @@ from .config import TERMINATION_REASONS, SimulationConfig, TerminationConfig
 from .kernel import TRACE_SIZE, team_step
 from .loop import CoopSimulation, RolloutResult
 
-__all__ = ["CoopSimulation", "RolloutResult", "TRACE_SIZE", "SimulationConfig", "TerminationConfig", "TERMINATION_REASONS", "team_step"]
+__all__ = [
+    "CoopSimulation",
+    "RolloutResult",
+    "TRACE_SIZE",
+    "SimulationConfig",
+    "TerminationConfig",
+    "TERMINATION_REASONS",
+    "team_step",
+]

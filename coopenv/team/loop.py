@@ -19,8 +19,8 @@ Who drives which robot:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 import pybullet as pb
@@ -29,9 +29,9 @@ from ..actuation import REFERENCE_SIZE, Actuator
 from ..control.follower import GAIN_SIZE, STATE_SIZE, AdaptiveStiffnessFollower
 from ..control.leader import LAST_SIZE, LEADER_STATE_SIZE, PrescribedPerformanceLeader
 from ..control.observation import FOLLOWER_LAYOUT
+from ..jit import entry_point
 from ..sim import build_scene
 from .config import SimulationConfig, TerminationConfig
-from ..jit import entry_point
 from .kernel import STATUS_OK, STATUS_PHYSICS, STATUS_REASONS, STATUS_SINGULAR_JACOBIAN, TRACE_SIZE, team_step
 
 __all__ = ["CoopSimulation", "RolloutResult"]
@@ -174,7 +174,7 @@ class CoopSimulation:
         w = np.asarray(wrenches, dtype=float)
         if w.shape != (rows, 6):
             if w.ndim == 2 or w.size != rows * 6:
-                raise ValueError(f"wrenches: need {rows} wrenches of shape (6,) (robots {first}..), got shape {w.shape}")
+                raise ValueError(f"wrenches: need {rows} wrenches of shape (6,) (robots {first}..), got {w.shape}")
             w = w.reshape(rows, 6)
         if not np.all(np.isfinite(w)):
             raise ValueError(f"wrenches hold NaN or inf: {w.tolist()}")
@@ -186,7 +186,7 @@ class CoopSimulation:
         wrenches=None,
         leader=None,
         before_step: Callable[[int], None] | None = None,
-        record: Callable[["CoopSimulation"], None] | None = None,
+        record: Callable[[CoopSimulation], None] | None = None,
         record_every: int = 1,
         check_every: int = 1,
         trace: np.ndarray | None = None,
@@ -234,8 +234,14 @@ class CoopSimulation:
         self._set_wrenches(wrenches, driven)
         if trace is None:
             trace = self._no_trace
-        elif not (isinstance(trace, np.ndarray) and trace.dtype == np.float64 and trace.ndim == 2
-                  and trace.shape[1] == TRACE_SIZE and trace.flags.c_contiguous and trace.flags.writeable):
+        elif not (
+            isinstance(trace, np.ndarray)
+            and trace.dtype == np.float64
+            and trace.ndim == 2
+            and trace.shape[1] == TRACE_SIZE
+            and trace.flags.c_contiguous
+            and trace.flags.writeable
+        ):
             raise ValueError(f"trace must be a writeable C-contiguous float64 array of shape (T, {TRACE_SIZE})")
         if self._status == STATUS_PHYSICS:
             return RolloutResult(0, STATUS_REASONS[STATUS_PHYSICS])

@@ -17,7 +17,14 @@ from coopenv.stl import FunnelSchedule, FunnelSegment
 
 def obs(t=0.0, p=(0, 0, 0.4), eta=(0, 0, 0), v=(0, 0, 0, 0, 0, 0), offset=(0.22, 0, 0)):
     return FOLLOWER_LAYOUT.pack(
-        t=t, p_o=p, eta_o=eta, v_o=v, ee_pos=np.add(p, offset), ee_eta=(0, 0, 0), ee_twist=np.zeros(6), grasp_offset=offset
+        t=t,
+        p_o=p,
+        eta_o=eta,
+        v_o=v,
+        ee_pos=np.add(p, offset),
+        ee_eta=(0, 0, 0),
+        ee_twist=np.zeros(6),
+        grasp_offset=offset,
     )
 
 

@@ -147,7 +147,8 @@ def _rollout(env, seed, steps=8):
 
 
 def test_seeding_is_bitwise_reproducible():
-    kw = dict(task="reach", randomization=coopenv.envs.RandomizationConfig(mass_range=(0.03, 0.3), position_noise=0.2, yaw_noise=0.3))
+    randomization = coopenv.envs.RandomizationConfig(mass_range=(0.03, 0.3), position_noise=0.2, yaw_noise=0.3)
+    kw = dict(task="reach", randomization=randomization)
     a, b = gym.make("CoopManipReach-v0", **kw), gym.make("CoopManipReach-v0", **kw)
     ra, ta = _rollout(a, 5)
     rb, tb = _rollout(b, 5)
@@ -207,7 +208,9 @@ def test_record_video_wrapper(tmp_path):
     pytest.importorskip("moviepy")
     from gymnasium.wrappers import RecordVideo
 
-    env = RecordVideo(gym.make("CoopManipReach-v0", render_mode="rgb_array"), str(tmp_path), episode_trigger=lambda e: True)
+    env = RecordVideo(
+        gym.make("CoopManipReach-v0", render_mode="rgb_array"), str(tmp_path), episode_trigger=lambda e: True
+    )
     env.reset(seed=0)
     for _ in range(10):
         env.step(env.action_space.sample())

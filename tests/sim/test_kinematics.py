@@ -42,11 +42,15 @@ def test_kinematics_match_pybullet(robot, q, qd):
 def test_chain_reader_refuses_what_it_cannot_model(tmp_path):
     text = (urdf_path("youbot.urdf")).read_text()
     # a link with mass hanging off the chain (a second arm, say) is not a serial chain
-    branch = text.replace("</robot>", """
+    branch = text.replace(
+        "</robot>",
+        """
   <joint name="extra" type="revolute"><parent link="base_link"/><child link="extra_link"/>
     <origin xyz="0 0 0.1"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
-  <link name="extra_link"><inertial><mass value="1.0"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
-</robot>""")
+  <link name="extra_link"><inertial><mass value="1.0"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+</robot>""",
+    )
     path = tmp_path / "branch.urdf"
     path.write_text(branch)
     with pytest.raises(ValueError, match="extra"):

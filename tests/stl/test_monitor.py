@@ -9,7 +9,9 @@ from coopenv.stl import PAPER_FORMULA, OnlineMonitor, RobustnessReward, make_tas
 
 from .strategies import formulas
 
-cases = st.sampled_from([1.0, 0.5]).flatmap(lambda dt: st.tuples(st.just(dt), formulas(dt, max_leaves=6), st.integers(0, 2**31 - 1)))
+cases = st.sampled_from([1.0, 0.5]).flatmap(
+    lambda dt: st.tuples(st.just(dt), formulas(dt, max_leaves=6), st.integers(0, 2**31 - 1))
+)
 
 
 def _trace(f, dt, seed, extra=3):
@@ -65,7 +67,9 @@ def test_predicate_bounds_tighten_the_interval():
 
 
 @pytest.mark.parametrize("mode", ["dense", "sparse"])
-@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture]
+)
 @given(case=cases)
 def test_rewards_sum_as_documented(mode, case):
     dt, f, seed = case

@@ -6,15 +6,21 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from coopenv.stl import F, G, PAPER_FORMULA, U, norm_ball, parse
+from coopenv.stl import PAPER_FORMULA, F, G, U, norm_ball, parse
 from coopenv.stl.formula import Component
 from coopenv.stl.windows import sliding_min, until_kernel, window_max, window_min
 
 from .strategies import formulas, rtamt_robustness_signal
 
-traces = st.integers(2, 25).flatmap(  # rtamt cannot read a one-sample trace
-    lambda n: st.lists(st.lists(st.floats(-5, 5, allow_nan=False, width=32), min_size=3, max_size=3), min_size=n, max_size=n)
-).map(lambda rows: np.array(rows, dtype=float))
+traces = (
+    st.integers(2, 25)
+    .flatmap(  # rtamt cannot read a one-sample trace
+        lambda n: st.lists(
+            st.lists(st.floats(-5, 5, allow_nan=False, width=32), min_size=3, max_size=3), min_size=n, max_size=n
+        )
+    )
+    .map(lambda rows: np.array(rows, dtype=float))
+)
 
 
 @settings(max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -41,9 +47,16 @@ def test_window_extrema_match_brute_force(xs, lo, width):
 
 
 @settings(max_examples=300, deadline=None)
-@given(st.integers(1, 40).flatmap(lambda n: st.tuples(
-    st.lists(st.floats(-5, 5, allow_nan=False), min_size=n, max_size=n),
-    st.lists(st.floats(-5, 5, allow_nan=False), min_size=n, max_size=n))), st.integers(0, 8), st.integers(0, 8))
+@given(
+    st.integers(1, 40).flatmap(
+        lambda n: st.tuples(
+            st.lists(st.floats(-5, 5, allow_nan=False), min_size=n, max_size=n),
+            st.lists(st.floats(-5, 5, allow_nan=False), min_size=n, max_size=n),
+        )
+    ),
+    st.integers(0, 8),
+    st.integers(0, 8),
+)
 def test_until_kernel_matches_its_definition(phipsi, lo, width):
     phi, psi = map(np.array, phipsi)
     hi = lo + width

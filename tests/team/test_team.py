@@ -8,10 +8,10 @@ from hypothesis import strategies as st
 
 from coopenv.actuation import ActuationConfig, team_torques
 from coopenv.control import FOLLOWER_LAYOUT, AdaptiveStiffnessFollower, PrescribedPerformanceLeader
+from coopenv.sim import SceneConfig
 from coopenv.spatial import matrix_to_rpy
 from coopenv.stl import paper_funnel_schedule
 from coopenv.team import TRACE_SIZE, CoopSimulation, SimulationConfig
-from coopenv.sim import SceneConfig
 from tests.reference import reference_torques
 
 
@@ -28,7 +28,9 @@ def sim():
 def test_batched_torques_equal_the_per_robot_reference(sim, seed, clip):
     """team_torques on random states (q, qd, wrenches, references) == the numpy/LAPACK reference."""
     rng = np.random.default_rng(seed)
-    cfg = ActuationConfig(clip_torques=clip, base_stiffness=float(rng.uniform(0, 800)), base_damping=float(rng.uniform(0, 300)))
+    cfg = ActuationConfig(
+        clip_torques=clip, base_stiffness=float(rng.uniform(0, 800)), base_damping=float(rng.uniform(0, 300))
+    )
     team = sim.scene.team
     N, n = team.q.shape
     Q = sim.q_grasp + rng.normal(0.0, 0.3, (N, n))
@@ -39,20 +41,62 @@ def test_batched_torques_equal_the_per_robot_reference(sim, seed, clip):
     refs = np.column_stack((rng.normal(0.5, 0.1, (N, 3)), rng.uniform(-np.pi, np.pi, N)))
     effort = np.array([r.effort_limits for r in sim.scene.robots])
     TAU = np.zeros((N, n))
-    assert team_torques(W, team.q, team.qd, team.ee_pos, team.ee_rot, team.jacobian, team.gravity, refs,
-                        cfg.gain_vector(), effort, clip, 3, TAU) == -1
+    assert (
+        team_torques(
+            W,
+            team.q,
+            team.qd,
+            team.ee_pos,
+            team.ee_rot,
+            team.jacobian,
+            team.gravity,
+            refs,
+            cfg.gain_vector(),
+            effort,
+            clip,
+            3,
+            TAU,
+        )
+        == -1
+    )
     for i in range(N):
-        ref = reference_torques(cfg, 3, effort[i], refs[i, :3], refs[i, 3], W[i], team.q[i], team.qd[i],
-                                team.ee_pos[i], team.ee_rot[i], team.jacobian[i], team.gravity[i])
-        np.testing.assert_allclose(TAU[i], ref, rtol=0, atol=1e-10, err_msg=f'cond {np.linalg.cond(team.jacobian[i]):.3g}')
+        ref = reference_torques(
+            cfg,
+            3,
+            effort[i],
+            refs[i, :3],
+            refs[i, 3],
+            W[i],
+            team.q[i],
+            team.qd[i],
+            team.ee_pos[i],
+            team.ee_rot[i],
+            team.jacobian[i],
+            team.gravity[i],
+        )
+        np.testing.assert_allclose(
+            TAU[i], ref, rtol=0, atol=1e-10, err_msg=f"cond {np.linalg.cond(team.jacobian[i]):.3g}"
+        )
 
 
 def test_singular_jacobian_is_reported():
     J = np.zeros((1, 6, 8))
     TAU = np.zeros((1, 8))
-    out = team_torques(np.zeros((1, 6)), np.zeros((1, 8)), np.zeros((1, 8)), np.zeros((1, 3)), np.eye(3)[None],
-                       J, np.zeros((1, 8)), np.zeros((1, 4)), ActuationConfig(pinv_damping=0.0).gain_vector(),
-                       np.ones((1, 8)), True, 3, TAU)
+    out = team_torques(
+        np.zeros((1, 6)),
+        np.zeros((1, 8)),
+        np.zeros((1, 8)),
+        np.zeros((1, 3)),
+        np.eye(3)[None],
+        J,
+        np.zeros((1, 8)),
+        np.zeros((1, 4)),
+        ActuationConfig(pinv_damping=0.0).gain_vector(),
+        np.ones((1, 8)),
+        True,
+        3,
+        TAU,
+    )
     assert out == 0
 
 
@@ -91,7 +135,11 @@ def test_kernel_observations_and_laws_equal_the_policies():
     # the leader's wrench of step k is applied at step k; the record sees the state after it
     sim2 = CoopSimulation(SimulationConfig(), followers=[AdaptiveStiffnessFollower() for _ in range(2)])
     compiled = []
-    sim2.rollout(240, leader=PrescribedPerformanceLeader(paper_funnel_schedule()), record=lambda s: compiled.append(s.wrenches[2]))
+    sim2.rollout(
+        240,
+        leader=PrescribedPerformanceLeader(paper_funnel_schedule()),
+        record=lambda s: compiled.append(s.wrenches[2]),
+    )
     np.testing.assert_array_equal(np.array(compiled[:-1]), np.array(leader_w[:-1]))
     sim.close()
     sim2.close()
@@ -103,7 +151,7 @@ def test_python_leader_gives_the_compiled_rollout():
     for wrap in (False, True):
         sim = CoopSimulation(SimulationConfig(), followers=[AdaptiveStiffnessFollower() for _ in range(2)])
         ppc = PrescribedPerformanceLeader(paper_funnel_schedule())
-        leader = (lambda obs: ppc.act(obs)) if wrap else ppc
+        leader = (lambda obs, ppc=ppc: ppc.act(obs)) if wrap else ppc
         trace = np.zeros((481, TRACE_SIZE))
         assert sim.rollout(480, leader=leader, trace=trace).reason is None
         traces.append(trace)
@@ -153,14 +201,18 @@ def test_failures_end_the_rollout():
     sim = CoopSimulation(SimulationConfig(), followers=[AdaptiveStiffnessFollower() for _ in range(2)])
     cid, slab = sim.scene.world.client_id, sim.scene.payload.body_id
     # pushed down hard: the object leaves its height band, the rollout stops there
-    down = lambda k: pb.applyExternalForce(slab, -1, [0, 0, -800.0], [0, 0, 0], pb.LINK_FRAME, physicsClientId=cid)
+    def down(k):
+        pb.applyExternalForce(slab, -1, [0, 0, -800.0], [0, 0, 0], pb.LINK_FRAME, physicsClientId=cid)
+
     result = sim.rollout(2400, before_step=down)
     assert result.reason in ("object_dropped", "grasp_broken") and result.steps < 2400
     assert sim.health() == result.reason
     sim.close()
     # a non-finite state ends it at once, whatever check_every says
     sim = CoopSimulation(SimulationConfig(scene=SceneConfig(n_followers=2, n_leaders=1)))
-    pb.resetBaseVelocity(sim.scene.payload.body_id, [float("nan"), 0, 0], [0, 0, 0], physicsClientId=sim.scene.world.client_id)
+    pb.resetBaseVelocity(
+        sim.scene.payload.body_id, [float("nan"), 0, 0], [0, 0, 0], physicsClientId=sim.scene.world.client_id
+    )
     result = sim.rollout(100, check_every=50)
     assert result.reason == "physics_failed" and result.steps <= 2
     assert not sim.physics_ok()

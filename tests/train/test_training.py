@@ -12,17 +12,40 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "train"))
 
 
-@pytest.mark.parametrize("algo, extra", [("ppo", "n_steps: 256\nbatch_size: 64\nn_epochs: 2\n"), ("sac", "learning_starts: 200\nbuffer_size: 5000\n")])
+@pytest.mark.parametrize(
+    "algo, extra",
+    [("ppo", "n_steps: 256\nbatch_size: 64\nn_epochs: 2\n"), ("sac", "learning_starts: 200\nbuffer_size: 5000\n")],
+)
 def test_smoke_training_saves_a_model_that_loads_and_acts(tmp_path, algo, extra):
     from common import CONFIG_DIR, load_leader
 
     base = (CONFIG_DIR / f"{algo}_reach.yml").read_text()
     cfg = tmp_path / "cfg.yml"
-    cfg.write_text("\n".join(l for l in base.splitlines() if not l.split(":")[0].strip() in {k.split(":")[0] for k in extra.splitlines()}) + "\n" + extra)
+    overridden = {k.split(":")[0] for k in extra.splitlines()}
+    kept = [line for line in base.splitlines() if line.split(":")[0].strip() not in overridden]
+    cfg.write_text("\n".join(kept) + "\n" + extra)
     out = tmp_path / "run"
-    cmd = [sys.executable, str(ROOT / "train" / "train_leader.py"), "--algo", algo, "--task", "reach", "--config", str(cfg),
-           "--timesteps", "1024", "--n-envs", "2" if algo == "ppo" else "1", "--out", str(out), "--eval-freq", "512",
-           "--eval-episodes", "1", "--no-progress"]
+    cmd = [
+        sys.executable,
+        str(ROOT / "train" / "train_leader.py"),
+        "--algo",
+        algo,
+        "--task",
+        "reach",
+        "--config",
+        str(cfg),
+        "--timesteps",
+        "1024",
+        "--n-envs",
+        "2" if algo == "ppo" else "1",
+        "--out",
+        str(out),
+        "--eval-freq",
+        "512",
+        "--eval-episodes",
+        "1",
+        "--no-progress",
+    ]
     subprocess.run(cmd, check=True, cwd=ROOT, timeout=600)
     assert (out / "model.zip").is_file() and (out / "vecnormalize.pkl").is_file()
     run = json.loads((out / "run.json").read_text())
@@ -41,7 +64,16 @@ def test_smoke_training_saves_a_model_that_loads_and_acts(tmp_path, algo, extra)
 
 
 def test_evaluate_runs_ppc_on_held_out_seeds(tmp_path):
-    cmd = [sys.executable, str(ROOT / "train" / "evaluate.py"), "--task", "reach", "--episodes", "2", "--out", str(tmp_path)]
+    cmd = [
+        sys.executable,
+        str(ROOT / "train" / "evaluate.py"),
+        "--task",
+        "reach",
+        "--episodes",
+        "2",
+        "--out",
+        str(tmp_path),
+    ]
     subprocess.run(cmd, check=True, cwd=ROOT, timeout=600)
     res = json.loads((tmp_path / "results.json").read_text())
     assert res["seeds"] == [10_000, 10_001]
