@@ -1,4 +1,4 @@
-"""Spatial math of the seed paper: skew matrices, roll-pitch-yaw, J_or and J_oi.
+"""Spatial math of the paper: skew matrices, roll-pitch-yaw, J_or and J_oi.
 
 Conventions (see the README): a pose is x = [p, eta] with eta = (roll, pitch, yaw) and
 R(eta) = Rz(yaw) Ry(pitch) Rx(roll) (pybullet's Euler convention, scipy's extrinsic "xyz").

@@ -19,16 +19,17 @@ import sys
 import time
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+from coopenv.control.observation import LEADER_LAYOUT
+from coopenv.envs import baseline_leader
+from coopenv.stl import fragment_tasks
 
-import gymnasium as gym  # noqa: E402
-from common import TASK_ENV_IDS, load_leader  # noqa: E402
-
-from coopenv.control.observation import LEADER_LAYOUT  # noqa: E402
-from coopenv.envs import baseline_leader  # noqa: E402
-from coopenv.stl import fragment_tasks  # noqa: E402
+if __package__:  # python -m train.evaluate
+    from .common import TASK_ENV_IDS, load_leader
+else:  # python train/evaluate.py: this folder is on sys.path
+    from common import TASK_ENV_IDS, load_leader
 
 
 def parse_args(argv=None):

@@ -16,9 +16,10 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from common import TASK_ENV_IDS, algo_class, load_config, make_env_fn  # noqa: E402
+if __package__:  # python -m train.train_leader
+    from .common import TASK_ENV_IDS, algo_class, load_config, make_env_fn
+else:  # python train/train_leader.py: this folder is on sys.path
+    from common import TASK_ENV_IDS, algo_class, load_config, make_env_fn
 
 
 def parse_args(argv=None):

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..jit import kernel
 from ..spatial import agent_wrench_into
-from .observation import FOLLOWER_LAYOUT, ObservationLayout
+from .observation import FOLLOWER_LAYOUT, ObservationLayout, check_agent_observation
 
 __all__ = ["FollowerConfig", "AdaptiveStiffnessFollower", "follower_law", "STATE_SIZE", "GAIN_SIZE"]
 
@@ -142,17 +142,20 @@ class AdaptiveStiffnessFollower:
       own Lyapunov proof (V_dot = v_o^T G_f^T u_f ...) need the inverse transposes, which is what
       is applied here. The robot's own gravity g_fi is added by the actuation layer.
 
-    Observation in (:data:`FOLLOWER_LAYOUT`, or a layout that starts with its fields, such as
-    LEADER_LAYOUT), wrench out. The law itself is the compiled :func:`follower_law`; the team loop
-    runs the same function for all followers at once, on this object's :attr:`state` array.
+    Observation in (``layout``: default None, a FOLLOWER_LAYOUT or a LEADER_LAYOUT observation; or
+    any layout that starts with FOLLOWER_LAYOUT's fields), wrench out. The law itself is the
+    compiled :func:`follower_law`; the team loop runs the same function for all followers at once,
+    on this object's :attr:`state` array.
     """
 
     config: FollowerConfig = field(default_factory=FollowerConfig)
-    layout: ObservationLayout = FOLLOWER_LAYOUT
+    layout: ObservationLayout | None = None
 
     def __post_init__(self):
         for name, _ in FOLLOWER_LAYOUT.fields:
-            if name not in self.layout._slices or self.layout.slice(name) != FOLLOWER_LAYOUT.slice(name):
+            if self.layout is not None and (
+                name not in self.layout._slices or self.layout.slice(name) != FOLLOWER_LAYOUT.slice(name)
+            ):
                 raise ValueError(f"layout: the follower needs {name!r} where FOLLOWER_LAYOUT has it")
         self.K_x = _diag6(self.config.stiffness, "stiffness")
         self.K_v = _diag6(self.config.damping, "damping")
@@ -179,7 +182,7 @@ class AdaptiveStiffnessFollower:
         return float(self.state[0])
 
     def act(self, obs) -> np.ndarray:
-        o = self.layout.check(obs, "AdaptiveStiffnessFollower")
+        o = check_agent_observation(obs, "AdaptiveStiffnessFollower", self.layout)
         out = np.empty(6)
         if not follower_law(o, self.gains, self.state, out):
             raise ValueError(f"object pitch {o[5]!r} is at the roll-pitch-yaw singularity (Assumption 1)")

@@ -10,7 +10,7 @@ import numpy as np
 from ..jit import kernel
 from ..spatial import agent_wrench_into
 from ..stl.funnels import FunnelSchedule, paper_funnel_schedule
-from .observation import FOLLOWER_LAYOUT, ObservationLayout
+from .observation import FOLLOWER_LAYOUT, ObservationLayout, check_agent_observation
 
 __all__ = [
     "LeaderConfig",
@@ -227,20 +227,23 @@ class PrescribedPerformanceLeader:
     When an error reaches its funnel the transform is undefined: xi is saturated strictly inside
     (-1, 1) and the sample counted in ``violations``; the output is always finite.
 
-    Observation in (any layout that starts with FOLLOWER_LAYOUT's fields, LEADER_LAYOUT
-    included), wrench out; the law is the compiled :func:`ppc_law`. :meth:`act_unchecked` skips
-    the observation check, for callers (the team loop) whose observations are known to be finite.
+    Observation in (``layout``: default None, a FOLLOWER_LAYOUT or a LEADER_LAYOUT observation; or
+    any layout that starts with FOLLOWER_LAYOUT's fields), wrench out; the law is the compiled
+    :func:`ppc_law`. :meth:`act_unchecked` skips the observation check, for callers (the team loop)
+    whose observations are known to be finite.
     """
 
     schedule: FunnelSchedule = field(default_factory=paper_funnel_schedule)
     config: LeaderConfig = field(default_factory=LeaderConfig)
-    layout: ObservationLayout = FOLLOWER_LAYOUT
+    layout: ObservationLayout | None = None
 
     def __post_init__(self):
         if not isinstance(self.schedule, FunnelSchedule):
             raise TypeError(f"schedule must be a FunnelSchedule, got {type(self.schedule).__name__}")
         for name, _ in FOLLOWER_LAYOUT.fields:
-            if name not in self.layout._slices or self.layout.slice(name) != FOLLOWER_LAYOUT.slice(name):
+            if self.layout is not None and (
+                name not in self.layout._slices or self.layout.slice(name) != FOLLOWER_LAYOUT.slice(name)
+            ):
                 raise ValueError(f"layout: the leader needs {name!r} where FOLLOWER_LAYOUT has it")
         self._segments = _segment_table(self.schedule)
         self._cfg = _config_vector(self.config)
@@ -275,7 +278,7 @@ class PrescribedPerformanceLeader:
         return {"e": L[0:6].copy(), "gamma": L[6:12].copy(), "xi_v": L[12:18].copy(), "v_r": L[18:24].copy()}
 
     def act(self, obs) -> np.ndarray:
-        return self.act_unchecked(self.layout.check(obs, "PrescribedPerformanceLeader"))
+        return self.act_unchecked(check_agent_observation(obs, "PrescribedPerformanceLeader", self.layout))
 
     def act_unchecked(self, obs: np.ndarray) -> np.ndarray:
         """:meth:`act` for a float64 observation of the right shape, known to be finite."""

@@ -13,7 +13,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ObservationLayout", "AGENT_FIELDS", "TASK_FIELDS", "FOLLOWER_LAYOUT", "LEADER_LAYOUT"]
+__all__ = [
+    "check_agent_observation",
+    "ObservationLayout",
+    "AGENT_FIELDS",
+    "TASK_FIELDS",
+    "FOLLOWER_LAYOUT",
+    "LEADER_LAYOUT",
+]
 
 #: (name, size) of every agent's observation.
 AGENT_FIELDS = (
@@ -68,6 +75,7 @@ class ObservationLayout:
         return obs
 
     def check(self, obs, who: str = "policy") -> np.ndarray:
+        """obs as a float64 array, after checking its shape and that it is finite (ValueError)."""
         arr = np.asarray(obs, dtype=float)
         if arr.shape != (self.size,):
             raise ValueError(f"{who}: observation must have shape ({self.size},), got {arr.shape}")
@@ -78,3 +86,20 @@ class ObservationLayout:
 
 FOLLOWER_LAYOUT = ObservationLayout(AGENT_FIELDS)
 LEADER_LAYOUT = ObservationLayout(AGENT_FIELDS + TASK_FIELDS)
+
+
+def check_agent_observation(obs, who: str, layout: ObservationLayout | None) -> np.ndarray:
+    """``layout.check(obs)``; with ``layout=None`` a FOLLOWER_LAYOUT or a LEADER_LAYOUT observation
+    (told apart by their length) is accepted: the baselines read only the agent fields both share."""
+    if layout is not None:
+        return layout.check(obs, who)
+    arr = np.asarray(obs, dtype=float)
+    size = LEADER_LAYOUT.size if arr.shape == (LEADER_LAYOUT.size,) else FOLLOWER_LAYOUT.size
+    if arr.shape != (size,):
+        raise ValueError(
+            f"{who}: observation must have shape ({FOLLOWER_LAYOUT.size},) (FOLLOWER_LAYOUT) or "
+            f"({LEADER_LAYOUT.size},) (LEADER_LAYOUT), got {arr.shape}"
+        )
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{who}: observation holds NaN or inf")
+    return arr

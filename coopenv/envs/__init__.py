@@ -1,10 +1,10 @@
 """Environments: the episode, the PettingZoo ParallelEnv and the Gymnasium leader env."""
 
+from ..registration import VARIANTS, register_envs
 from ..team import TERMINATION_REASONS, TerminationConfig
 from .config import EnvConfig, RandomizationConfig
 from .leader_env import CoopManipEnv, baseline_leader
 from .parallel import CoopManipParallelEnv, baseline_policies, env, parallel_env
-from .registration import VARIANTS, register_envs
 
 __all__ = [
     "TerminationConfig", "TERMINATION_REASONS", "EnvConfig", "RandomizationConfig",

@@ -55,7 +55,7 @@ class Episode:
             try:
                 self.schedule = self.task.schedule(margin=config.margin)
             except ValueError:
-                self.schedule = None  # outside the seed's fragment: no funnels to offer
+                self.schedule = None  # outside the paper's fragment: no funnels to offer
         self.reward = RobustnessReward(self.task.formula, config.control_dt, config.reward_mode)
         self.reward.reset(self.sample())
         self.horizon_steps = int(math.ceil(self.task.horizon / config.control_dt - 1e-9))

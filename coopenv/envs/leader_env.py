@@ -28,10 +28,85 @@ __all__ = ["CoopManipEnv", "baseline_leader"]
 
 
 class CoopManipEnv(gym.Env):
+    """## Description
+
+    The paper's cooperative manipulation with a learned leader: N_f youBots carry a slab with the
+    paper's adaptive stiffness law (eq. (12)-(14), run inside at every physics step) while the
+    agent, the leader, drives it to satisfy an STL task (the paper's Section VI formula, or a task
+    family drawn per reset). The leader knows the task; the followers only carry.
+
+    ## Action space
+
+    ``Box(-1, 1, (6,), float64)``: the leader's end-effector wrench [force (3); moment (3)], world
+    frame, normalised by ``leader_force_limit`` / ``leader_moment_limit`` (64 N / 8 N m for
+    CoopManip-v0, 16 N / 2 N m for the short-task variants). Values outside [-1, 1] are clipped;
+    NaN, inf or a wrong shape raise ValueError. The wrench is held for ``control_substeps`` physics
+    steps (default 12: 20 Hz over 240 Hz physics).
+
+    ## Observation space
+
+    ``Box(-inf, inf, (36,), float64)``, :data:`coopenv.control.LEADER_LAYOUT`:
+
+    | index | field | size | meaning (world frame, SI units) |
+    |---|---|---|---|
+    | 0 | ``t`` | 1 | time since the episode began (s) |
+    | 1-3 | ``p_o`` | 3 | object position |
+    | 4-6 | ``eta_o`` | 3 | object roll, pitch, yaw |
+    | 7-12 | ``v_o`` | 6 | object twist [pdot, omega] |
+    | 13-15 | ``ee_pos`` | 3 | own end-effector position |
+    | 16-18 | ``ee_eta`` | 3 | own end-effector roll, pitch, yaw |
+    | 19-24 | ``ee_twist`` | 6 | own end-effector twist |
+    | 25-27 | ``grasp_offset`` | 3 | own grasp point relative to the object's centre (object frame) |
+    | 28-30 | ``target`` | 3 | leaders only: the active funnel target |
+    | 31 | ``time_to_deadline`` | 1 | leaders only: s until the active segment ends |
+    | 32 | ``gamma`` | 1 | leaders only: the active funnel's half-width (0 without funnels) |
+    | 33-34 | ``robustness_interval`` | 2 | leaders only: the online monitor's [lower, upper], clipped to +-10 |
+    | 35 | ``robustness_hold`` | 1 | leaders only: robustness if the last sample were held, clipped |
+
+    ## Rewards
+
+    The task's STL robustness through the online monitor (:mod:`coopenv.stl.monitor`): ``dense``
+    (default) gives Phi_k - Phi_{k-1} with Phi_k the robustness if the sample of step k were held,
+    so an episode's return is Phi_end - Phi_0; ``sparse`` gives Phi_end at the last step. A step
+    that ends the episode by a failure subtracts ``failure_penalty`` (default 1).
+
+    ## Starting state
+
+    The slab at the task's start (0, 0, 0.4 m by default), each robot's configuration solved so
+    its end-effector sits at its grasp; ``randomization`` draws the mass, start position, yaw and
+    grasp radius from the reset seed.
+
+    ## Episode end
+
+    Terminates when the object drops or leaves its height band, a grasp tears, the pitch nears the
+    J_or singularity or the physics fails (``info["termination_reason"]``, one of
+    :data:`coopenv.envs.TERMINATION_REASONS`); truncates at the task's horizon (350 s for the
+    paper, ~15-30 s for reach and sequence).
+
+    ## Arguments
+
+    ``gymnasium.make("CoopManip-v0", **kwargs)`` with the fields of :class:`~coopenv.envs.EnvConfig`
+    as keywords (``task``, ``task_seed``, ``reward_mode``, ``object_mass``, ``n_followers``,
+    ``control_substeps``, the force and moment limits, ``margin``, ``randomization``,
+    ``termination``, ``world``, ``actuation``, ``failure_penalty``), or ``config=EnvConfig(...)``;
+    ``render_mode`` (``"rgb_array"`` or ``"human"``); ``follower_config`` (the followers' gains).
+    Variants: ``CoopManipReach-v0``, ``CoopManipSequence-v0``, ``CoopManipReachSparse-v0``.
+
+    ## Version history
+
+    * v0: the first version.
+    """
+
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
 
-    def __init__(self, render_mode: str | None = None, follower_config: FollowerConfig | None = None,
-                 config: EnvConfig | None = None, **kwargs):
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        *,
+        config: EnvConfig | None = None,
+        follower_config: FollowerConfig | None = None,
+        **kwargs,
+    ):
         if config is not None and kwargs:
             raise TypeError("give either config or keyword arguments, not both")
         config = config if config is not None else EnvConfig(**kwargs)

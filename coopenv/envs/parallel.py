@@ -1,5 +1,17 @@
 """PettingZoo ParallelEnv: every robot an agent (``follower_0``.., ``leader_0``..).
 
+| | |
+|---|---|
+| import | ``coopenv.parallel_env(...)``, ``coopenv.env(...)`` (AEC) |
+| actions | continuous |
+| parallel API | yes |
+| agents | ``follower_0`` .. ``follower_{N_f-1}``, ``leader_0`` .. ``leader_{N_l-1}`` (default 2 + 1) |
+| action shape | (6,) for every agent |
+| action values | [-1, 1]: the end-effector wrench / the agent's force and moment limits |
+| observation shape | (28,) followers (FOLLOWER_LAYOUT), (36,) leaders (LEADER_LAYOUT) |
+| observation values | (-inf, inf), float64 |
+| state shape | (1 + 12 + 16 N + 8,): time, object pose and twist, every robot's q and qd, the task features |
+
 Each agent's action is its end-effector wrench normalised to [-1, 1]^6 (force components scaled by
 the agent's force limit, moments by its moment limit; values outside are clipped to the space).
 All actions are held for ``control_substeps`` physics steps. Rewards are the STL team reward
@@ -27,6 +39,64 @@ __all__ = ["CoopManipParallelEnv", "parallel_env", "env", "baseline_policies"]
 
 
 class CoopManipParallelEnv(ParallelEnv):
+    """## Description
+
+    Every robot of the paper's team is an agent: followers and leaders alike send their
+    end-effector wrench; the team shares one reward, the task's STL robustness. The paper's
+    controllers are available as agents' policies (:func:`baseline_policies`).
+
+    ## Action space
+
+    For every agent ``Box(-1, 1, (6,), float64)``: the end-effector wrench [force; moment] (world
+    frame) over the agent's limits (``follower_force_limit`` / ``follower_moment_limit``, default
+    16 N / 2 N m; ``leader_force_limit`` / ``leader_moment_limit``, default 64 N / 8 N m); clipped to
+    the space; NaN, inf or a wrong shape raise ValueError naming the agent. Every action is held for
+    ``control_substeps`` physics steps (default 12).
+
+    ## Observation space
+
+    ``Box(-inf, inf, (28,))`` for followers (the first 28 rows below, FOLLOWER_LAYOUT) and
+    ``Box(-inf, inf, (36,))`` for leaders (LEADER_LAYOUT):
+
+    | index | field | size | meaning (world frame, SI units) |
+    |---|---|---|---|
+    | 0 | ``t`` | 1 | time since the episode began (s) |
+    | 1-3 | ``p_o`` | 3 | object position |
+    | 4-6 | ``eta_o`` | 3 | object roll, pitch, yaw |
+    | 7-12 | ``v_o`` | 6 | object twist [pdot, omega] |
+    | 13-15 | ``ee_pos`` | 3 | own end-effector position |
+    | 16-18 | ``ee_eta`` | 3 | own end-effector roll, pitch, yaw |
+    | 19-24 | ``ee_twist`` | 6 | own end-effector twist |
+    | 25-27 | ``grasp_offset`` | 3 | own grasp point relative to the object's centre (object frame) |
+    | 28-30 | ``target`` | 3 | leaders only: the active funnel target |
+    | 31 | ``time_to_deadline`` | 1 | leaders only: s until the active segment ends |
+    | 32 | ``gamma`` | 1 | leaders only: the active funnel's half-width (0 without funnels) |
+    | 33-34 | ``robustness_interval`` | 2 | leaders only: the online monitor's [lower, upper], clipped to +-10 |
+    | 35 | ``robustness_hold`` | 1 | leaders only: robustness if the last sample were held, clipped |
+
+    ``state()`` (``state_space``) is a global state for centralised critics.
+
+    ## Rewards
+
+    Every agent gets the team reward: the STL robustness, ``dense`` or ``sparse``, less
+    ``failure_penalty`` on a step that ends the episode by a failure (see :class:`CoopManipEnv`).
+
+    ## Starting state, episode end
+
+    As :class:`~coopenv.envs.CoopManipEnv`: terminations (drop, torn grasp, orientation singularity,
+    physics failure) in ``infos[agent]["termination_reason"]``, truncation at the task's horizon;
+    all agents end together.
+
+    ## Arguments
+
+    ``coopenv.parallel_env(render_mode=None, **kwargs)`` with the fields of
+    :class:`~coopenv.envs.EnvConfig` as keywords, or ``config=EnvConfig(...)``.
+
+    ## Version history
+
+    * v0: the first version.
+    """
+
     metadata = {
         "name": "coopmanip_v0",
         "render_modes": ["rgb_array", "human"],
@@ -34,7 +104,7 @@ class CoopManipParallelEnv(ParallelEnv):
         "is_parallelizable": True,
     }
 
-    def __init__(self, config: EnvConfig | None = None, render_mode: str | None = None, **kwargs):
+    def __init__(self, render_mode: str | None = None, *, config: EnvConfig | None = None, **kwargs):
         if config is not None and kwargs:
             raise TypeError("give either config or keyword arguments, not both")
         config = config if config is not None else EnvConfig(**kwargs)

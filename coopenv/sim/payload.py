@@ -99,10 +99,3 @@ class Payload:
         st.v[3:] = ang
         quat_to_matrix_rpy(st.quat, st.R, st.eta)
         return st
-
-    def reset_pose(self, position, quaternion) -> None:
-        pb.resetBasePositionAndOrientation(
-            self.body_id, [float(v) for v in position], [float(v) for v in quaternion], physicsClientId=self._cid
-        )
-        pb.resetBaseVelocity(self.body_id, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=self._cid)
-        self.update()

@@ -42,11 +42,6 @@ class RobotState:
     def zeros(cls, n: int) -> RobotState:
         return cls(np.zeros(n), np.zeros(n), np.zeros(3), np.eye(3), np.zeros(6), np.zeros((6, n)), np.zeros(n))
 
-    @property
-    def base_pose(self) -> np.ndarray:
-        """Planar base pose (x, y, yaw) in the world frame."""
-        return self.q[:3]
-
     def ee_in_base(self) -> tuple[np.ndarray, np.ndarray]:
         """B_i p_i: the end-effector's position and rotation in the base frame."""
         x, y, yaw = self.q[0], self.q[1], self.q[2]

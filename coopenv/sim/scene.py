@@ -7,7 +7,7 @@ end-effector sits exactly at its grasp pose with the object at x_o(0); then the 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -160,7 +160,6 @@ class Scene:
     payload: Payload
     robots: list[Robot]
     grasps: list[Grasp]
-    initial_q: list[np.ndarray] = field(default_factory=list)
     team: TeamState | None = None
 
     def __post_init__(self):
@@ -250,7 +249,7 @@ def build_scene(config: SceneConfig | None = None, world_config: WorldConfig | N
         pose = np.asarray(config.object_pose, dtype=float)
         p_o, R_o = pose[:3], rpy_to_matrix(pose[3:])
         payload = Payload(world, object_file, config.object_mass, p_o, rpy_to_quat(pose[3:]))
-        robots, grasps, q_init = [], [], []
+        robots, grasps = [], []
         for name, angle in zip(config.agent_names, config.angles()):
             robot = Robot(world, robot_file, name=name)
             robot.set_collision_group()
@@ -278,8 +277,7 @@ def build_scene(config: SceneConfig | None = None, world_config: WorldConfig | N
             offset_p = R_o.T @ (st.ee_pos - p_o)
             grasps.append(Grasp(robot, payload, offset_p, offset_q, max_force=config.grasp_max_force))
             robots.append(robot)
-            q_init.append(q)
-        scene = Scene(world=world, config=config, payload=payload, robots=robots, grasps=grasps, initial_q=q_init)
+        scene = Scene(world=world, config=config, payload=payload, robots=robots, grasps=grasps)
         scene.update()
         return scene
     except Exception:

@@ -3,7 +3,7 @@
 Signals: ``p`` (position), ``eta`` (roll-pitch-yaw), ``v`` (linear velocity), ``w`` (angular
 velocity), each an array of shape (T, 3) sampled at uniformly spaced ``times``.
 
-Semantics (robustness rho at sample k, the seed's eq. (10) and its satisfaction relation, with the
+Semantics (robustness rho at sample k, the paper's eq. (10) and its satisfaction relation, with the
 standard quantitative extension):
 
 * predicate: its margin, e.g. ``norm(p - c) <= r`` has rho = r - ||p_k - c||;

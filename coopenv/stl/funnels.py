@@ -2,10 +2,10 @@
 
 A :class:`FunnelSchedule` is a sequence of segments; segment i is active on (t*_i, t*_{i+1}] (the
 first also at t*_0) and drives the object's position towards its ``target`` with the per-axis
-performance function gamma(t) = (gamma_0 - gamma_inf) exp(-l (t - t*_i)) + gamma_inf (the seed's
+performance function gamma(t) = (gamma_0 - gamma_inf) exp(-l (t - t*_i)) + gamma_inf (the paper's
 Section V.D; Section VI uses gamma_0 = 15, gamma_inf = 3, l = 0.3).
 
-:func:`compile_funnels` builds one from a formula of the seed's fragment (eq. (9)): a conjunction
+:func:`compile_funnels` builds one from a formula of the paper's fragment (eq. (9)): a conjunction
 of F[a,b] and G[a,b] over ``norm(p - c) <= r``, after Lindemann and Dimarogonas' construction. The
 per-axis bound |e_i| < gamma gives ||e|| < sqrt(3) gamma, so a task of radius r is met with
 robustness at least ``margin`` once gamma <= (r - margin) / sqrt(3): for F[a,b] the funnel reaches
@@ -111,7 +111,7 @@ class FunnelSchedule:
         return targets, (g0 - gi) * np.exp(-lam * (times - self._starts[idx])) + gi
 
 
-#: The seed's Section VI schedule: its five targets, switch times and funnel.
+#: The paper's Section VI schedule: its five targets, switch times and funnel.
 PAPER_TARGETS = ((1.0, 1.0, 0.4), (0.0, 1.414, 0.4), (-1.0, 1.0, 0.4), (-1.414, 0.0, 0.4), (0.0, 0.0, 0.4))
 PAPER_SWITCH_TIMES = (0.0, 55.0, 105.0, 155.0, 205.0)
 
@@ -125,7 +125,7 @@ def paper_funnel_schedule(gamma_0: float = 15.0, gamma_inf: float = 3.0, decay: 
 
 
 def fragment_tasks(formula: Formula) -> list[tuple[float, float, np.ndarray, float, str]]:
-    """The conjuncts of a formula of the seed's fragment as (need, end, centre, radius, text),
+    """The conjuncts of a formula of the paper's fragment as (need, end, centre, radius, text),
     sorted by the time each is needed (F[a,b]: b; G[a,b]: a). ValueError outside the fragment."""
     conj = formula.operands if isinstance(formula, And) else (formula,)
     tasks = []
@@ -155,7 +155,7 @@ def compile_funnels(
     """A funnel schedule whose funnels, if respected, satisfy ``formula`` with robustness >= margin.
 
     Args:
-        formula: a conjunction of F[a,b] / G[a,b] over norm(p - c) <= r (the seed's fragment).
+        formula: a conjunction of F[a,b] / G[a,b] over norm(p - c) <= r (the paper's fragment).
         start_position: p_o(0), to size the first funnel.
         margin: the robustness guaranteed (m, > 0).
         gamma_inf_fraction: gamma_inf as a fraction of the bound (r - margin)/sqrt(3) (in (0, 1)).

@@ -10,7 +10,7 @@ the formula at time 0:
 * ``hold``: the robustness of the completion that keeps the last sample forever. It lies in
   [lower, upper], is finite, and equals the offline robustness once the horizon has passed.
 
-Cost: formulas whose temporal operators apply to Boolean combinations of predicates (the seed's
+Cost: formulas whose temporal operators apply to Boolean combinations of predicates (the paper's
 fragment of eq. (9), the named tasks, and until/or/not of predicates) are monitored incrementally
 in O(1) per sample and node: each temporal node keeps a running min/max over its window. Deeper
 nesting (a temporal operator inside another) is monitored exactly by re-evaluating the interval

@@ -223,7 +223,7 @@ class _Parser:
 
     def component_predicate(self, sig, pos):
         self.expect("[", "'[' and a component index after the signal")
-        kind, value, ipos = self.peek()
+        kind, value, _ = self.peek()
         if kind != "num" or not value.isdigit() or int(value) > 2:
             self.error("a component index 0, 1 or 2")
         self.i += 1

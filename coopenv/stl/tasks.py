@@ -1,10 +1,10 @@
-"""Named tasks: the seed's Section VI formula and seeded task families for training and evaluation.
+"""Named tasks: the paper's Section VI formula and seeded task families for training and evaluation.
 
 A :class:`Task` holds its formula (and the text it was parsed from), its horizon and the object's
 start position. Families draw their parameters from a seed: training draws seeds below
 :data:`EVAL_SEED_START`; held-out evaluation uses seeds from it up.
 
-* ``paper``: the seed's formula (five F visits and a final G, radius 3 m, 350 s).
+* ``paper``: the paper's formula (five F visits and a final G, radius 3 m, 350 s).
 * ``reach``: reach a random target 0.4-1.2 m away within 10-16 s and hold it for 5 s (radius 0.1 m).
 * ``sequence``: ``k`` waypoints (default 3), each 0.4-1.0 m from the last, each within its own
   10-15 s window, radius 0.15 m, the last held for 5 s.
@@ -57,7 +57,7 @@ class Task:
         return self.formula.horizon
 
     def schedule(self, margin: float = 0.02, **kwargs) -> FunnelSchedule:
-        """The leader's funnel schedule compiled from the formula (seed's fragment only)."""
+        """The leader's funnel schedule compiled from the formula (the paper's fragment only)."""
         return compile_funnels(self.formula, self.start, margin=margin, **kwargs)
 
 

@@ -24,6 +24,7 @@ def run_team(sim, followers, leader, seconds, push=None):
     return rows[:, 1:4].copy(), np.linalg.norm(rows[:, 7:10], axis=1)
 
 
+@pytest.mark.slow
 def test_paper_scenario_first_70_seconds():
     """Through the first switch: errors inside the paper's funnels, estimates near m_o / N_f."""
     sim = CoopSimulation(SimulationConfig())

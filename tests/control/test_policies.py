@@ -104,3 +104,20 @@ def test_leader_takes_the_schedule_as_a_value():
         PrescribedPerformanceLeader(schedule=[(0, (1, 0, 0))])
     with pytest.raises(ValueError, match="c2"):
         LeaderConfig(c2=-1.0)
+
+
+def test_baselines_take_follower_and_leader_observations_by_default():
+    """With the default layout, the PPC leader and the follower act on an environment's leader
+    observation (LEADER_LAYOUT) as on a FOLLOWER_LAYOUT one: the fields they read are shared."""
+    from coopenv.control import LEADER_LAYOUT
+
+    short = obs(1.0, p=(0.1, 0.0, 0.4))
+    long = np.concatenate((short, np.zeros(LEADER_LAYOUT.size - FOLLOWER_LAYOUT.size)))
+    for make in (lambda: PrescribedPerformanceLeader(_one_segment()), AdaptiveStiffnessFollower):
+        np.testing.assert_array_equal(make().act(short), make().act(long))
+    lead = PrescribedPerformanceLeader(_one_segment())
+    assert lead.eta_d is None
+    lead.act(obs(0.0, eta=(0.0, 0.1, 0.2)))
+    np.testing.assert_allclose(lead.eta_d, [0.0, 0.1, 0.2])
+    with pytest.raises(ValueError, match="36"):
+        lead.act(np.zeros(30))

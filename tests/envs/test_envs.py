@@ -64,6 +64,7 @@ def _load_script():
     return mod
 
 
+@pytest.mark.slow
 def test_baselines_through_the_envs_reproduce_the_script(tmp_path):
     script = _load_script()
     args = script.parse_args(["--task", SHORT_TASK, "--out", str(tmp_path), "--no-plots"])
@@ -173,6 +174,7 @@ def _rss_mb() -> float:
     return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
 
 
+@pytest.mark.slow
 def test_create_step_close_cycles_leak_nothing():
     ids = []
     for k in range(200):

@@ -81,4 +81,5 @@ def test_world_closes_its_client():
     import pybullet as pb
 
     assert not pb.isConnected(physicsClientId=cid)
+    assert not s.world.connected
     s.close()  # idempotent

@@ -23,6 +23,7 @@ traces = (
 )
 
 
+@pytest.mark.slow
 @settings(max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.sampled_from([1.0, 0.5]).flatmap(lambda dt: st.tuples(st.just(dt), formulas(dt), traces)))
 def test_robustness_signal_equals_rtamt(case):

@@ -8,8 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.slow  # training runs
+
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "train"))
 
 
 @pytest.mark.parametrize(
@@ -17,7 +18,7 @@ sys.path.insert(0, str(ROOT / "train"))
     [("ppo", "n_steps: 256\nbatch_size: 64\nn_epochs: 2\n"), ("sac", "learning_starts: 200\nbuffer_size: 5000\n")],
 )
 def test_smoke_training_saves_a_model_that_loads_and_acts(tmp_path, algo, extra):
-    from common import CONFIG_DIR, load_leader
+    from train.common import CONFIG_DIR, load_leader
 
     base = (CONFIG_DIR / f"{algo}_reach.yml").read_text()
     cfg = tmp_path / "cfg.yml"
@@ -84,7 +85,7 @@ def test_evaluate_runs_ppc_on_held_out_seeds(tmp_path):
 
 
 def test_unknown_config_is_a_clear_error():
-    from common import load_config
+    from train.common import load_config
 
     with pytest.raises(ValueError, match="no hyperparameter file"):
         load_config("ppo", "juggling")

@@ -1,0 +1,67 @@
+"""Gymnasium registrations, by string entry point: no environment module is imported until
+``gymnasium.make`` builds one.
+
+``import coopenv`` stays light (``coopenv.stl`` needs neither gymnasium nor pybullet), so it does not
+import gymnasium itself: :func:`register_when_gymnasium_loads` registers the ids at once if
+gymnasium is already imported, and otherwise right after gymnasium's own import finishes (an
+import hook that removes itself). Either way ``import coopenv, gymnasium; gymnasium.make(...)``
+finds them, in any order of the two imports.
+"""
+
+from __future__ import annotations
+
+import importlib.abc
+import importlib.util
+import sys
+
+__all__ = ["ENTRY_POINT", "VARIANTS", "register_envs", "register_when_gymnasium_loads"]
+
+ENTRY_POINT = "coopenv.envs.leader_env:CoopManipEnv"
+
+#: id -> default keyword arguments
+#: Short tasks need less force than the paper's 3 m funnels: 16 N / 2 N m keeps random exploration
+#: from tearing the grasps (and is still a power of two).
+_SHORT = {"leader_force_limit": 16.0, "leader_moment_limit": 2.0}
+VARIANTS = {
+    "CoopManip-v0": {},  # the paper's task, dense reward, 20 Hz
+    "CoopManipReach-v0": {"task": "reach", **_SHORT},  # a random reach-and-hold, ~20 s episodes
+    "CoopManipSequence-v0": {"task": "sequence", **_SHORT},  # three waypoints with deadlines
+    "CoopManipReachSparse-v0": {"task": "reach", "reward_mode": "sparse", **_SHORT},
+}
+
+
+def register_envs() -> None:
+    """Register every id of :data:`VARIANTS` that gymnasium does not know yet."""
+    import gymnasium
+
+    for env_id, kwargs in VARIANTS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(id=env_id, entry_point=ENTRY_POINT, kwargs=dict(kwargs), disable_env_checker=False)
+
+
+class _AfterGymnasiumImport(importlib.abc.MetaPathFinder):
+    """Finds nothing itself: wraps gymnasium's loader so that the ids are registered once its
+    module has run."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name != "gymnasium":
+            return None
+        sys.meta_path.remove(self)
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.loader is None:
+            return spec
+        exec_module = spec.loader.exec_module
+
+        def exec_and_register(module):
+            exec_module(module)
+            register_envs()
+
+        spec.loader.exec_module = exec_and_register
+        return spec
+
+
+def register_when_gymnasium_loads() -> None:
+    if "gymnasium" in sys.modules:
+        register_envs()
+    elif not any(isinstance(f, _AfterGymnasiumImport) for f in sys.meta_path):
+        sys.meta_path.insert(0, _AfterGymnasiumImport())

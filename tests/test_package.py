@@ -1,0 +1,37 @@
+"""The package's front door: light imports and the Gymnasium registration (fresh interpreters)."""
+
+import subprocess
+import sys
+
+import pytest
+
+
+def _run(code: str) -> str:
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    return out.stdout.strip()
+
+
+def test_importing_the_stl_layer_loads_no_simulator_or_environment_api():
+    heavy = "('pybullet', 'pettingzoo', 'gymnasium')"
+    code = f"import sys, coopenv.stl; print(sorted(m for m in {heavy} if m in sys.modules))"
+    assert _run(code) == "[]"
+
+
+@pytest.mark.parametrize("order", ["coopenv, gymnasium", "gymnasium, coopenv"])
+def test_ids_are_registered_by_string_entry_points_in_either_import_order(order):
+    code = (
+        f"import sys; import {order}; import gymnasium as gym\n"
+        "print('CoopManipReach-v0' in gym.registry, gym.spec('CoopManip-v0').entry_point,\n"
+        "      'coopenv.envs.leader_env' in sys.modules, 'pybullet' in sys.modules)\n"
+        "env = gym.make('CoopManipReach-v0'); print(type(env.unwrapped).__name__); env.close()"
+    )
+    lines = _run(code).splitlines()
+    assert lines[0] == "True coopenv.envs.leader_env:CoopManipEnv False False"
+    assert lines[-1] == "CoopManipEnv"
+
+
+def test_pettingzoo_factories_load_on_first_use():
+    code = "import sys, coopenv; print('coopenv.envs' in sys.modules); print(coopenv.parallel_env().possible_agents)"
+    lines = _run(code).splitlines()
+    assert lines[0] == "False" and "leader_0" in lines[-1]
