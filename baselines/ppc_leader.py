@@ -22,6 +22,7 @@ import numpy as np
 from tqdm import tqdm
 
 from coopenv.actuation import ActuationConfig
+from coopenv.cli import nonnegative_int, positive_float, positive_int
 from coopenv.control import (
     AdaptiveStiffnessFollower,
     FollowerConfig,
@@ -36,14 +37,17 @@ from coopenv.team import TRACE_SIZE, CoopSimulation, SimulationConfig
 def parse_args(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument(
-        "--duration", type=float, default=None, help="simulated seconds (default: the task's horizon, 350 s for paper)"
+        "--duration",
+        type=positive_float,
+        default=None,
+        help="simulated seconds (default: the task's horizon, 350 s for paper)",
     )
     ap.add_argument("--out", default="runs/ppc_paper", help="output folder (default runs/ppc_paper)")
     ap.add_argument("--no-plots", action="store_true", help="skip the figures")
     ap.add_argument("--gui", action="store_true", help="open the pybullet GUI")
-    ap.add_argument("--seed", type=int, default=0, help="seed of the task family draw (default 0)")
-    ap.add_argument("--mass", type=float, default=0.05, help="object mass in kg (default 0.05)")
-    ap.add_argument("--followers", type=int, default=2, help="number of followers (default 2)")
+    ap.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the task family draw (default 0)")
+    ap.add_argument("--mass", type=positive_float, default=0.05, help="object mass in kg (default 0.05)")
+    ap.add_argument("--followers", type=positive_int, default=2, help="number of followers (default 2)")
     ap.add_argument("--task", default="paper", help="paper, reach, sequence, or an STL formula (default paper)")
     ap.add_argument(
         "--funnels",
@@ -52,20 +56,28 @@ def parse_args(argv=None):
         help="leader funnels: the paper's hand-made ones, or compiled from the formula "
         "(auto: paper for the paper task)",
     )
-    ap.add_argument("--margin", type=float, default=0.02, help="robustness margin of compiled funnels (default 0.02 m)")
-    ap.add_argument("--effort-scale", type=float, default=1.0, help="multiplies the URDF effort limits (default 1)")
-    ap.add_argument("--record-hz", type=float, default=20.0, help="trace.npz sample rate (default 20 Hz, at least 10)")
+    ap.add_argument(
+        "--margin", type=positive_float, default=0.02, help="robustness margin of compiled funnels (default 0.02 m)"
+    )
+    ap.add_argument(
+        "--effort-scale", type=positive_float, default=1.0, help="multiplies the URDF effort limits (default 1)"
+    )
+    ap.add_argument(
+        "--record-hz", type=positive_float, default=20.0, help="trace.npz sample rate (default 20 Hz, at least 10)"
+    )
     args = ap.parse_args(argv)
     if args.record_hz < 10:
         ap.error("--record-hz must be at least 10")
+    try:
+        args.setup = setup(args)
+    except ValueError as exc:  # the task, its funnels or the scene refused these arguments
+        ap.error(str(exc))
     return args
 
 
-def run(args) -> dict:
+def setup(args):
+    """Task, funnels, configuration and the built team for these arguments (ValueError if refused)."""
     task = make_task(args.task, seed=args.seed)
-    duration = float(args.duration) if args.duration is not None else task.horizon
-    if not duration > 0:
-        raise ValueError(f"--duration must be positive, got {duration}")
     use_paper = args.funnels == "paper" or (args.funnels == "auto" and task.name == "paper")
     schedule = paper_funnel_schedule() if use_paper else task.schedule(margin=args.margin)
     config = SimulationConfig(
@@ -77,6 +89,13 @@ def run(args) -> dict:
     )
     followers = [AdaptiveStiffnessFollower(FollowerConfig()) for _ in range(args.followers)]
     sim = CoopSimulation(config, followers=followers)
+    return task, use_paper, schedule, config, followers, sim
+
+
+def run(args) -> dict:
+    task, use_paper, schedule, config, followers, sim = getattr(args, "setup", None) or setup(args)
+    args.setup = None  # a built team runs once
+    duration = float(args.duration) if args.duration is not None else task.horizon
     leader = PrescribedPerformanceLeader(schedule, default_leader_config(use_paper))
     nf = sim.n_followers
     n = int(round(duration / sim.dt))
@@ -220,8 +239,17 @@ def plot(rec, summary, out: Path) -> None:
 def main(argv=None) -> int:
     args = parse_args(argv)
     summary = run(args)
-    keys = ("stl_robustness", "stl_satisfied", "funnel_violations", "max_funnel_ratio", "mass_estimates",
-            "terminated", "sim_seconds", "wall_seconds", "real_time_factor")
+    keys = (
+        "stl_robustness",
+        "stl_satisfied",
+        "funnel_violations",
+        "max_funnel_ratio",
+        "mass_estimates",
+        "terminated",
+        "sim_seconds",
+        "wall_seconds",
+        "real_time_factor",
+    )
     print(json.dumps({k: summary[k] for k in keys}, indent=2))
     print(f"real-time factor: {summary['real_time_factor']:.1f}x; outputs in {args.out}")
     return 0 if summary["terminated"] is None else 1

@@ -103,13 +103,30 @@ def base_term(q, qd, ee_pos, ee_rot, jac, reference, gains, n_base):
 
 
 @kernel
+def _cholesky_solve(L, x):
+    """x <- (L L^T)^-1 x for the lower-triangular factor L (6 x 6)."""
+    for r in range(6):
+        acc = x[r]
+        for m in range(r):
+            acc -= L[r, m] * x[m]
+        x[r] = acc / L[r, r]
+    for r in range(5, -1, -1):
+        acc = x[r]
+        for m in range(r + 1, 6):
+            acc -= L[m, r] * x[m]
+        x[r] = acc / L[r, r]
+
+
+@kernel
 def actuation_torques(u, q, qd, ee_pos, ee_rot, jac, grav, reference, gains, effort, clip, n_base, tau, scratch):
     """tau = J^T u + (I - J^+ J) [tau_b; 0] + g(q) for one robot, clipped to +-effort if ``clip``.
 
     ``reference`` is [B_i p_i^d (3), approach yaw]; ``gains`` is [K_b, D_b, K_b,yaw, D_b,yaw,
     pinv_damping]. tau_b = J_b^T (K_b e + D_b edot) (see the module docstring). The projection uses
-    (I - J^+ J) tb = tb - J^T (J J^T + lambda I)^-1 J tb, solved by a 6 x 6 Cholesky factorisation.
-    ``scratch`` is a (7, 6) work array. Returns False when J J^T is not positive definite.
+    (I - J^+ J) tb = tb - J^T (J J^T + lambda I)^-1 J tb, solved by a 6 x 6 Cholesky factorisation
+    and one step of iterative refinement.
+    ``scratch`` is an (8, 6) work array. Returns False when J J^T + lambda I is numerically singular
+    (a Cholesky pivot below 1e-12 of its largest diagonal entry; never with the default lambda).
     """
     n = q.shape[0]
     fx, fy, t_yaw = base_term(q, qd, ee_pos, ee_rot, jac, reference, gains, n_base)
@@ -128,28 +145,38 @@ def actuation_torques(u, q, qd, ee_pos, ee_rot, jac, grav, reference, gains, eff
                 acc += jac[r, j] * jac[k, j]
             A[r, k] = acc
         A[r, r] += gains[4]
-    # Cholesky A = L L^T in place, then y = A^-1 b by two triangular solves
+    # Cholesky A = L L^T in place, then y = A^-1 b by two triangular solves; a pivot below 1e-12 of
+    # the largest diagonal entry means J J^T is numerically singular
+    tiny = 0.0
+    for r in range(6):
+        tiny = max(tiny, A[r, r])
+    tiny *= 1e-12
     for r in range(6):
         for k in range(r + 1):
             acc = A[r, k]
             for m in range(k):
                 acc -= A[r, m] * A[k, m]
             if r == k:
-                if not acc > 0.0:
+                if not acc > tiny:
                     return False
                 A[r, r] = math.sqrt(acc)
             else:
                 A[r, k] = acc / A[k, k]
+    _cholesky_solve(A, b)
+    # one step of iterative refinement: y += A^-1 (J tb - A y), with A applied as J (J^T y) + lambda y;
+    # the solve's error then shrinks from ~cond(A) eps to ~eps
+    res = scratch[7]
     for r in range(6):
-        acc = b[r]
-        for m in range(r):
-            acc -= A[r, m] * b[m]
-        b[r] = acc / A[r, r]
-    for r in range(5, -1, -1):
-        acc = b[r]
-        for m in range(r + 1, 6):
-            acc -= A[m, r] * b[m]
-        b[r] = acc / A[r, r]
+        res[r] = jac[r, 0] * tau[0] + jac[r, 1] * tau[1] + jac[r, 2] * tau[2] - gains[4] * b[r]
+    for j in range(n):
+        jt = 0.0
+        for r in range(6):
+            jt += jac[r, j] * b[r]
+        for r in range(6):
+            res[r] -= jac[r, j] * jt
+    _cholesky_solve(A, res)
+    for r in range(6):
+        b[r] += res[r]
     # tau = J^T (u - y) + tb + g
     for j in range(n):
         acc = tau[j] + grav[j]
@@ -166,7 +193,7 @@ def actuation_torques(u, q, qd, ee_pos, ee_rot, jac, grav, reference, gains, eff
 def team_torques(W, Q, QD, ee_pos, ee_rot, jac, grav, references, gains, effort, clip, n_base, TAU):
     """:func:`actuation_torques` for every robot (rows of W, Q, ... and TAU). Returns the index
     of the first robot whose Jacobian is singular, or -1."""
-    scratch = np.empty((7, 6))
+    scratch = np.empty((8, 6))
     for i in range(Q.shape[0]):
         if not actuation_torques(W[i], Q[i], QD[i], ee_pos[i], ee_rot[i], jac[i], grav[i], references[i], gains,
                                  effort[i], clip, n_base, TAU[i], scratch):
@@ -192,7 +219,7 @@ class Actuator:
         self.effort = robot.effort_limits * self.config.effort_scale
         self.gains = self.config.gain_vector()
         self.reference = np.zeros(REFERENCE_SIZE)
-        self._scratch = np.empty((7, 6))
+        self._scratch = np.empty((8, 6))
         self.capture_reference()
 
     def capture_reference(self) -> None:

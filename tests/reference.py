@@ -1,5 +1,5 @@
-"""Slow per-robot reference computations (numpy and LAPACK, one robot at a time), kept here to
-check the package's compiled, batched kernels against."""
+"""Slow per-robot reference computations (numpy, one robot at a time), kept here to check the
+package's compiled, batched kernels against."""
 
 from __future__ import annotations
 
@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 import pybullet as pb
-from scipy.linalg.lapack import dposv
 
 from coopenv.actuation import ActuationConfig
 
@@ -36,10 +35,12 @@ def reference_torques(config: ActuationConfig, n_base: int, effort, ref_position
     m_z = config.base_yaw_stiffness * e_yaw + config.base_yaw_damping * v_rel[5]
     tb = np.zeros(q.shape[0])
     tb[:3] = (fx, fy, dx * fy - dy * fx + m_z)
-    JJt = jacobian @ jacobian.T + config.pinv_damping * np.eye(6)
-    _, y, info = dposv(JJt, jacobian @ tb)
-    if info != 0:
-        raise FloatingPointError("J J^T is not positive definite")
+    # y = (J J^T + lambda I)^-1 J tb through the SVD J = U S V^T: y = U S (S^2 + lambda)^-1 V^T tb,
+    # without forming J J^T (whose rounding would cost cond(J)^2 in accuracy)
+    U, s, Vt = np.linalg.svd(jacobian, full_matrices=False)
+    if s.min() ** 2 + config.pinv_damping <= 1e-12 * (s.max() ** 2 + config.pinv_damping):
+        raise FloatingPointError("J J^T + lambda I is numerically singular")
+    y = U @ ((s / (s * s + config.pinv_damping)) * (Vt @ tb))
     tau = jacobian.T @ (np.asarray(wrench, dtype=float) - y) + tb + gravity
     if config.clip_torques:
         tau = np.clip(tau, -effort, effort)

@@ -7,7 +7,21 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 #: layer rank of each part of the package; a module may import its own rank or lower.
-RANKS = {"jit": 0, "spatial": 1, "sim": 2, "actuation": 3, "stl": 3, "control": 4, "team": 5, "envs": 7, "bench": 9}
+RANKS = {
+    "__init__": 0,  # the package root: the registration only (environments load lazily)
+    "cli": 0,
+    "registration": 0,
+    "jit": 0,
+    "spatial": 1,
+    "sim": 2,
+    "actuation": 3,
+    "stl": 3,
+    "control": 4,
+    "team": 5,
+    "envs": 7,
+    "bench": 9,
+    "soak": 9,
+}
 
 
 def _part(module: str) -> str:

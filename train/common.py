@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import multiprocessing
 from pathlib import Path
 
 import gymnasium as gym
@@ -36,7 +37,13 @@ def algo_class(algo: str):
 
 def make_env_fn(env_id: str, env_kwargs: dict | None = None):
     def make():
+        import signal
+
         from stable_baselines3.common.monitor import Monitor
+
+        if multiprocessing.parent_process() is not None:
+            # a SubprocVecEnv worker: Ctrl-C is the trainer's to handle (it saves, then closes us)
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
 
         return Monitor(gym.make(env_id, **(env_kwargs or {})))
 

@@ -22,6 +22,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+from coopenv.cli import nonnegative_int, positive_int
 from coopenv.control.observation import LEADER_LAYOUT
 from coopenv.envs import baseline_leader
 from coopenv.stl import fragment_tasks
@@ -36,15 +37,18 @@ def parse_args(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--models", nargs="*", default=[], help="training output folders (model.zip, run.json)")
     ap.add_argument("--task", default="reach", help=f"task family: {sorted(TASK_ENV_IDS)} (default reach)")
-    ap.add_argument("--episodes", type=int, default=50)
-    ap.add_argument("--seed-start", type=int, default=10_000, help="first held-out task seed (default 10000)")
+    ap.add_argument("--episodes", type=positive_int, default=50)
+    ap.add_argument("--seed-start", type=nonnegative_int, default=10_000, help="first held-out task seed")
     ap.add_argument("--no-ppc", action="store_true", help="leave the PPC baseline out")
     ap.add_argument("--out", default=None, help="output folder (default runs/eval_{task})")
     ap.add_argument("--no-plots", action="store_true")
-    ap.add_argument("--trajectory-seed", type=int, default=None, help="seed of the trajectory plot (default the first)")
+    ap.add_argument("--trajectory-seed", type=nonnegative_int, default=None, help="seed of the trajectory plot")
     args = ap.parse_args(argv)
-    if args.episodes < 1:
-        ap.error("--episodes must be at least 1")
+    if args.task not in TASK_ENV_IDS:
+        ap.error(f"--task: expected one of {sorted(TASK_ENV_IDS)}, got {args.task!r}")
+    for model in args.models:
+        if not (Path(model) / "run.json").is_file() or not (Path(model) / "model.zip").is_file():
+            ap.error(f"--models: {model!r} holds no model.zip and run.json")
     if args.no_ppc and not args.models:
         ap.error("nothing to evaluate: give --models or drop --no-ppc")
     return args

@@ -12,9 +12,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 import time
 from pathlib import Path
+
+from coopenv.cli import nonnegative_int, positive_float, positive_int
 
 if __package__:  # python -m train.train_leader
     from .common import TASK_ENV_IDS, algo_class, load_config, make_env_fn
@@ -29,23 +32,40 @@ def parse_args(argv=None):
         "--task", default="reach", help=f"task family with a config: {sorted(TASK_ENV_IDS)} (default reach)"
     )
     ap.add_argument("--config", default=None, help="a hyperparameter YAML instead of train/configs/{algo}_{task}.yml")
-    ap.add_argument("--timesteps", type=int, default=300_000)
-    ap.add_argument("--n-envs", type=int, default=2, help="parallel environments (SubprocVecEnv when > 1)")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--timesteps", type=positive_int, default=300_000, help="total env steps (default 300000)")
+    ap.add_argument("--n-envs", type=positive_int, default=2, help="parallel environments (SubprocVecEnv when > 1)")
+    ap.add_argument("--seed", type=nonnegative_int, default=0)
     ap.add_argument("--out", default=None, help="output folder (default runs/{algo}_{task}_s{seed})")
-    ap.add_argument("--eval-freq", type=int, default=20_000, help="evaluate every this many steps (0: never)")
-    ap.add_argument("--eval-episodes", type=int, default=5)
-    ap.add_argument("--checkpoint-freq", type=int, default=50_000)
-    ap.add_argument("--max-minutes", type=float, default=None, help="stop (and save) after this much wall time")
+    ap.add_argument("--eval-freq", type=nonnegative_int, default=20_000, help="evaluate every N steps (0: never)")
+    ap.add_argument("--eval-episodes", type=positive_int, default=5)
+    ap.add_argument("--checkpoint-freq", type=positive_int, default=50_000)
+    ap.add_argument("--max-minutes", type=positive_float, default=None, help="stop (and save) after this wall time")
     ap.add_argument("--tensorboard", action="store_true", help="write TensorBoard logs under --out/tb")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ap.add_argument(
+        "--resume",
+        metavar="DIR",
+        default=None,
+        help="continue the run saved in DIR (its settings; the step count carries on up to --timesteps)",
+    )
     args = ap.parse_args(argv)
-    if args.timesteps <= 0 or args.n_envs <= 0:
-        ap.error("--timesteps and --n-envs must be positive")
+    if args.resume is not None:
+        run_file = Path(args.resume) / "run.json"
+        if not run_file.is_file():
+            ap.error(f"--resume: no run.json in {args.resume!r}")
+        saved = json.loads(run_file.read_text())
+        for key in ("algo", "task", "seed", "n_envs"):
+            setattr(args, key, saved[key])
+        args.config = saved.get("config_file")
+        args.out = args.resume
+    try:
+        load_config(args.algo, args.task, args.config)
+    except ValueError as exc:
+        ap.error(str(exc))
     return args
 
 
-def _wall_clock_budget_class():
+def _callback_classes():
     from stable_baselines3.common.callbacks import BaseCallback
 
     class WallClockBudget(BaseCallback):
@@ -61,7 +81,32 @@ def _wall_clock_budget_class():
         def _on_step(self) -> bool:
             return time.perf_counter() - self.t0 < self.seconds
 
-    return WallClockBudget
+    class StopOnSignal(BaseCallback):
+        """Stops training at the next step after SIGINT or SIGTERM, so that it is saved."""
+
+        def __init__(self, flag: dict):
+            super().__init__()
+            self.flag = flag
+
+        def _on_step(self) -> bool:
+            return self.flag.get("signal") is None
+
+    return WallClockBudget, StopOnSignal
+
+
+def _latest_checkpoint(out: Path):
+    """(model path, vecnormalize path or None, steps) of the most advanced save in ``out``."""
+    found = []
+    if (out / "model.zip").is_file() and (out / "run.json").is_file():
+        steps = json.loads((out / "run.json").read_text()).get("timesteps", 0)
+        found.append((steps, out / "model.zip", out / "vecnormalize.pkl"))
+    for f in (out / "checkpoints").glob("model_*_steps.zip"):
+        steps = int(f.stem.split("_")[1])
+        found.append((steps, f, out / "checkpoints" / f"model_vecnormalize_{steps}_steps.pkl"))
+    if not found:
+        raise FileNotFoundError(f"--resume: no model.zip or checkpoint in {out}")
+    steps, model, norm = max(found, key=lambda t: t[0])
+    return model, (norm if norm.is_file() else None), steps
 
 
 def train(args) -> dict:
@@ -70,32 +115,45 @@ def train(args) -> dict:
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     torch.set_num_threads(1)
-    WallClockBudget = _wall_clock_budget_class()
+    WallClockBudget, StopOnSignal = _callback_classes()
     cfg = load_config(args.algo, args.task, args.config)
     env_id = cfg.pop("env_id")
+    env_kwargs = cfg.pop("env_kwargs", None) or {}
     norm_kwargs = cfg.pop("normalize", None)
     policy = cfg.pop("policy", "MlpPolicy")
     out = Path(args.out or f"runs/{args.algo}_{args.task}_s{args.seed}")
     out.mkdir(parents=True, exist_ok=True)
+    previous = json.loads((out / "run.json").read_text()) if args.resume else {}
 
-    fns = [make_env_fn(env_id) for _ in range(args.n_envs)]
+    fns = [make_env_fn(env_id, env_kwargs) for _ in range(args.n_envs)]
     venv = SubprocVecEnv(fns, start_method="fork") if args.n_envs > 1 else DummyVecEnv(fns)
-    venv.seed(args.seed)
-    if norm_kwargs:
+    venv.seed(args.seed + (previous.get("timesteps", 0) if args.resume else 0))
+    resume_from = None
+    if args.resume:
+        model_path, norm_path, resume_steps = _latest_checkpoint(out)
+        resume_from = {"model": str(model_path), "timesteps": resume_steps}
+        if norm_kwargs:
+            if norm_path is None:
+                raise FileNotFoundError(f"--resume: {model_path} has no saved VecNormalize statistics")
+            venv = VecNormalize.load(str(norm_path), venv)
+            venv.training = True
+    elif norm_kwargs:
         venv = VecNormalize(venv, gamma=cfg.get("gamma", 0.99), **norm_kwargs)
+    flag: dict = {}
     callbacks = [
+        StopOnSignal(flag),
         CheckpointCallback(
             max(args.checkpoint_freq // args.n_envs, 1),
             str(out / "checkpoints"),
             name_prefix="model",
             save_vecnormalize=bool(norm_kwargs),
-        )
+        ),
     ]
     if args.max_minutes is not None:
         callbacks.append(WallClockBudget(args.max_minutes * 60.0))
     eval_env = None
     if args.eval_freq > 0:
-        eval_env = DummyVecEnv([make_env_fn(env_id)])
+        eval_env = DummyVecEnv([make_env_fn(env_id, env_kwargs)])
         eval_env.seed(args.seed + 1000)  # separate seeds (held-out evaluation uses task seeds >= 10000)
         if norm_kwargs:
             eval_env = VecNormalize(
@@ -115,35 +173,65 @@ def train(args) -> dict:
                 verbose=0,
             )
         )
-    model = algo_class(args.algo)(
-        policy,
-        venv,
-        seed=args.seed,
-        verbose=0,
-        device="cpu",
-        tensorboard_log=str(out / "tb") if args.tensorboard else None,
-        **cfg,
-    )
+    algo = algo_class(args.algo)
+    if resume_from is not None:
+        model = algo.load(resume_from["model"], env=venv, device="cpu")
+        buffer = Path(resume_from["model"]).with_name("replay_buffer.pkl")
+        if hasattr(model, "load_replay_buffer") and buffer.is_file():
+            model.load_replay_buffer(str(buffer))
+    else:
+        model = algo(
+            policy,
+            venv,
+            seed=args.seed,
+            verbose=0,
+            device="cpu",
+            tensorboard_log=str(out / "tb") if args.tensorboard else None,
+            **cfg,
+        )
     if eval_env is not None and norm_kwargs:
         callbacks[-1].eval_env.obs_rms = venv.obs_rms  # evaluate with the training statistics
+
+    def on_signal(signum, _frame):
+        flag["signal"] = signal.Signals(signum).name
+
+    handlers = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     t0 = time.perf_counter()
-    model.learn(total_timesteps=args.timesteps, callback=callbacks, progress_bar=not args.no_progress)
+    try:
+        remaining = max(args.timesteps - model.num_timesteps, 0)
+        if remaining:
+            model.learn(
+                total_timesteps=remaining,
+                callback=callbacks,
+                progress_bar=not args.no_progress,
+                reset_num_timesteps=resume_from is None,
+            )
+    finally:
+        for sig, old in handlers.items():
+            signal.signal(sig, old)
     wall = time.perf_counter() - t0
     model.save(out / "model.zip")
+    if hasattr(model, "save_replay_buffer") and flag.get("signal"):
+        model.save_replay_buffer(str(out / "replay_buffer.pkl"))  # an interrupted off-policy run resumes with it
     if norm_kwargs:
         venv.save(str(out / "vecnormalize.pkl"))
+    total_wall = wall + previous.get("wall_seconds", 0.0)
     run = {
         "algo": args.algo,
         "task": args.task,
         "env_id": env_id,
+        "env_kwargs": env_kwargs,
+        "config_file": args.config,
         "timesteps": int(model.num_timesteps),
         "timesteps_asked": args.timesteps,
         "n_envs": args.n_envs,
         "seed": args.seed,
-        "wall_seconds": wall,
-        "steps_per_second": model.num_timesteps / wall,
+        "wall_seconds": total_wall,
+        "steps_per_second": model.num_timesteps / total_wall if total_wall > 0 else 0.0,
         "hyperparameters": cfg,
         "normalize": norm_kwargs,
+        "interrupted_by": flag.get("signal"),
+        "resumed_from": previous.get("resumed_from", []) + ([resume_from] if resume_from else []),
         "command": " ".join(["python", "train/train_leader.py", *sys.argv[1:]]),
     }
     (out / "run.json").write_text(json.dumps(run, indent=2))

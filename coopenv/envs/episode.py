@@ -11,7 +11,7 @@ import pybullet as pb
 from ..control.observation import FOLLOWER_LAYOUT, LEADER_LAYOUT, ROBUSTNESS_CLIP
 from ..sim import SceneConfig
 from ..stl import EVAL_SEED_START, RobustnessReward, Task, make_task, paper_funnel_schedule
-from ..stl.funnels import FunnelSchedule
+from ..stl.funnels import FragmentError, FunnelSchedule
 from ..team import CoopSimulation, SimulationConfig
 from .config import EnvConfig
 
@@ -54,7 +54,7 @@ class Episode:
         else:
             try:
                 self.schedule = self.task.schedule(margin=config.margin)
-            except ValueError:
+            except FragmentError:
                 self.schedule = None  # outside the paper's fragment: no funnels to offer
         self.reward = RobustnessReward(self.task.formula, config.control_dt, config.reward_mode)
         self.reward.reset(self.sample())

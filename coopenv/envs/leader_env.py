@@ -124,6 +124,7 @@ class CoopManipEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, (6,), np.float64)
         self._episode: Episode | None = None
         self._followers = []
+        self._over = False
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -132,17 +133,21 @@ class CoopManipEnv(gym.Env):
         self._episode = Episode(self.config, self.np_random)
         self._followers = [make_follower(self.follower_config) for _ in range(self.config.n_followers)]
         self._episode.sim.attach_followers(self._followers)
+        self._over = False
         return self._episode.observation(self.config.n_followers), self._episode.info()
 
     def step(self, action):
         if self._episode is None:
-            raise RuntimeError("call reset() before step()")
+            raise RuntimeError("call reset() before step() (the environment is new or closed)")
+        if self._over:
+            raise RuntimeError("the episode is over (terminated or truncated): call reset() before step()")
         ep = self._episode
         nf = self.config.n_followers
         u_leader = action_to_wrench(action, ep.leader_limits, "leader_0")
         substeps = self.config.control_substeps
         ep.sim.rollout(substeps, wrenches=u_leader, check_every=substeps)
         reward, terminated, truncated, info = ep.finish_step()
+        self._over = terminated or truncated
         info["mass_estimates"] = [f.m_hat for f in self._followers]
         if self.render_mode == "human":
             self.render()

@@ -161,6 +161,9 @@ class CoopManipParallelEnv(ParallelEnv):
         missing = [a for a in self.agents if a not in actions]
         if missing:
             raise ValueError(f"actions missing for agents {missing}")
+        unknown = [a for a in actions if a not in self.agents]
+        if unknown:
+            raise ValueError(f"actions for agents that are not alive: {unknown} (alive: {self.agents})")
         ep = self._episode
         wrenches = [action_to_wrench(actions[a], self._limits(a), a) for a in self.agents]
         substeps = self.config.control_substeps

@@ -235,8 +235,40 @@ def _solve_configuration(robot: Robot, p_des, R_des, q_start, q_nominal, tol: fl
     return q, err
 
 
+def _first_overlap(robots: list[Robot]):
+    """(name, name, depth in m) of the first two robots whose bodies interpenetrate, or None."""
+    for i, a in enumerate(robots):
+        cid = a.world.client_id
+        for b in robots[i + 1 :]:
+            points = pb.getClosestPoints(a.body_id, b.body_id, 0.0, physicsClientId=cid)
+            depth = -min((p[8] for p in points), default=0.0)
+            if depth > 1e-4:
+                return a.name, b.name, depth
+    return None
+
+
+def _largest_team_hint(config: SceneConfig, world_config: WorldConfig | None) -> str:
+    """Which smaller team of this layout fits (fewer followers, the same leaders)."""
+    from dataclasses import replace
+
+    for n_followers in range(config.n_followers - 1, -1, -1):
+        if n_followers + config.n_leaders < 2:
+            break
+        trial = replace(config, n_followers=n_followers, robot_angles=None)
+        try:
+            build_scene(trial, world_config).close()
+        except ValueError:
+            continue
+        return (
+            f"The largest team that fits is {trial.n_robots} robots "
+            f"(n_followers={n_followers}, n_leaders={config.n_leaders}); a larger grasp_radius leaves more room."
+        )
+    return "No smaller team with these leaders fits either."
+
+
 def build_scene(config: SceneConfig | None = None, world_config: WorldConfig | None = None) -> Scene:
-    """Build the grasped scene. Raises ValueError when an arm cannot reach its grasp pose."""
+    """Build the grasped scene. Raises ValueError when an arm cannot reach its grasp pose, or when
+    two robots interpenetrate at their grasps (too many robots around the object)."""
     config = config if config is not None else SceneConfig()
     robot_file = Path(config.robot_urdf) if config.robot_urdf else urdf_path(ROBOT_URDF)
     object_file = Path(config.object_urdf) if config.object_urdf else urdf_path(OBJECT_URDF)
@@ -277,6 +309,15 @@ def build_scene(config: SceneConfig | None = None, world_config: WorldConfig | N
             offset_p = R_o.T @ (st.ee_pos - p_o)
             grasps.append(Grasp(robot, payload, offset_p, offset_q, max_force=config.grasp_max_force))
             robots.append(robot)
+        clash = _first_overlap(robots)
+        if clash is not None:
+            a, b, depth = clash
+            raise ValueError(
+                f"scene: robots {a!r} and {b!r} overlap by {depth * 100:.1f} cm at their grasps "
+                f"(n_followers={config.n_followers}, n_leaders={config.n_leaders}, "
+                f"grasp_radius={config.grasp_radius}): their grasps would tear at the first step. "
+                f"{_largest_team_hint(config, world_config)}"
+            )
         scene = Scene(world=world, config=config, payload=payload, robots=robots, grasps=grasps)
         scene.update()
         return scene

@@ -88,7 +88,17 @@ def _window_indices(a: float, b: float, dt: float, what: str) -> tuple[int, int]
 class Formula:
     """Base class. Compose with ``&``, ``|`` and ``~``; evaluate with :meth:`robustness`."""
 
+    def __hash__(self) -> int:
+        """By value, as ``==`` compares: equal formulas have equal hashes (cached; formulas are
+        immutable)."""
+        h = self.__dict__.get("_hash")
+        if h is None:
+            h = hash((type(self).__name__, self.to_text()))
+            object.__setattr__(self, "_hash", h)
+        return h
+
     # ------------------------------------------------------------------ composition
+
     def __and__(self, other: Formula) -> Formula:
         _check_formula(other)
         return And(*(_flatten(self, And) + _flatten(other, And)))
@@ -274,7 +284,7 @@ class NormBall(Predicate):
             return f"norm({self.signal}) {op} {_num(self.radius)}"
         return f"norm({self.signal} - [{c}]) {op} {_num(self.radius)}"
 
-    __hash__ = object.__hash__
+    __hash__ = Formula.__hash__
 
 
 @dataclass(frozen=True, eq=True)
@@ -309,7 +319,7 @@ class Component(Predicate):
     def to_text(self) -> str:
         return f"{self.signal}[{self.index}] {'<=' if self.upper else '>='} {_num(self.threshold)}"
 
-    __hash__ = object.__hash__
+    __hash__ = Formula.__hash__
 
 
 class TrueFormula(Formula):
@@ -332,7 +342,7 @@ class TrueFormula(Formula):
     def __eq__(self, other):
         return isinstance(other, TrueFormula)
 
-    __hash__ = object.__hash__
+    __hash__ = Formula.__hash__
 
 
 # ---------------------------------------------------------------------------- boolean
@@ -363,7 +373,7 @@ class Not(Formula):
     def __eq__(self, other):
         return isinstance(other, Not) and self.operand == other.operand
 
-    __hash__ = object.__hash__
+    __hash__ = Formula.__hash__
 
 
 class _NAry(Formula):
@@ -393,7 +403,7 @@ class _NAry(Formula):
     def __eq__(self, other):
         return type(self) is type(other) and self.operands == other.operands
 
-    __hash__ = object.__hash__
+    __hash__ = Formula.__hash__
 
 
 class _Lattice(_NAry):
@@ -464,7 +474,7 @@ class _Temporal(Formula):
     def __eq__(self, other):
         return type(self) is type(other) and (self.a, self.b) == (other.a, other.b) and self.operand == other.operand
 
-    __hash__ = object.__hash__
+    __hash__ = Formula.__hash__
 
 
 class Always(_Temporal):
@@ -528,7 +538,7 @@ class Until(Formula):
             and self.right == other.right
         )
 
-    __hash__ = object.__hash__
+    __hash__ = Formula.__hash__
 
 
 # ---------------------------------------------------------------------------- helpers

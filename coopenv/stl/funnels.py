@@ -28,7 +28,14 @@ import numpy as np
 
 from .formula import Always, And, Eventually, Formula, NormBall
 
-__all__ = ["FunnelSegment", "FunnelSchedule", "compile_funnels", "fragment_tasks", "paper_funnel_schedule"]
+__all__ = [
+    "FragmentError",
+    "FunnelSegment",
+    "FunnelSchedule",
+    "compile_funnels",
+    "fragment_tasks",
+    "paper_funnel_schedule",
+]
 
 
 @dataclass(frozen=True)
@@ -124,9 +131,14 @@ def paper_funnel_schedule(gamma_0: float = 15.0, gamma_inf: float = 3.0, decay: 
     )
 
 
+class FragmentError(ValueError):
+    """The formula is outside the paper's fragment (a conjunction of F[a,b] / G[a,b] over
+    ``norm(p - c) <= r``), so no funnels can be compiled from it."""
+
+
 def fragment_tasks(formula: Formula) -> list[tuple[float, float, np.ndarray, float, str]]:
     """The conjuncts of a formula of the paper's fragment as (need, end, centre, radius, text),
-    sorted by the time each is needed (F[a,b]: b; G[a,b]: a). ValueError outside the fragment."""
+    sorted by the time each is needed (F[a,b]: b; G[a,b]: a). FragmentError outside the fragment."""
     conj = formula.operands if isinstance(formula, And) else (formula,)
     tasks = []
     for c in conj:
@@ -135,7 +147,7 @@ def fragment_tasks(formula: Formula) -> list[tuple[float, float, np.ndarray, flo
             ball = c.operand
             ok = ball.inside and ball.signal == "p"
         if not ok:
-            raise ValueError(
+            raise FragmentError(
                 "compile_funnels: the formula must be a conjunction of F[a,b] / G[a,b] over "
                 f"norm(p - c) <= r; this conjunct is not: {c}"
             )

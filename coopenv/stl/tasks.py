@@ -19,7 +19,7 @@ import numpy as np
 
 from .formula import Formula
 from .funnels import FunnelSchedule, compile_funnels
-from .parser import parse
+from .parser import STLParseError, parse
 
 __all__ = [
     "Task",
@@ -112,6 +112,11 @@ def make_task(spec: str, seed: int | None = None, start=DEFAULT_START) -> Task:
         if spec != "paper" and seed is None:
             seed = 0
         return TASK_FAMILIES[spec](seed=seed, start=start)
-    if spec.isidentifier():
-        raise ValueError(f"unknown task {spec!r}: expected one of {sorted(TASK_FAMILIES)} or an STL formula")
-    return Task("formula", spec, parse(spec), tuple(start), seed)
+    try:
+        formula = parse(spec)
+    except STLParseError:
+        if spec.isidentifier():  # a misspelt family name rather than a formula
+            families = sorted(TASK_FAMILIES)
+            raise ValueError(f"unknown task {spec!r}: expected one of {families} or an STL formula") from None
+        raise
+    return Task("formula", spec, formula, tuple(start), seed)

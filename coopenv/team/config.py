@@ -11,7 +11,7 @@ from ..sim import SceneConfig, WorldConfig
 __all__ = ["TerminationConfig", "SimulationConfig", "TERMINATION_REASONS"]
 
 #: Why an episode ended early (``info["termination_reason"]`` in the environments).
-TERMINATION_REASONS = ("object_dropped", "grasp_broken", "orientation_singular", "physics_failed")
+TERMINATION_REASONS = ("object_dropped", "grasp_broken", "orientation_singular", "physics_failed", "jacobian_singular")
 
 
 @dataclass(frozen=True)
@@ -24,14 +24,17 @@ class TerminationConfig:
             point (default 0.02 m).
         max_pitch: the object's |pitch| at which J_or is taken as singular (default 1.3 rad; the
             singularity is at pi/2, Assumption 1).
+        max_joint_speed: any joint faster than this (m/s or rad/s) means the solver blew up
+            (default 100: the bases move at < 1 m/s, the arm joints at a few rad/s).
     """
 
     drop_height: float = 0.1
     grasp_tolerance: float = 0.02
     max_pitch: float = 1.3
+    max_joint_speed: float = 100.0
 
     def __post_init__(self):
-        for name in ("drop_height", "grasp_tolerance"):
+        for name in ("drop_height", "grasp_tolerance", "max_joint_speed"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and v > 0):
                 raise ValueError(f"{name} must be positive, got {v!r}")

@@ -3,7 +3,8 @@
 :func:`team_step` is called once per physics step. Its two stages:
 
 * **sense** (after the physics step): the object's R and eta from its quaternion; the cheap
-  finite check of the object and every joint; every robot's kinematics
+  check of the object and every joint (finite, joint speeds below ``max_joint_speed``: a solver
+  blow-up); every robot's kinematics
   (:func:`coopenv.sim.kinematics.chain_kinematics`); every agent's observation row
   (FOLLOWER_LAYOUT); the followers' adaptive law (12)-(14) on their rows
   (:func:`coopenv.control.follower.follower_law`), written into their wrench rows; the failure
@@ -35,14 +36,22 @@ STATUS_SINGULAR_JACOBIAN = 16
 #: The termination reason of each failure status.
 STATUS_REASONS = {STATUS_PHYSICS: "physics_failed", STATUS_DROPPED: "object_dropped",
                   STATUS_ORIENTATION: "orientation_singular", STATUS_GRASP: "grasp_broken"}
+
+
+def status_reason(status: int) -> str | None:
+    """The termination reason of a status code (None for STATUS_OK)."""
+    if status >= STATUS_SINGULAR_JACOBIAN:
+        return "jacobian_singular"
+    return STATUS_REASONS.get(status)
 #: Columns of a trace row: t, p_o (3), eta_o (3), v_o (6), the first 13 entries of every observation.
 TRACE_SIZE = 13
 
 
 @kernel
-def _finite(a):
+def _finite(a, bound):
+    """Every entry finite and at most ``bound`` in magnitude."""
     for x in a.flat:
-        if not math.isfinite(x):
+        if not abs(x) <= bound:
             return False
     return True
 
@@ -65,14 +74,14 @@ def team_step(
     the object frame; references (N, 4) the actuators' B_i p_i^d and approach yaw; effort (N, n).
     obj is the object's PayloadState.packed (p, quat and v filled from pybullet). The followers'
     laws run on rows 0 .. len(follower_state) - 1; a compiled PPC leader (leader_segments
-    non-empty) on the next row. limits = [z_o(0), drop_height, max_pitch, grasp_tolerance].
+    non-empty) on the next row. limits = [z_o(0), drop_height, max_pitch, grasp_tolerance, max_joint_speed].
     trace row ``trace_row`` (if inside ``trace``) gets the first 13 observation entries.
     """
     N = Q.shape[0]
     status = STATUS_OK
     if sense:
         quat_to_matrix_rpy(obj[3:7], obj[16:25].reshape(3, 3), obj[13:16])
-        if not (_finite(obj) and _finite(Q) and _finite(QD)):
+        if not (_finite(obj, math.inf) and _finite(Q, math.inf) and _finite(QD, limits[4])):
             return STATUS_PHYSICS
         for i in range(N):
             chain_kinematics(origins, kinds, q_index, table, gravity, Q[i], QD[i], ee_pos[i], ee_rot[i], jac[i],

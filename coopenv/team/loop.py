@@ -32,7 +32,7 @@ from ..control.observation import FOLLOWER_LAYOUT
 from ..jit import entry_point
 from ..sim import build_scene
 from .config import SimulationConfig, TerminationConfig
-from .kernel import STATUS_OK, STATUS_PHYSICS, STATUS_REASONS, STATUS_SINGULAR_JACOBIAN, TRACE_SIZE, team_step
+from .kernel import STATUS_OK, STATUS_PHYSICS, STATUS_SINGULAR_JACOBIAN, TRACE_SIZE, status_reason, team_step
 
 __all__ = ["CoopSimulation", "RolloutResult"]
 
@@ -85,6 +85,8 @@ class CoopSimulation:
         self._fgains = np.zeros((0, GAIN_SIZE))
         self.set_termination(self.config.termination)
         self._status = STATUS_OK
+        #: the robot whose Jacobian was singular when a rollout ended with "jacobian_singular"
+        self.singular_robot: str | None = None
         self._bind_kernel()
         if followers is not None:
             self.attach_followers(followers)
@@ -123,7 +125,8 @@ class CoopSimulation:
         return self._W[: len(self._followers)].copy()
 
     def set_termination(self, termination: TerminationConfig) -> None:
-        limits = [self.z0, termination.drop_height, termination.max_pitch, termination.grasp_tolerance]
+        limits = [self.z0, termination.drop_height, termination.max_pitch, termination.grasp_tolerance,
+                  termination.max_joint_speed]
         if hasattr(self, "_limits"):
             self._limits[:] = limits
         else:
@@ -244,7 +247,7 @@ class CoopSimulation:
         ):
             raise ValueError(f"trace must be a writeable C-contiguous float64 array of shape (T, {TRACE_SIZE})")
         if self._status == STATUS_PHYSICS:
-            return RolloutResult(0, STATUS_REASONS[STATUS_PHYSICS])
+            return RolloutResult(0, status_reason(STATUS_PHYSICS))
         if self.steps < trace.shape[0]:
             trace[self.steps] = self._obs[0, :TRACE_SIZE]
 
@@ -258,7 +261,6 @@ class CoopSimulation:
         get_pose, get_velocity, step_sim = pb.getBasePositionAndOrientation, pb.getBaseVelocity, pb.stepSimulation
         entry, static, dt = self._entry, self._static, self.dt
         no_trace = self._no_trace
-        reason = None
         taken = 0
         status = STATUS_OK
         n0 = self.steps
@@ -301,11 +303,8 @@ class CoopSimulation:
             self.scene.world.step_count += taken
         self._status = status
         if status >= STATUS_SINGULAR_JACOBIAN:
-            name = self.names[status - STATUS_SINGULAR_JACOBIAN]
-            raise FloatingPointError(f"{name!r}: Jacobian is singular (J J^T not positive definite)")
-        if status:
-            reason = STATUS_REASONS[status]
-        return RolloutResult(taken, reason)
+            self.singular_robot = self.names[status - STATUS_SINGULAR_JACOBIAN]
+        return RolloutResult(taken, status_reason(status))
 
     def step(self, wrenches) -> RolloutResult:
         """One physics step, every robot not driven by an attached follower holding its wrench."""
@@ -332,7 +331,7 @@ class CoopSimulation:
 
     def health(self) -> str | None:
         """None while the episode may go on, else one of :data:`TERMINATION_REASONS`."""
-        return STATUS_REASONS.get(self._status)
+        return status_reason(self._status)
 
     def close(self) -> None:
         self.scene.close()

@@ -83,3 +83,9 @@ def test_world_closes_its_client():
     assert not pb.isConnected(physicsClientId=cid)
     assert not s.world.connected
     s.close()  # idempotent
+
+
+def test_a_team_too_large_for_the_object_is_refused_with_the_largest_that_fits():
+    with pytest.raises(ValueError, match=r"overlap.*largest team that fits is 5 robots \(n_followers=4, n_leaders=1\)"):
+        build_scene(SceneConfig(n_followers=6))
+    build_scene(SceneConfig(n_followers=4)).close()  # that one does fit

@@ -88,3 +88,31 @@ def test_task_families_are_seeded_and_know_their_horizon():
     assert EVAL_SEED_START == 10_000
     with pytest.raises(ValueError, match="unknown task"):
         make_task("reech")
+
+
+def test_formulas_hash_by_value_and_true_is_a_task():
+    from coopenv.stl import F, G, norm_ball
+
+    a, b = norm_ball([1, 0, 0.4], 0.1), norm_ball([1, 0, 0.4], 0.1)
+    assert a == b and len({a, b}) == 1
+    assert len({F(0, 5, a) & G(5, 9, b), F(0, 5, b) & G(5, 9, a)}) == 1
+    assert len({parse("F[0,5](norm(p - [1,0,0.4]) <= 0.1)"), F(0, 5, a)}) == 1
+    assert len({a, norm_ball([1, 0, 0.4], 0.2)}) == 2
+    assert make_task("true").formula == parse("true")
+    with pytest.raises(ValueError, match="unknown task 'reech'"):
+        make_task("reech")
+
+
+def test_only_formulas_outside_the_fragment_lose_their_funnels():
+    """The env offers no funnels for a formula outside the fragment, but a margin the task cannot
+    meet is an error that names it."""
+    import coopenv.envs as envs
+
+    env = envs.CoopManipEnv(task="G[0,5](p[2] >= 0.3)")
+    env.reset(seed=0)
+    assert env.episode.schedule is None
+    env.close()
+    env = envs.CoopManipEnv(task="reach", margin=0.5)
+    with pytest.raises(ValueError, match="margin 0.5 is not below the radius"):
+        env.reset(seed=0)
+    env.close()

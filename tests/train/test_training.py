@@ -91,3 +91,41 @@ def test_unknown_config_is_a_clear_error():
         load_config("ppo", "juggling")
     with pytest.raises(ValueError, match="algo"):
         load_config("dqn", "reach")
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_an_interrupted_run_saves_everything_and_resumes(tmp_path, sig):
+    """A signal mid-training saves model, VecNormalize and run.json; --resume carries the step
+    count on to --timesteps."""
+    import signal
+    import time
+
+    cfg = tmp_path / "cfg.yml"
+    cfg.write_text(
+        "env_id: CoopManipReach-v0\npolicy: MlpPolicy\nn_steps: 128\nbatch_size: 64\nn_epochs: 1\n"
+        "normalize:\n  norm_obs: true\n  norm_reward: true\n"
+    )
+    out = tmp_path / "run"
+    cmd = [sys.executable, str(ROOT / "train" / "train_leader.py"), "--algo", "ppo", "--config", str(cfg),
+           "--timesteps", "100000", "--n-envs", "2", "--out", str(out), "--eval-freq", "0",
+           "--checkpoint-freq", "256", "--no-progress"]
+    proc = subprocess.Popen(cmd, cwd=ROOT)
+    deadline = time.time() + 180
+    while not list((out / "checkpoints").glob("model_*_steps.zip")) and time.time() < deadline:
+        assert proc.poll() is None, "training ended before the signal"
+        time.sleep(0.2)
+    proc.send_signal(getattr(signal, sig))
+    assert proc.wait(timeout=120) == 0
+    run = json.loads((out / "run.json").read_text())
+    assert run["interrupted_by"] == sig
+    assert 256 <= run["timesteps"] < 100000
+    assert (out / "model.zip").is_file() and (out / "vecnormalize.pkl").is_file()
+    first = run["timesteps"]
+    target = first + 512
+    resume = [sys.executable, "-m", "train.train_leader", "--resume", str(out), "--timesteps", str(target),
+              "--eval-freq", "0", "--no-progress"]
+    subprocess.run(resume, check=True, cwd=ROOT, timeout=300)
+    run = json.loads((out / "run.json").read_text())
+    assert run["interrupted_by"] is None
+    assert target <= run["timesteps"] < target + 512  # carried on, not restarted
+    assert run["resumed_from"][0]["timesteps"] == first
