@@ -26,6 +26,12 @@ def load_config(algo: str, task: str, path: str | None = None) -> dict:
         cfg = yaml.safe_load(fh)
     if not isinstance(cfg, dict) or "env_id" not in cfg:
         raise ValueError(f"{file} must be a mapping with an env_id")
+    wrapper = cfg.get("wrapper")
+    if wrapper is not None:
+        from coopenv.envs.wrappers import WRAPPERS
+
+        if wrapper not in WRAPPERS:
+            raise ValueError(f"{file}: wrapper must be one of {sorted(WRAPPERS)}, got {wrapper!r}")
     return cfg
 
 
@@ -35,7 +41,10 @@ def algo_class(algo: str):
     return {"ppo": PPO, "sac": SAC}[algo]
 
 
-def make_env_fn(env_id: str, env_kwargs: dict | None = None):
+def make_env_fn(env_id: str, env_kwargs: dict | None = None, wrapper: str | None = None):
+    """A factory of Monitor-wrapped envs (SubprocVecEnv takes factories), with an optional
+    observation wrapper from :data:`coopenv.envs.wrappers.WRAPPERS`."""
+
     def make():
         import signal
 
@@ -45,13 +54,20 @@ def make_env_fn(env_id: str, env_kwargs: dict | None = None):
             # a SubprocVecEnv worker: Ctrl-C is the trainer's to handle (it saves, then closes us)
             signal.signal(signal.SIGINT, signal.SIG_IGN)
 
-        return Monitor(gym.make(env_id, **(env_kwargs or {})))
+        env = gym.make(env_id, **(env_kwargs or {}))
+        if wrapper:
+            from coopenv.envs.wrappers import WRAPPERS
+
+            env = WRAPPERS[wrapper](env)
+        return Monitor(env)
 
     return make
 
 
 def load_leader(model_dir: str | Path):
-    """A trained leader: ``(predict(obs) -> action, metadata)``, with its saved normalisation."""
+    """A trained leader: ``(predict(obs) -> action, metadata)``, with its saved normalisation and
+    the observation wrapper it was trained with (run.json's ``wrapper``): ``predict`` takes the
+    env's own (LEADER_LAYOUT) observation."""
     import json
 
     import numpy as np
@@ -67,8 +83,14 @@ def load_leader(model_dir: str | Path):
             norm = pickle.load(fh)
         norm.training = False
 
+    features = None
+    if meta.get("wrapper"):
+        from coopenv.envs.wrappers import WRAPPERS
+
+        features = WRAPPERS[meta["wrapper"]].features
+
     def predict(obs):
-        o = np.asarray(obs, dtype=np.float64)[None, :]
+        o = np.asarray(features(obs) if features else obs, dtype=np.float64)[None, :]
         if norm is not None:
             o = norm.normalize_obs(o)
         action, _ = model.predict(o, deterministic=True)

@@ -54,8 +54,8 @@ def parse_args(argv=None):
     return args
 
 
-def run_episode(env_id: str, seed: int, leader: str, predict=None) -> dict:
-    env = gym.make(env_id, task_seed=seed)
+def run_episode(env_id: str, seed: int, leader: str, predict=None, env_kwargs: dict | None = None) -> dict:
+    env = gym.make(env_id, task_seed=seed, **(env_kwargs or {}))
     obs, info = env.reset(seed=seed)
     base = env.unwrapped
     episode = base.episode
@@ -139,19 +139,24 @@ def summarise(name: str, eps: list[dict], meta: dict | None) -> dict:
 
 def main(argv=None) -> int:
     args = parse_args(argv)
-    if args.task not in TASK_ENV_IDS:
-        raise SystemExit(f"--task must be one of {sorted(TASK_ENV_IDS)}")
-    env_id = TASK_ENV_IDS[args.task]
+    env_id, env_kwargs = TASK_ENV_IDS[args.task], {}
+    loaded = [load_leader(m) for m in args.models]
+    if loaded:  # the models' own env (id and keyword arguments, from their run.json)
+        envs = {(meta["env_id"], json.dumps(meta.get("env_kwargs") or {}, sort_keys=True)) for _, meta in loaded}
+        if len(envs) > 1:
+            raise SystemExit(f"the models were trained on different envs {sorted(envs)}: evaluate them separately")
+        env_id, env_kwargs = loaded[0][1]["env_id"], loaded[0][1].get("env_kwargs") or {}
+        if loaded[0][1]["task"] != args.task:
+            raise SystemExit(f"--task {args.task!r}, but the models were trained on {loaded[0][1]['task']!r}")
     out = Path(args.out or f"runs/eval_{args.task}")
     out.mkdir(parents=True, exist_ok=True)
     seeds = list(range(args.seed_start, args.seed_start + args.episodes))
     leaders = [] if args.no_ppc else [("ppc", None, None)]
-    for m in args.models:
-        predict, meta = load_leader(m)
+    for m, (predict, meta) in zip(args.models, loaded):
         leaders.append((f"{meta['algo']}:{Path(m).name}", predict, meta))
     rows, episodes = [], {}
     for name, predict, meta in leaders:
-        eps = [run_episode(env_id, s, "ppc" if predict is None else name, predict) for s in seeds]
+        eps = [run_episode(env_id, s, "ppc" if predict is None else name, predict, env_kwargs) for s in seeds]
         episodes[name] = eps
         rows.append(summarise(name, eps, meta))
         print(
@@ -181,7 +186,10 @@ def main(argv=None) -> int:
             w.writerow({k: (json.dumps(v) if isinstance(v, list) else v) for k, v in r.items()})
     per_episode = {n: [{k: v for k, v in e.items() if k != "trace"} for e in eps] for n, eps in episodes.items()}
     (out / "results.json").write_text(
-        json.dumps({"env_id": env_id, "seeds": seeds, "leaders": rows, "episodes": per_episode}, indent=2)
+        json.dumps(
+            {"env_id": env_id, "env_kwargs": env_kwargs, "seeds": seeds, "leaders": rows, "episodes": per_episode},
+            indent=2,
+        )
     )
     if not args.no_plots:
         plot(episodes, out, args.trajectory_seed if args.trajectory_seed is not None else seeds[0])

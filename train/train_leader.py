@@ -91,7 +91,27 @@ def _callback_classes():
         def _on_step(self) -> bool:
             return self.flag.get("signal") is None
 
-    return WallClockBudget, StopOnSignal
+    class CheckpointClock(BaseCallback):
+        """Appends (timesteps, wall seconds) to checkpoints/clock.csv at every checkpoint, so that
+        a learning curve can be drawn against wall-clock time as well as env steps."""
+
+        def __init__(self, every: int, path: Path, wall_offset: float):
+            super().__init__()
+            self.every, self.path, self.offset = every, path, wall_offset
+
+        def _on_training_start(self) -> None:
+            self.t0 = time.perf_counter()
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            if not self.path.is_file():
+                self.path.write_text("timesteps,wall_seconds\n")
+
+        def _on_step(self) -> bool:
+            if self.n_calls % self.every == 0:
+                with open(self.path, "a") as fh:
+                    fh.write(f"{self.num_timesteps},{self.offset + time.perf_counter() - self.t0:.1f}\n")
+            return True
+
+    return WallClockBudget, StopOnSignal, CheckpointClock
 
 
 def _latest_checkpoint(out: Path):
@@ -115,17 +135,18 @@ def train(args) -> dict:
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     torch.set_num_threads(1)
-    WallClockBudget, StopOnSignal = _callback_classes()
+    WallClockBudget, StopOnSignal, CheckpointClock = _callback_classes()
     cfg = load_config(args.algo, args.task, args.config)
     env_id = cfg.pop("env_id")
     env_kwargs = cfg.pop("env_kwargs", None) or {}
+    wrapper = cfg.pop("wrapper", None)
     norm_kwargs = cfg.pop("normalize", None)
     policy = cfg.pop("policy", "MlpPolicy")
     out = Path(args.out or f"runs/{args.algo}_{args.task}_s{args.seed}")
     out.mkdir(parents=True, exist_ok=True)
     previous = json.loads((out / "run.json").read_text()) if args.resume else {}
 
-    fns = [make_env_fn(env_id, env_kwargs) for _ in range(args.n_envs)]
+    fns = [make_env_fn(env_id, env_kwargs, wrapper) for _ in range(args.n_envs)]
     venv = SubprocVecEnv(fns, start_method="fork") if args.n_envs > 1 else DummyVecEnv(fns)
     venv.seed(args.seed + (previous.get("timesteps", 0) if args.resume else 0))
     resume_from = None
@@ -148,12 +169,16 @@ def train(args) -> dict:
             name_prefix="model",
             save_vecnormalize=bool(norm_kwargs),
         ),
+        CheckpointClock(
+            max(args.checkpoint_freq // args.n_envs, 1), out / "checkpoints" / "clock.csv",
+            previous.get("wall_seconds", 0.0),
+        ),
     ]
     if args.max_minutes is not None:
         callbacks.append(WallClockBudget(args.max_minutes * 60.0))
     eval_env = None
     if args.eval_freq > 0:
-        eval_env = DummyVecEnv([make_env_fn(env_id, env_kwargs)])
+        eval_env = DummyVecEnv([make_env_fn(env_id, env_kwargs, wrapper)])
         eval_env.seed(args.seed + 1000)  # separate seeds (held-out evaluation uses task seeds >= 10000)
         if norm_kwargs:
             eval_env = VecNormalize(
@@ -221,6 +246,7 @@ def train(args) -> dict:
         "task": args.task,
         "env_id": env_id,
         "env_kwargs": env_kwargs,
+        "wrapper": wrapper,
         "config_file": args.config,
         "timesteps": int(model.num_timesteps),
         "timesteps_asked": args.timesteps,

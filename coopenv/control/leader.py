@@ -132,8 +132,11 @@ def _config_vector(cfg: LeaderConfig) -> np.ndarray:
 
 
 def _segment_table(schedule: FunnelSchedule) -> np.ndarray:
-    """(S, 7): t_start, target (3), gamma_0, gamma_inf, decay of each segment."""
-    return np.array([(s.t_start, *s.target, s.gamma_0, s.gamma_inf, s.decay) for s in schedule.segments], dtype=float)
+    """(S, 8): t_start, target (3), gamma_0, gamma_inf, decay, settle (0: exponential) of each segment."""
+    return np.array(
+        [(s.t_start, *s.target, s.gamma_0, s.gamma_inf, s.decay, s.settle or 0.0) for s in schedule.segments],
+        dtype=float,
+    )
 
 
 @kernel
@@ -159,7 +162,11 @@ def ppc_law(obs, segments, cfg, state, last, out):
     while s + 1 < segments.shape[0] and segments[s + 1, 0] < t:
         s += 1
     t0 = segments[s, 0]
-    g_p = (segments[s, 4] - segments[s, 5]) * math.exp(-segments[s, 6] * (t - t0)) + segments[s, 5]
+    if segments[s, 7] > 0.0:  # planned (cosine) funnel, see FunnelSegment
+        u = min(max((t - t0) / segments[s, 7], 0.0), 1.0)
+        g_p = (segments[s, 4] - segments[s, 5]) * 0.5 * (1.0 + math.cos(math.pi * u)) + segments[s, 5]
+    else:
+        g_p = (segments[s, 4] - segments[s, 5]) * math.exp(-segments[s, 6] * (t - t0)) + segments[s, 5]
     g_eta = (cfg[4] - cfg[5]) * math.exp(-cfg[6] * t) + cfg[5]
     decay = math.exp(-cfg[9] * max(t - t0, 0.0))
     g_v = (cfg[7] - cfg[8]) * decay + cfg[8]
@@ -291,6 +298,24 @@ class PrescribedPerformanceLeader:
 COMPILED_FUNNEL_LEADER = LeaderConfig(reference_width=3.0)
 
 
-def default_leader_config(paper_funnels: bool) -> LeaderConfig:
-    """The paper's eq. (19) for its own funnels; width-scaled c1 for compiled (tighter) funnels."""
-    return LeaderConfig() if paper_funnels else COMPILED_FUNNEL_LEADER
+def default_leader_config(
+    paper_funnels: bool, force_limit: float | None = None, moment_limit: float | None = None
+) -> LeaderConfig:
+    """The leader's gains for a funnel family and, if given, the wrench limits it acts under.
+
+    The paper's eq. (19) for its own funnels; width-scaled c1 for compiled (tighter) funnels. With
+    limits below the config's own caps (an environment's ``leader_force_limit`` /
+    ``leader_moment_limit``) the wrench (22) is clipped at them inside the law, not after it, and the
+    force gain becomes c2 sqrt(F / max_force): 25 at the 60 N the gains were tuned for, 12.9 at the
+    short tasks' 16 N. A gain that asks for 60 N of a 16 N leader saturates on every small velocity
+    error: the force then switches between the limits, and with it the moment p_l/o x f its grasp
+    must carry.
+    """
+    base = LeaderConfig() if paper_funnels else COMPILED_FUNNEL_LEADER
+    if force_limit is None and moment_limit is None:
+        return base
+    from dataclasses import replace
+
+    force = base.max_force if force_limit is None else min(float(force_limit), base.max_force)
+    moment = base.max_moment if moment_limit is None else min(float(moment_limit), base.max_moment)
+    return replace(base, max_force=force, max_moment=moment, c2=base.c2 * math.sqrt(force / base.max_force))

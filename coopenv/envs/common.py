@@ -48,11 +48,16 @@ def make_follower(config: FollowerConfig | None = None) -> AdaptiveStiffnessFoll
 
 
 def make_leader(
-    schedule, config: LeaderConfig | None = None, paper_funnels: bool = False
+    schedule, config: LeaderConfig | None = None, paper_funnels: bool = False, limits=None
 ) -> PrescribedPerformanceLeader:
+    """The PPC leader for an episode's funnels; ``limits`` (the env's leader limits, 6 values)
+    shape its default gains (see :func:`coopenv.control.default_leader_config`)."""
     if schedule is None:
         raise ValueError(
             "the PPC baseline needs funnels, and this task is outside the paper's fragment "
             "(a conjunction of F/G over norm(p - c) <= r)"
         )
-    return PrescribedPerformanceLeader(schedule, config or default_leader_config(paper_funnels), layout=LEADER_LAYOUT)
+    if config is None:
+        force, moment = (None, None) if limits is None else (float(limits[0]), float(limits[3]))
+        config = default_leader_config(paper_funnels, force, moment)
+    return PrescribedPerformanceLeader(schedule, config, layout=LEADER_LAYOUT)

@@ -175,4 +175,5 @@ def baseline_leader(env: gym.Env, leader_config=None) -> BaselineAgent:
     normalised action. Call again after each reset."""
     base = env.unwrapped
     ep = base.episode
-    return BaselineAgent(make_leader(ep.schedule, leader_config, ep.uses_paper_funnels), ep.leader_limits)
+    leader = make_leader(ep.schedule, leader_config, ep.uses_paper_funnels, ep.leader_limits)
+    return BaselineAgent(leader, ep.leader_limits)

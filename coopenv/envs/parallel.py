@@ -233,7 +233,8 @@ def baseline_policies(penv: CoopManipParallelEnv, follower_config=None, leader_c
     out = {}
     for a in penv.possible_agents:
         if a.startswith("leader"):
-            out[a] = BaselineAgent(make_leader(ep.schedule, leader_config, ep.uses_paper_funnels), ep.leader_limits)
+            leader = make_leader(ep.schedule, leader_config, ep.uses_paper_funnels, ep.leader_limits)
+            out[a] = BaselineAgent(leader, ep.leader_limits)
         else:
             out[a] = BaselineAgent(make_follower(follower_config), ep.follower_limits)
     return out

@@ -40,13 +40,24 @@ __all__ = [
 
 @dataclass(frozen=True)
 class FunnelSegment:
-    """One funnel: from ``t_start``, per-axis |p - target| < gamma(t)."""
+    """One funnel: from ``t_start``, per-axis |p - target| < gamma(t).
+
+    Two shapes, both smooth, positive and decreasing from gamma_0 to gamma_inf (what PPC needs):
+
+    * exponential (``settle`` None, the paper's): gamma = (gamma_0 - gamma_inf) exp(-decay (t - t*))
+      + gamma_inf;
+    * planned (``settle`` = T > 0): gamma = gamma_inf + (gamma_0 - gamma_inf) (1 + cos(pi s)) / 2 with
+      s = min((t - t*) / T, 1): it starts flat (an object at rest can follow it), shrinks fastest at
+      T / 2 (by (gamma_0 - gamma_inf) pi / (2 T) per second, asking at most (gamma_0 - gamma_inf)
+      pi^2 / (2 T^2) of acceleration) and is exactly gamma_inf from T on. ``decay`` is unused.
+    """
 
     t_start: float
     target: tuple[float, float, float]
     gamma_0: float
     gamma_inf: float
     decay: float
+    settle: float | None = None
 
     def __post_init__(self):
         tgt = tuple(float(v) for v in self.target)
@@ -59,12 +70,24 @@ class FunnelSegment:
             )
         if not (math.isfinite(self.decay) and self.decay >= 0):
             raise ValueError(f"decay must be a non-negative number, got {self.decay!r}")
+        if self.settle is not None and not (math.isfinite(self.settle) and self.settle > 0):
+            raise ValueError(f"settle must be a positive number of seconds or None, got {self.settle!r}")
+
+    def _profile(self, t):
+        """(shape value in [0, 1], its time derivative) at t."""
+        tau = np.asarray(t, dtype=float) - self.t_start
+        if self.settle is None:
+            e = np.exp(-self.decay * tau)
+            return e, -self.decay * e
+        s = np.clip(tau / self.settle, 0.0, 1.0)
+        inside = (tau > 0) & (tau < self.settle)
+        return 0.5 * (1.0 + np.cos(np.pi * s)), np.where(inside, -0.5 * np.pi / self.settle * np.sin(np.pi * s), 0.0)
 
     def gamma(self, t):
-        return (self.gamma_0 - self.gamma_inf) * np.exp(-self.decay * (np.asarray(t) - self.t_start)) + self.gamma_inf
+        return (self.gamma_0 - self.gamma_inf) * self._profile(t)[0] + self.gamma_inf
 
     def gamma_dot(self, t):
-        return -self.decay * (self.gamma_0 - self.gamma_inf) * np.exp(-self.decay * (np.asarray(t) - self.t_start))
+        return (self.gamma_0 - self.gamma_inf) * self._profile(t)[1]
 
 
 @dataclass(frozen=True)
@@ -112,10 +135,11 @@ class FunnelSchedule:
         times = np.asarray(times, dtype=float)
         idx = np.maximum(np.searchsorted(self._starts, times, side="left") - 1, 0)
         targets = np.array([s.target for s in self.segments])[idx]
-        g0 = np.array([s.gamma_0 for s in self.segments])[idx]
-        gi = np.array([s.gamma_inf for s in self.segments])[idx]
-        lam = np.array([s.decay for s in self.segments])[idx]
-        return targets, (g0 - gi) * np.exp(-lam * (times - self._starts[idx])) + gi
+        gammas = np.empty(times.shape)
+        for i, seg in enumerate(self.segments):
+            mask = idx == i
+            gammas[mask] = seg.gamma(times[mask])
+        return targets, gammas
 
 
 #: The paper's Section VI schedule: its five targets, switch times and funnel.
@@ -163,6 +187,7 @@ def compile_funnels(
     gamma_inf_fraction: float = 0.5,
     settle_fraction: float = 0.8,
     gamma_0: float | None = None,
+    shape: str = "planned",
 ) -> FunnelSchedule:
     """A funnel schedule whose funnels, if respected, satisfy ``formula`` with robustness >= margin.
 
@@ -170,12 +195,19 @@ def compile_funnels(
         formula: a conjunction of F[a,b] / G[a,b] over norm(p - c) <= r (the paper's fragment).
         start_position: p_o(0), to size the first funnel.
         margin: the robustness guaranteed (m, > 0).
-        gamma_inf_fraction: gamma_inf as a fraction of the bound (r - margin)/sqrt(3) (in (0, 1)).
+        gamma_inf_fraction: for ``shape="exponential"``, gamma_inf as a fraction of the bound
+            (r - margin)/sqrt(3) (in (0, 1)); the exponential only reaches gamma_inf asymptotically,
+            so it keeps shrinking below the bound the task needs.
         settle_fraction: the funnel reaches the bound after this fraction of the time to the
             deadline (in (0, 1]), leaving the rest as slack.
         gamma_0: a fixed initial funnel width instead of the automatic one (must exceed the
             worst initial error of every segment).
+        shape: ``"planned"`` (default): the cosine profile of :class:`FunnelSegment`, from gamma_0
+            at rest to exactly the bound at the settle time and no tighter after, so that a
+            force-limited leader can follow it from rest; ``"exponential"``: the paper's family.
     """
+    if shape not in ("planned", "exponential"):
+        raise ValueError(f"shape must be 'planned' or 'exponential', got {shape!r}")
     if not (isinstance(margin, (int, float)) and margin > 0):
         raise ValueError(f"margin must be a positive number, got {margin!r}")
     if not 0 < gamma_inf_fraction < 1:
@@ -209,7 +241,7 @@ def compile_funnels(
             worst = float(np.max(np.abs(p0 - center)))
         else:
             worst = float(np.max(np.abs(np.asarray(prev.target) - center))) + float(prev.gamma(t_switch))
-        g_inf = gamma_inf_fraction * bound
+        g_inf = gamma_inf_fraction * bound if shape == "exponential" else bound
         if gamma_0 is not None:
             if gamma_0 <= worst:
                 raise ValueError(
@@ -219,16 +251,20 @@ def compile_funnels(
         else:
             g0 = max(1.25 * worst + 0.05, bound)
         span = need - t_switch
-        if g0 > bound:
-            if span <= 0:
-                raise ValueError(
-                    f"compile_funnels: {texts[0]} must hold at t={need} but the object may be {worst:.3g} m "
-                    "(per axis) away then"
-                )
-            decay = math.log((g0 - g_inf) / (bound - g_inf)) / (settle_fraction * span)
+        if g0 > bound and span <= 0:
+            raise ValueError(
+                f"compile_funnels: {texts[0]} must hold at t={need} but the object may be {worst:.3g} m "
+                "(per axis) away then"
+            )
+        if shape == "planned":
+            settle = settle_fraction * span if g0 > bound else 1.0
+            seg = FunnelSegment(t_switch, tuple(center), g0, g_inf, 0.0, settle=settle)
         else:
-            decay = 1.0 / max(span, 1.0)
-        seg = FunnelSegment(t_switch, tuple(center), g0, g_inf, decay)
+            if g0 > bound:
+                decay = math.log((g0 - g_inf) / (bound - g_inf)) / (settle_fraction * span)
+            else:
+                decay = 1.0 / max(span, 1.0)
+            seg = FunnelSegment(t_switch, tuple(center), g0, g_inf, decay)
         segments.append(seg)
         prev, t_switch = seg, end
     return FunnelSchedule(tuple(segments), max(formula.horizon, segments[-1].t_start))

@@ -36,7 +36,7 @@ from .kernel import STATUS_OK, STATUS_PHYSICS, STATUS_SINGULAR_JACOBIAN, TRACE_S
 
 __all__ = ["CoopSimulation", "RolloutResult"]
 
-_NO_LEADER = (np.zeros((0, 7)), np.zeros(15), np.zeros(LEADER_STATE_SIZE), np.zeros(LAST_SIZE))
+_NO_LEADER = (np.zeros((0, 8)), np.zeros(15), np.zeros(LEADER_STATE_SIZE), np.zeros(LAST_SIZE))
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,69 @@
+"""Wrappers for learning: the leader's observation recast relative to its active target.
+
+``TargetRelativeObservation(env)`` turns CoopManip-v0's 36-entry observation (absolute positions,
+which a network must learn to subtract) into 17 float32 features of the active funnel segment, and
+gives the env float32 spaces (what SB3's networks use). The wrapped env's dynamics, rewards and
+episode ends are unchanged; the features are functions of the observation alone, so a policy
+trained on them is still observation in, wrench out.
+
+| index | feature | meaning |
+|---|---|---|
+| 0-2 | ``p_o - target`` | the object's position error to the active target (m) |
+| 3-5 | ``v_o`` linear | its rate (m/s) |
+| 6-8 | ``omega_o`` | the object's angular velocity (rad/s) |
+| 9-11 | ``eta_o`` | roll, pitch, yaw (rad) |
+| 12 | ``time_to_deadline`` | s until the active segment ends, divided by 10 |
+| 13 | ``gamma`` | the active funnel half-width (m) |
+| 14-15 | ``robustness_interval`` | the online monitor's [lower, upper] (clipped to +-10) |
+| 16 | ``robustness_hold`` | robustness if the last sample were held |
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from ..control.observation import LEADER_LAYOUT
+
+__all__ = ["TargetRelativeObservation", "WRAPPERS"]
+
+_L = LEADER_LAYOUT
+
+
+class TargetRelativeObservation(gym.Wrapper):
+    """Target-relative float32 features for a CoopManip leader (see the module docstring)."""
+
+    size = 17
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        if env.observation_space.shape != (_L.size,):
+            raise ValueError(f"env: need a LEADER_LAYOUT observation space, got {env.observation_space}")
+        self.observation_space = spaces.Box(-np.inf, np.inf, (self.size,), np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, env.action_space.shape, np.float32)
+
+    @staticmethod
+    def features(obs: np.ndarray) -> np.ndarray:
+        o = np.asarray(obs, dtype=np.float64)
+        out = np.empty(TargetRelativeObservation.size, dtype=np.float32)
+        out[0:3] = o[_L.slice("p_o")] - o[_L.slice("target")]
+        out[3:9] = o[_L.slice("v_o")]
+        out[9:12] = o[_L.slice("eta_o")]
+        out[12] = o[_L.slice("time_to_deadline")][0] / 10.0
+        out[13] = o[_L.slice("gamma")][0]
+        out[14:16] = o[_L.slice("robustness_interval")]
+        out[16] = o[_L.slice("robustness_hold")][0]
+        return out
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        return self.features(obs), info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(np.asarray(action, dtype=np.float64))
+        return self.features(obs), reward, terminated, truncated, info
+
+
+#: name -> wrapper, as training configs and run.json name them
+WRAPPERS = {"target_relative": TargetRelativeObservation}
