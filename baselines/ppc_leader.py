@@ -30,8 +30,9 @@ from coopenv.control import (
     default_leader_config,
 )
 from coopenv.sim import SceneConfig, WorldConfig
-from coopenv.stl import make_task, paper_funnel_schedule
+from coopenv.stl import OnlineMonitor, make_task, paper_funnel_schedule
 from coopenv.team import TRACE_SIZE, CoopSimulation, SimulationConfig
+from coopenv.teleop.overlay import TaskOverlay
 
 
 def parse_args(argv=None):
@@ -44,7 +45,8 @@ def parse_args(argv=None):
     )
     ap.add_argument("--out", default="runs/ppc_paper", help="output folder (default runs/ppc_paper)")
     ap.add_argument("--no-plots", action="store_true", help="skip the figures")
-    ap.add_argument("--gui", action="store_true", help="open the pybullet GUI")
+    ap.add_argument("--gui", action="store_true", help="open the pybullet GUI with the task's live overlay")
+    ap.add_argument("--speed", type=positive_float, default=1.0, help="with --gui: simulated / wall time (default 1)")
     ap.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the task family draw (default 0)")
     ap.add_argument("--mass", type=positive_float, default=0.05, help="object mass in kg (default 0.05)")
     ap.add_argument("--followers", type=positive_int, default=2, help="number of followers (default 2)")
@@ -125,7 +127,19 @@ def run(args) -> dict:
         rec["e"][j], rec["gamma"][j] = last["e"][:3], last["gamma"][0]
         rec["target"][j] = schedule.target(s.time)
         bar.update(s.steps - bar.n)
+        if overlay is not None:  # the live view: task, deadline, robustness so far, paced to real time
+            p = s.scene.payload.state
+            monitor.update({"p": p.p, "eta": p.eta, "v": p.v[:3], "w": p.v[3:]})
+            t = s.time
+            overlay.update(t, p.p, schedule.target(t), schedule.deadline(t), (monitor.lower, monitor.upper), task.text)
+            lag = t / args.speed - (time.perf_counter() - wall0)
+            if lag > 0:
+                time.sleep(lag)
 
+    overlay = monitor = None
+    if args.gui:
+        overlay = TaskOverlay(sim.scene.world, task.formula, "PPC leader")
+        monitor = OnlineMonitor(task.formula, stride * sim.dt)
     wall0 = time.perf_counter()
     result = sim.rollout(n, leader=leader, record=record, record_every=stride, trace=trace)
     wall = time.perf_counter() - wall0

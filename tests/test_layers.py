@@ -18,6 +18,7 @@ RANKS = {
     "stl": 3,
     "control": 4,
     "team": 5,
+    "teleop": 6,
     "envs": 7,
     "bench": 9,
     "soak": 9,

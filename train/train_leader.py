@@ -217,6 +217,31 @@ def train(args) -> dict:
     if eval_env is not None and norm_kwargs:
         callbacks[-1].eval_env.obs_rms = venv.obs_rms  # evaluate with the training statistics
 
+    def run_record(wall: float, interrupted) -> dict:
+        total_wall = wall + previous.get("wall_seconds", 0.0)
+        return {
+            "algo": args.algo,
+            "task": args.task,
+            "env_id": env_id,
+            "env_kwargs": env_kwargs,
+            "wrapper": wrapper,
+            "config_file": args.config,
+            "timesteps": int(model.num_timesteps),
+            "timesteps_asked": args.timesteps,
+            "n_envs": args.n_envs,
+            "seed": args.seed,
+            "wall_seconds": total_wall,
+            "steps_per_second": model.num_timesteps / total_wall if total_wall > 0 else 0.0,
+            "hyperparameters": cfg,
+            "normalize": norm_kwargs,
+            "interrupted_by": interrupted,
+            "resumed_from": previous.get("resumed_from", []) + ([resume_from] if resume_from else []),
+            "command": " ".join(["python", "train/train_leader.py", *sys.argv[1:]]),
+        }
+
+    if not args.resume:  # the settings, while it runs (a resume reads them from here)
+        (out / "run.json").write_text(json.dumps({**run_record(0.0, None), "running": True}, indent=2))
+
     def on_signal(signum, _frame):
         flag["signal"] = signal.Signals(signum).name
 
@@ -240,26 +265,7 @@ def train(args) -> dict:
         model.save_replay_buffer(str(out / "replay_buffer.pkl"))  # an interrupted off-policy run resumes with it
     if norm_kwargs:
         venv.save(str(out / "vecnormalize.pkl"))
-    total_wall = wall + previous.get("wall_seconds", 0.0)
-    run = {
-        "algo": args.algo,
-        "task": args.task,
-        "env_id": env_id,
-        "env_kwargs": env_kwargs,
-        "wrapper": wrapper,
-        "config_file": args.config,
-        "timesteps": int(model.num_timesteps),
-        "timesteps_asked": args.timesteps,
-        "n_envs": args.n_envs,
-        "seed": args.seed,
-        "wall_seconds": total_wall,
-        "steps_per_second": model.num_timesteps / total_wall if total_wall > 0 else 0.0,
-        "hyperparameters": cfg,
-        "normalize": norm_kwargs,
-        "interrupted_by": flag.get("signal"),
-        "resumed_from": previous.get("resumed_from", []) + ([resume_from] if resume_from else []),
-        "command": " ".join(["python", "train/train_leader.py", *sys.argv[1:]]),
-    }
+    run = run_record(wall, flag.get("signal"))
     (out / "run.json").write_text(json.dumps(run, indent=2))
     venv.close()
     if eval_env is not None:

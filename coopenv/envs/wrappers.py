@@ -31,13 +31,14 @@ __all__ = ["TargetRelativeObservation", "WRAPPERS"]
 _L = LEADER_LAYOUT
 
 
-class TargetRelativeObservation(gym.Wrapper):
+class TargetRelativeObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Target-relative float32 features for a CoopManip leader (see the module docstring)."""
 
     size = 17
 
     def __init__(self, env: gym.Env):
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(self)
+        gym.Wrapper.__init__(self, env)
         if env.observation_space.shape != (_L.size,):
             raise ValueError(f"env: need a LEADER_LAYOUT observation space, got {env.observation_space}")
         self.observation_space = spaces.Box(-np.inf, np.inf, (self.size,), np.float32)

@@ -1,3 +1,5 @@
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -116,3 +118,34 @@ def test_only_formulas_outside_the_fragment_lose_their_funnels():
     with pytest.raises(ValueError, match="margin 0.5 is not below the radius"):
         env.reset(seed=0)
     env.close()
+
+
+def test_planned_funnels_start_flat_and_settle_exactly_at_the_bound():
+    """The compiled (planned) funnel starts at rest (gamma_dot = 0), never dips below the bound
+    (r - margin)/sqrt(3) the task needs, and is exactly that bound from its settle time on."""
+    import math
+
+    task = make_task("reach", seed=5)
+    sched = task.schedule(margin=0.02)
+    seg = sched.segments[0]
+    bound = (0.1 - 0.02) / math.sqrt(3)
+    assert seg.settle is not None and seg.gamma_inf == pytest.approx(bound)
+    assert seg.gamma_dot(seg.t_start) == pytest.approx(0.0, abs=1e-12)
+    t = np.linspace(seg.t_start, sched.horizon, 2001)
+    g = seg.gamma(t)
+    assert np.all(np.diff(g) <= 1e-12) and g.min() >= bound - 1e-12
+    np.testing.assert_allclose(g[t >= seg.t_start + seg.settle], bound)
+    # the largest rate and acceleration it asks for are those of the cosine profile
+    assert -seg.gamma_dot(t).min() == pytest.approx((seg.gamma_0 - bound) * math.pi / (2 * seg.settle), rel=1e-3)
+    old = compile_funnels(task.formula, task.start, shape="exponential").segments[0]
+    assert old.settle is None and old.gamma_inf < bound  # the exponential family keeps shrinking
+
+
+def test_leader_gains_follow_the_limits_they_act_under():
+    from coopenv.control import LeaderConfig, default_leader_config
+
+    assert default_leader_config(True) == LeaderConfig()
+    short = default_leader_config(False, 16.0, 2.0)
+    assert (short.max_force, short.max_moment) == (16.0, 2.0)
+    assert short.c2 == pytest.approx(25.0 * math.sqrt(16.0 / 60.0))
+    assert default_leader_config(False, 64.0, 8.0) == default_leader_config(False)  # above the caps: unchanged

@@ -1,0 +1,45 @@
+"""The learning wrapper, and the PPC baseline keeping its own guarantee on held-out tasks."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import coopenv  # noqa: F401
+from coopenv.control import LEADER_LAYOUT
+from coopenv.envs import baseline_leader
+from coopenv.envs.wrappers import TargetRelativeObservation
+
+
+def test_target_relative_features_are_the_observation_recast():
+    env = TargetRelativeObservation(gym.make("CoopManipReach-v0"))
+    feats, _ = env.reset(seed=10_003)
+    raw = env.unwrapped.episode.sim.observation(2)
+    obs = env.unwrapped.episode.observation(2)
+    assert feats.dtype == np.float32 and feats.shape == env.observation_space.shape == (17,)
+    error = obs[LEADER_LAYOUT.slice("p_o")] - obs[LEADER_LAYOUT.slice("target")]
+    np.testing.assert_allclose(feats[:3], error, atol=1e-6)
+    np.testing.assert_allclose(feats[3:9], raw[7:13], atol=1e-6)
+    assert feats[13] == pytest.approx(obs[LEADER_LAYOUT.slice("gamma")][0], rel=1e-6)
+    from gymnasium.utils.env_checker import check_env
+
+    check_env(env, skip_render_check=True)
+    env.close()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("env_id", ["CoopManipReach-v0", "CoopManipSequence-v0"])
+def test_ppc_keeps_its_funnels_on_held_out_tasks(env_id):
+    """At the variants' 16 N / 2 N m: every held-out task met, no failure, no funnel violated."""
+    for seed in range(20_000, 20_006):
+        env = gym.make(env_id, task_seed=seed)
+        obs, _ = env.reset(seed=seed)
+        leader = baseline_leader(env)
+        done, worst = False, 0.0
+        while not done:
+            gamma = obs[LEADER_LAYOUT.slice("gamma")][0]
+            worst = max(worst, np.max(np.abs(obs[1:4] - obs[LEADER_LAYOUT.slice("target")])) / gamma)
+            obs, _, terminated, truncated, info = env.step(leader(obs))
+            done = terminated or truncated
+        env.close()
+        assert info["termination_reason"] is None, (seed, info["termination_reason"])
+        assert info["robustness"] > 0.0 and worst < 1.0, (seed, info["robustness"], worst)
