@@ -1,4 +1,6 @@
-"""The README's picture of the teleoperation GUI: xvfb-run -a -s "-screen 0 1024x768x24" python docs/teleop_screenshot.py
+"""The README's picture of the teleoperation GUI:
+
+    xvfb-run -a -s "-screen 0 1024x768x24" python docs/teleop_screenshot.py
 
 Runs baselines/teleop_leader.py's GUI (task overlay, following camera) with a scripted device for
 a few seconds on a reach task, grabs the window from the (virtual) display and writes

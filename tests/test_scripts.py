@@ -22,6 +22,8 @@ CASES = [
     ("train/evaluate.py", ["--episodes", "0"], "--episodes"),
     ("train/evaluate.py", ["--seed-start", "-1"], "--seed-start"),
     ("train/evaluate.py", ["--models", "/nonexistent/model"], "--models"),
+    ("baselines/teleop_leader.py", ["--task", "reech"], "unknown task 'reech'"),
+    ("baselines/teleop_leader.py", ["--no-gui"], "--no-gui needs --script"),
 ]
 
 

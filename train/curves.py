@@ -52,7 +52,7 @@ def _checkpoint_leader(run: dict, model_path: Path, norm_path: Path):
     return predict
 
 
-def curve(run_dir: Path, seeds: list[int]) -> list[dict]:
+def curve(run_dir: Path, seeds: list[int], every: int = 1) -> list[dict]:
     run = json.loads((run_dir / "run.json").read_text())
     clock = {}
     clock_file = run_dir / "checkpoints" / "clock.csv"
@@ -61,7 +61,7 @@ def curve(run_dir: Path, seeds: list[int]) -> list[dict]:
             clock = {int(r["timesteps"]): float(r["wall_seconds"]) for r in csv.DictReader(fh)}
     points = []
     checkpoints = sorted((run_dir / "checkpoints").glob("model_*_steps.zip"), key=lambda p: int(p.stem.split("_")[1]))
-    for model_path in checkpoints:
+    for model_path in checkpoints[every - 1 :: every]:
         steps = int(model_path.stem.split("_")[1])
         norm_path = model_path.with_name(f"model_vecnormalize_{steps}_steps.pkl")
         predict = _checkpoint_leader(run, model_path, norm_path)
@@ -79,13 +79,14 @@ def main(argv=None) -> int:
     ap.add_argument("--episodes", type=positive_int, default=20, help="held-out seeds per checkpoint")
     ap.add_argument("--seed-start", type=nonnegative_int, default=10_000)
     ap.add_argument("--ppc-rate", type=float, default=None, help="PPC's held-out satisfaction rate, drawn as a line")
+    ap.add_argument("--every", type=positive_int, default=1, help="use every N-th checkpoint (default all)")
     ap.add_argument("--out", default="docs/learning_curve.png")
     args = ap.parse_args(argv)
     for r in args.runs:
         if not (Path(r) / "run.json").is_file():
             ap.error(f"--runs: {r!r} holds no run.json")
     seeds = list(range(args.seed_start, args.seed_start + args.episodes))
-    curves = {r: curve(Path(r), seeds) for r in args.runs}
+    curves = {r: curve(Path(r), seeds, args.every) for r in args.runs}
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     numbers = {"seeds": seeds, "ppc_rate": args.ppc_rate, "runs": curves}

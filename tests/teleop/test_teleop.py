@@ -125,24 +125,29 @@ def test_a_scripted_person_meets_a_reach_task_and_the_demonstration_replays(tmp_
 
 
 class _Failing(Device):
-    def __init__(self, after: float):
-        self.after = after
+    def __init__(self, after: float, error: Exception):
+        self.after, self.error = after, error
 
     def state(self, t):
         if t >= self.after:
-            raise RuntimeError("the joystick came unplugged")
+            raise self.error
         return DeviceState(velocity=np.array([0.5, 0, 0, 0, 0, 0]))
 
 
-def test_a_failing_device_ends_the_run_and_keeps_the_recording(tmp_path, monkeypatch):
+@pytest.mark.parametrize(
+    "error,ended_by",
+    [(RuntimeError("the joystick came unplugged"), "device_error"), (ConnectionError("window gone"), "window_closed")],
+)
+def test_a_failing_device_ends_the_run_and_keeps_the_recording(tmp_path, monkeypatch, capsys, error, ended_by):
     script = _script()
-    monkeypatch.setattr(script, "ScriptedDevice", lambda segments, quit_at_end: _Failing(after=2.0))
+    monkeypatch.setattr(script, "ScriptedDevice", lambda segments, quit_at_end: _Failing(2.0, error))
     args = Namespace(task="reach", seed=0, out=str(tmp_path / "run"), script="x", segments=[], no_gui=True,
                      speed=1.0, no_plots=True)
     summary = script.run(args)
-    assert summary["ended_by"] == "device_error" and summary["demonstration_steps"] == 40
+    assert str(error) in capsys.readouterr().err
+    assert summary["ended_by"] == ended_by and summary["demonstration_steps"] == 40
     assert load_demonstration(tmp_path / "run" / "demonstration.npz").actions.shape == (40, 6)
-    assert json.loads((tmp_path / "run" / "summary.json").read_text())["ended_by"] == "device_error"
+    assert json.loads((tmp_path / "run" / "summary.json").read_text())["ended_by"] == ended_by
 
 
 def test_overlay_shows_the_task():
@@ -174,3 +179,9 @@ def test_the_gui_opens_draws_and_closes_under_a_virtual_display(tmp_path):
                   "--out", str(tmp_path / "ppc"), "--no-plots"]
     out = subprocess.run(ppc, cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
+    # the keyboard of a window that was closed says so (the run then ends as "window_closed")
+    code = ("from coopenv.sim import World, WorldConfig\nfrom coopenv.teleop import KeyboardDevice\n"
+            "w = World(WorldConfig(gui=True)); d = KeyboardDevice(w); print(d.state(0.0).quit); w.close()\n"
+            "try:\n    d.state(0.0)\nexcept ConnectionError as e:\n    print('closed:', e)\n")
+    out = subprocess.run(xvfb + [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and "False" in out.stdout and "closed:" in out.stdout, out.stderr[-2000:]

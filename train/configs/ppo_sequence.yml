@@ -1,7 +1,8 @@
 # PPO on CoopManipSequence-v0 (Stable-Baselines3 keyword arguments, as in rl-zoo).
 env_id: CoopManipSequence-v0
+wrapper: target_relative   # coopenv.envs.wrappers: features relative to the active target, float32
 policy: MlpPolicy
-n_steps: 1024          # per environment; rollout = n_steps x n_envs
+n_steps: 512           # per environment; rollout = n_steps x n_envs
 batch_size: 256
 n_epochs: 10
 gamma: 0.99

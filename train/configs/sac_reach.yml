@@ -1,5 +1,6 @@
 # SAC on CoopManipReach-v0 (Stable-Baselines3 keyword arguments, as in rl-zoo).
 env_id: CoopManipReach-v0
+wrapper: target_relative   # coopenv.envs.wrappers: features relative to the active target, float32
 policy: MlpPolicy
 learning_rate: 3.0e-4
 buffer_size: 300000
