@@ -64,25 +64,20 @@ def make_env_fn(env_id: str, env_kwargs: dict | None = None, wrapper: str | None
     return make
 
 
-def load_leader(model_dir: str | Path):
-    """A trained leader: ``(predict(obs) -> action, metadata)``, with its saved normalisation and
-    the observation wrapper it was trained with (run.json's ``wrapper``): ``predict`` takes the
-    env's own (LEADER_LAYOUT) observation."""
-    import json
+def leader_from_files(meta: dict, model_path: Path, norm_path: Path | None):
+    """``predict(obs) -> action`` for a saved model (and its VecNormalize statistics, if the file
+    exists), with the observation wrapper named in ``meta["wrapper"]``: ``predict`` takes the env's
+    own (LEADER_LAYOUT) observation."""
+    import pickle
 
     import numpy as np
 
-    d = Path(model_dir)
-    meta = json.loads((d / "run.json").read_text())
-    model = algo_class(meta["algo"]).load(d / "model.zip", device="cpu")
+    model = algo_class(meta["algo"]).load(model_path, device="cpu")
     norm = None
-    if (d / "vecnormalize.pkl").is_file():
-        import pickle
-
-        with open(d / "vecnormalize.pkl", "rb") as fh:
+    if norm_path is not None and Path(norm_path).is_file():
+        with open(norm_path, "rb") as fh:
             norm = pickle.load(fh)
         norm.training = False
-
     features = None
     if meta.get("wrapper"):
         from coopenv.envs.wrappers import WRAPPERS
@@ -96,4 +91,14 @@ def load_leader(model_dir: str | Path):
         action, _ = model.predict(o, deterministic=True)
         return action[0]
 
-    return predict, meta
+    return predict
+
+
+def load_leader(model_dir: str | Path):
+    """A trained leader: ``(predict(obs) -> action, metadata)`` from a training output folder
+    (model.zip, vecnormalize.pkl, run.json); see :func:`leader_from_files`."""
+    import json
+
+    d = Path(model_dir)
+    meta = json.loads((d / "run.json").read_text())
+    return leader_from_files(meta, d / "model.zip", d / "vecnormalize.pkl"), meta

@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import pickle
 import sys
 from pathlib import Path
 
@@ -23,33 +22,11 @@ import numpy as np
 from coopenv.cli import nonnegative_int, positive_int
 
 if __package__:  # python -m train.curves
-    from .common import algo_class
+    from .common import leader_from_files
     from .evaluate import run_episode, wilson
 else:  # python train/curves.py: this folder is on sys.path
-    from common import algo_class
+    from common import leader_from_files
     from evaluate import run_episode, wilson
-
-
-def _checkpoint_leader(run: dict, model_path: Path, norm_path: Path):
-    model = algo_class(run["algo"]).load(model_path, device="cpu")
-    norm = None
-    if norm_path.is_file():
-        with open(norm_path, "rb") as fh:
-            norm = pickle.load(fh)
-        norm.training = False
-    features = None
-    if run.get("wrapper"):
-        from coopenv.envs.wrappers import WRAPPERS
-
-        features = WRAPPERS[run["wrapper"]].features
-
-    def predict(obs):
-        o = np.asarray(features(obs) if features else obs, dtype=np.float64)[None, :]
-        if norm is not None:
-            o = norm.normalize_obs(o)
-        return model.predict(o, deterministic=True)[0][0]
-
-    return predict
 
 
 def curve(run_dir: Path, seeds: list[int], every: int = 1) -> list[dict]:
@@ -64,7 +41,7 @@ def curve(run_dir: Path, seeds: list[int], every: int = 1) -> list[dict]:
     for model_path in checkpoints[every - 1 :: every]:
         steps = int(model_path.stem.split("_")[1])
         norm_path = model_path.with_name(f"model_vecnormalize_{steps}_steps.pkl")
-        predict = _checkpoint_leader(run, model_path, norm_path)
+        predict = leader_from_files(run, model_path, norm_path)
         eps = [run_episode(run["env_id"], s, "model", predict, run.get("env_kwargs")) for s in seeds]
         k = sum(e["satisfied"] for e in eps)
         points.append({"timesteps": steps, "wall_seconds": clock.get(steps), "satisfied": k, "episodes": len(eps),
