@@ -35,3 +35,16 @@ def test_pettingzoo_factories_load_on_first_use():
     code = "import sys, coopenv; print('coopenv.envs' in sys.modules); print(coopenv.parallel_env().possible_agents)"
     lines = _run(code).splitlines()
     assert lines[0] == "False" and "leader_0" in lines[-1]
+
+
+def test_every_subpackage_is_installed():
+    """pyproject's explicit package list names every package folder (a missing one installs
+    nothing of it outside an editable checkout)."""
+    from pathlib import Path
+
+    tomllib = pytest.importorskip("tomllib")  # Python >= 3.11
+
+    root = Path(__file__).resolve().parents[1]
+    listed = set(tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(root).parts) for p in (root / "coopenv").rglob("__init__.py")}
+    assert found <= listed, sorted(found - listed)
