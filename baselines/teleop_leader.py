@@ -113,9 +113,9 @@ def run(args) -> dict:
             rec["e"].append(obs[1:4] - target)
             rec["gamma"].append(obs[LEADER_LAYOUT.slice("gamma")][0])
             rec["u_leader"].append(action * ep.leader_limits)
-            sp = env._followers[0].set_point
+            sp = env.followers[0].set_point
             rec["x_od"].append(sp if sp is not None else np.r_[obs[1:7]])
-            rec["m_hat"].append([f.m_hat for f in env._followers])
+            rec["m_hat"].append([f.m_hat for f in env.followers])
             next_obs, reward, terminated, truncated, info = env.step(action)
             recorder.add(obs, action, reward, next_obs, terminated, truncated)
             obs, done = next_obs, terminated or truncated

@@ -164,6 +164,11 @@ class CoopManipEnv(gym.Env):
             self._episode = None
 
     @property
+    def followers(self) -> list:
+        """The followers the env runs inside (their ``m_hat`` and ``set_point``), this episode's."""
+        return list(self._followers)
+
+    @property
     def episode(self) -> Episode:
         if self._episode is None:
             raise RuntimeError("call reset() first")
