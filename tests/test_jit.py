@@ -1,0 +1,18 @@
+"""numba's cache files are rebuilt when any source of the package changes."""
+
+from coopenv.jit import purge_stale_caches
+
+
+def test_stale_caches_are_purged_when_a_source_changes(tmp_path):
+    pkg = tmp_path / "pkg"
+    (pkg / "sub" / "__pycache__").mkdir(parents=True)
+    (pkg / "a.py").write_text("x = 1\n")
+    (pkg / "sub" / "b.py").write_text("y = 2\n")
+    stamp = pkg / "__pycache__" / "kernels.fingerprint"
+    cache = pkg / "sub" / "__pycache__" / "b.f-1.py311.nbi"
+
+    assert purge_stale_caches(pkg, stamp)  # first run: no fingerprint yet
+    cache.write_text("machine code")
+    assert not purge_stale_caches(pkg, stamp) and cache.exists()  # nothing changed: kept
+    (pkg / "a.py").write_text("x = 3\n")  # another module's source changed
+    assert purge_stale_caches(pkg, stamp) and not cache.exists()
