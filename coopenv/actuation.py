@@ -14,6 +14,16 @@ For agent i with end-effector wrench u_i (world frame, [force; moment] at the gr
   22 kg bases do not oscillate. Projected through the null space (I - J^+ J) it moves the base
   without moving the end-effector, so the bases follow the object over metres.
 
+* + beta D qd (ours): the arm joints' viscous friction, modelled in the URDF (D = 1 N m s/rad on
+  joints 1-4, the ROS youBot model's), is compensated by the fraction beta =
+  ``arm_damping_compensation``, as a joint controller compensates its gearbox's friction. With D
+  uncompensated the three arms resist a vertical move of the object with ~350 N s/m: the 1.2 N
+  a leader can push up through its wrist (see :mod:`coopenv.sim.workspace`) then lifts it
+  3 mm/s. beta < 1 keeps a (1 - beta) D share of the damping, so every robot stays passive; the
+  default 0.5 lets a leader lift or lower the object 10 cm in 20 s, and keeps the damping that
+  holds the object's height while the bases are dragged (at beta = 0.9 a 25 N shove on a
+  followers-only team lifts the object 5 cm).
+
 The torques are clipped to the URDF effort limits (scaled by ``effort_scale``).
 """
 
@@ -27,7 +37,8 @@ import numpy as np
 from .jit import kernel
 from .sim.robot import Robot, RobotState
 
-__all__ = ["ActuationConfig", "Actuator", "actuation_torques", "base_term", "team_torques", "REFERENCE_SIZE"]
+__all__ = ["ActuationConfig", "Actuator", "actuation_torques", "base_term", "compensated_drag", "team_torques",
+           "REFERENCE_SIZE"]
 
 
 @dataclass(frozen=True)
@@ -43,6 +54,8 @@ class ActuationConfig:
         clip_torques: clip the torques to the effort limits (default True).
         effort_scale: multiplies the URDF effort limits (default 1.0).
         pinv_damping: Tikhonov term added to J J^T in the null-space projector (default 1e-8).
+        arm_damping_compensation: beta, the fraction of each arm joint's URDF damping added back
+            as beta D qd (default 0.5; 0 leaves the joints as viscous as the URDF).
     """
 
     base_stiffness: float = 400.0
@@ -52,8 +65,12 @@ class ActuationConfig:
     clip_torques: bool = True
     effort_scale: float = 1.0
     pinv_damping: float = 1e-8
+    arm_damping_compensation: float = 0.5
 
     def __post_init__(self) -> None:
+        beta = self.arm_damping_compensation
+        if not (isinstance(beta, (int, float)) and not isinstance(beta, bool) and 0.0 <= beta < 1.0):
+            raise ValueError(f"arm_damping_compensation must be in [0, 1), got {beta!r}")
         for name in ("base_stiffness", "base_damping", "base_yaw_stiffness", "base_yaw_damping", "pinv_damping"):
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
@@ -118,8 +135,10 @@ def _cholesky_solve(L, x):
 
 
 @kernel
-def actuation_torques(u, q, qd, ee_pos, ee_rot, jac, grav, reference, gains, effort, clip, n_base, tau, scratch):
-    """tau = J^T u + (I - J^+ J) [tau_b; 0] + g(q) for one robot, clipped to +-effort if ``clip``.
+def actuation_torques(u, q, qd, ee_pos, ee_rot, jac, grav, reference, gains, effort, drag, clip, n_base, tau,
+                      scratch):
+    """tau = J^T u + (I - J^+ J) [tau_b; 0] + g(q) + drag qd for one robot, clipped to +-effort if
+    ``clip``. ``drag`` (n) is the compensated viscous coefficient of each joint (beta D; 0 on the base).
 
     ``reference`` is [B_i p_i^d (3), approach yaw]; ``gains`` is [K_b, D_b, K_b,yaw, D_b,yaw,
     pinv_damping]. tau_b = J_b^T (K_b e + D_b edot) (see the module docstring). The projection uses
@@ -177,9 +196,9 @@ def actuation_torques(u, q, qd, ee_pos, ee_rot, jac, grav, reference, gains, eff
     _cholesky_solve(A, res)
     for r in range(6):
         b[r] += res[r]
-    # tau = J^T (u - y) + tb + g
+    # tau = J^T (u - y) + tb + g + drag qd
     for j in range(n):
-        acc = tau[j] + grav[j]
+        acc = tau[j] + grav[j] + drag[j] * qd[j]
         for r in range(6):
             acc += jac[r, j] * (u[r] - b[r])
         if clip:
@@ -190,15 +209,22 @@ def actuation_torques(u, q, qd, ee_pos, ee_rot, jac, grav, reference, gains, eff
 
 
 @kernel
-def team_torques(W, Q, QD, ee_pos, ee_rot, jac, grav, references, gains, effort, clip, n_base, TAU):
+def team_torques(W, Q, QD, ee_pos, ee_rot, jac, grav, references, gains, effort, drag, clip, n_base, TAU):
     """:func:`actuation_torques` for every robot (rows of W, Q, ... and TAU). Returns the index
     of the first robot whose Jacobian is singular, or -1."""
     scratch = np.empty((8, 6))
     for i in range(Q.shape[0]):
         if not actuation_torques(W[i], Q[i], QD[i], ee_pos[i], ee_rot[i], jac[i], grav[i], references[i], gains,
-                                 effort[i], clip, n_base, TAU[i], scratch):
+                                 effort[i], drag[i], clip, n_base, TAU[i], scratch):
             return i
     return -1
+
+
+def compensated_drag(robot: Robot, config: ActuationConfig) -> np.ndarray:
+    """beta D per joint: the arm joints' URDF damping times ``arm_damping_compensation`` (0 on the base)."""
+    drag = robot.joint_damping * config.arm_damping_compensation
+    drag[: robot.n_base] = 0.0
+    return drag
 
 
 def _approach_yaw(R: np.ndarray) -> float:
@@ -217,6 +243,7 @@ class Actuator:
         self.robot = robot
         self.config = config if config is not None else ActuationConfig()
         self.effort = robot.effort_limits * self.config.effort_scale
+        self.drag = compensated_drag(robot, self.config)
         self.gains = self.config.gain_vector()
         self.reference = np.zeros(REFERENCE_SIZE)
         self._scratch = np.empty((8, 6))
@@ -253,7 +280,7 @@ class Actuator:
             raise ValueError(f"wrench for {self.robot.name!r} is not finite: {u}")
         tau = np.empty(self.robot.n)
         ok = actuation_torques(u, st.q, st.qd, st.ee_pos, st.ee_rot, st.jacobian, st.gravity, self.reference,
-                               self.gains, self.effort, self.config.clip_torques, self.robot.n_base, tau,
+                               self.gains, self.effort, self.drag, self.config.clip_torques, self.robot.n_base, tau,
                                self._scratch)
         if not ok:
             raise FloatingPointError(f"{self.robot.name!r}: Jacobian is singular (J J^T not positive definite)")

@@ -20,8 +20,9 @@ def _approach_yaw(R) -> float:
 
 
 def reference_torques(config: ActuationConfig, n_base: int, effort, ref_position, ref_yaw, wrench,
-                      q, qd, ee_pos, ee_rot, jacobian, gravity) -> np.ndarray:
-    """tau = J^T u + (I - J^+ J) [tau_b; 0] + g (Section V.C), written out in numpy."""
+                      q, qd, ee_pos, ee_rot, jacobian, gravity, damping=None) -> np.ndarray:
+    """tau = J^T u + (I - J^+ J) [tau_b; 0] + g + beta D qd (Section V.C, and the arm joints'
+    damping compensation), written out in numpy; ``damping`` is the joints' URDF D (default 0)."""
     yaw = q[2]
     c, s = math.cos(yaw), math.sin(yaw)
     dx, dy = ee_pos[0] - q[0], ee_pos[1] - q[1]
@@ -42,6 +43,9 @@ def reference_torques(config: ActuationConfig, n_base: int, effort, ref_position
         raise FloatingPointError("J J^T + lambda I is numerically singular")
     y = U @ ((s / (s * s + config.pinv_damping)) * (Vt @ tb))
     tau = jacobian.T @ (np.asarray(wrench, dtype=float) - y) + tb + gravity
+    if damping is not None:
+        arm = np.arange(q.shape[0]) >= n_base
+        tau = tau + np.where(arm, config.arm_damping_compensation * np.asarray(damping), 0.0) * qd
     if config.clip_torques:
         tau = np.clip(tau, -effort, effort)
     return tau

@@ -79,7 +79,7 @@ class Robot:
             flags=pb.URDF_USE_INERTIA_FROM_FILE,
             physicsClientId=cid,
         )
-        movable, names, lower, upper, effort, vel = [], [], [], [], [], []
+        movable, names, lower, upper, effort, vel, damping = [], [], [], [], [], [], []
         link_by_name = {}
         n_joints = pb.getNumJoints(self.body_id, physicsClientId=cid)
         for j in range(n_joints):
@@ -95,6 +95,7 @@ class Robot:
                 upper.append(hi)
                 effort.append(info[10])
                 vel.append(info[11])
+                damping.append(info[6])
         if ee_link_name not in link_by_name:
             raise ValueError(f"ee_link_name: link {ee_link_name!r} not in {str(path)!r}")
         missing = [b for b in base_joint_names if b not in names]
@@ -111,6 +112,8 @@ class Robot:
         self.upper_limits = np.array(upper)
         self.effort_limits = np.array(effort)
         self.velocity_limits = np.array(vel)
+        #: the URDF's viscous damping of each joint (N m s/rad or N s/m), which pybullet applies
+        self.joint_damping = np.array(damping)
         self.ee_link = link_by_name[ee_link_name]
         self.link_indices = [-1] + list(range(n_joints))
         for link in self.link_indices:

@@ -18,9 +18,20 @@ TERMINATION_REASONS = ("object_dropped", "grasp_broken", "orientation_singular",
 class TerminationConfig:
     """When an episode has failed.
 
+    The object is *dropped* when the team has lost it, not when the leader moves it: every
+    end-effector is away from its grasp point (all grasps lost), or it falls (downward speed above
+    ``fall_speed``), or it is down near the floor (centre below ``min_height``). A commanded lift
+    or lowering within the team's workspace is none of these. One grasp lost while others hold is
+    ``grasp_broken``.
+
     Attributes:
-        drop_height: the object counts as dropped when its height leaves z_o(0) +- this (default 0.1 m).
-        grasp_tolerance: a grasp counts as broken when an end-effector is this far from its grasp
+        fall_speed: downward speed (m/s) of the object that counts as falling (default 0.5: free
+            fall reaches it in 0.05 s; the leader's moves stay below 0.2 m/s).
+        min_height: height (m) of the object's centre below which it is on the floor (default 0.1;
+            the arms cannot hold it that low, see :mod:`coopenv.sim.workspace`).
+        drop_height: an optional band: dropped also when the height leaves z_o(0) +- this (m).
+            Default None (off): a height change is the leader's to command.
+        grasp_tolerance: a grasp counts as lost when its end-effector is this far from its grasp
             point (default 0.02 m).
         max_pitch: the object's |pitch| at which J_or is taken as singular (default 1.3 rad; the
             singularity is at pi/2, Assumption 1).
@@ -28,16 +39,20 @@ class TerminationConfig:
             (default 100: the bases move at < 1 m/s, the arm joints at a few rad/s).
     """
 
-    drop_height: float = 0.1
+    fall_speed: float = 0.5
+    min_height: float = 0.1
+    drop_height: float | None = None
     grasp_tolerance: float = 0.02
     max_pitch: float = 1.3
     max_joint_speed: float = 100.0
 
     def __post_init__(self):
-        for name in ("drop_height", "grasp_tolerance", "max_joint_speed"):
+        for name in ("fall_speed", "min_height", "drop_height", "grasp_tolerance", "max_joint_speed"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and v > 0):
-                raise ValueError(f"{name} must be positive, got {v!r}")
+            if name == "drop_height" and v is None:
+                continue
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a positive number, got {v!r}")
         if not (0 < self.max_pitch < math.pi / 2):
             raise ValueError(f"max_pitch must be in (0, pi/2), got {self.max_pitch!r}")
 

@@ -62,7 +62,7 @@ def team_step(
     origins, kinds, q_index, table, gravity,
     Q, QD, ee_pos, ee_rot, jac, grav, twist, work,
     obj, offsets, obs, follower_state, follower_gains,
-    W, references, actuation_gains, effort, clip, n_base, TAU, limits,
+    W, references, actuation_gains, effort, drag, clip, n_base, TAU, limits,
 ):
     """One team step; see the module docstring. Returns a ``STATUS_*`` code.
 
@@ -74,7 +74,8 @@ def team_step(
     the object frame; references (N, 4) the actuators' B_i p_i^d and approach yaw; effort (N, n).
     obj is the object's PayloadState.packed (p, quat and v filled from pybullet). The followers'
     laws run on rows 0 .. len(follower_state) - 1; a compiled PPC leader (leader_segments
-    non-empty) on the next row. limits = [z_o(0), drop_height, max_pitch, grasp_tolerance, max_joint_speed].
+    non-empty) on the next row. limits = [z_o(0), drop band (inf: off), max_pitch, grasp_tolerance, max_joint_speed,
+    fall_speed, min_height] (see :class:`~coopenv.team.TerminationConfig`).
     trace row ``trace_row`` (if inside ``trace``) gets the first 13 observation entries.
     """
     N = Q.shape[0]
@@ -100,29 +101,31 @@ def team_step(
         for i in range(follower_state.shape[0]):
             if not follower_law(obs[i], follower_gains[i], follower_state[i], W[i]):
                 return STATUS_ORIENTATION
-        # failure checks: drop, Euler singularity, torn grasps
-        if abs(obj[2] - limits[0]) > limits[1]:
+        # failure checks: the team lost the object (every grasp lost, falling, on the floor, out
+        # of the optional band), the Euler singularity, one grasp lost
+        R = obj[16:25].reshape(3, 3)
+        tol2 = limits[3] * limits[3]
+        lost = 0
+        for i in range(N):
+            c0, c1, c2 = offsets[i, 0], offsets[i, 1], offsets[i, 2]
+            d2 = 0.0
+            for r in range(3):
+                d = ee_pos[i, r] - obj[r] - (R[r, 0] * c0 + R[r, 1] * c1 + R[r, 2] * c2)
+                d2 += d * d
+            if d2 > tol2:
+                lost += 1
+        if lost == N or -obj[9] > limits[5] or obj[2] < limits[6] or abs(obj[2] - limits[0]) > limits[1]:
             status = STATUS_DROPPED
         elif abs(obj[14]) > limits[2]:
             status = STATUS_ORIENTATION
-        else:
-            R = obj[16:25].reshape(3, 3)
-            tol2 = limits[3] * limits[3]
-            for i in range(N):
-                c0, c1, c2 = offsets[i, 0], offsets[i, 1], offsets[i, 2]
-                d2 = 0.0
-                for r in range(3):
-                    d = ee_pos[i, r] - obj[r] - (R[r, 0] * c0 + R[r, 1] * c1 + R[r, 2] * c2)
-                    d2 += d * d
-                if d2 > tol2:
-                    status = STATUS_GRASP
-                    break
+        elif lost > 0:
+            status = STATUS_GRASP
     if actuate:
         if leader_segments.shape[0] > 0:
             row = follower_state.shape[0]
             ppc_law(obs[row], leader_segments, leader_cfg, leader_state, leader_last, W[row])
-        singular = team_torques(W, Q, QD, ee_pos, ee_rot, jac, grav, references, actuation_gains, effort, clip,
-                                n_base, TAU)
+        singular = team_torques(W, Q, QD, ee_pos, ee_rot, jac, grav, references, actuation_gains, effort, drag,
+                                clip, n_base, TAU)
         if singular >= 0:
             return STATUS_SINGULAR_JACOBIAN + singular
     return status

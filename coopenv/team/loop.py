@@ -19,6 +19,7 @@ Who drives which robot:
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -75,6 +76,7 @@ class CoopSimulation:
         for a, row in zip(self.actuators, self._references):
             a.reference = row  # the actuators keep their reference in the team's array
         self._effort = np.array([a.effort for a in self.actuators])
+        self._drag = np.array([a.drag for a in self.actuators])
         self._gains = self.config.actuation.gain_vector()
         self._clip = bool(self.config.actuation.clip_torques)
         self._n_base = scene.robots[0].n_base
@@ -125,8 +127,9 @@ class CoopSimulation:
         return self._W[: len(self._followers)].copy()
 
     def set_termination(self, termination: TerminationConfig) -> None:
-        limits = [self.z0, termination.drop_height, termination.max_pitch, termination.grasp_tolerance,
-                  termination.max_joint_speed]
+        band = math.inf if termination.drop_height is None else termination.drop_height
+        limits = [self.z0, band, termination.max_pitch, termination.grasp_tolerance, termination.max_joint_speed,
+                  termination.fall_speed, termination.min_height]
         if hasattr(self, "_limits"):
             self._limits[:] = limits
         else:
@@ -162,7 +165,8 @@ class CoopSimulation:
             m.origins, m.kinds, m.q_index, m.table, float(self.config.world.gravity),
             st.q, st.qd, st.ee_pos, st.ee_rot, st.jacobian, st.gravity, st.ee_twist, self._work,
             self._obj, self._offsets, self._obs, self._fstate, self._fgains,
-            self._W, self._references, self._gains, self._effort, self._clip, self._n_base, self._TAU, self._limits,
+            self._W, self._references, self._gains, self._effort, self._drag, self._clip, self._n_base, self._TAU,
+            self._limits,
         )
         self._entry = entry_point(team_step, False, False, 0.0, self._no_trace, -1, *_NO_LEADER, *self._static)
 

@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from coopenv.actuation import ActuationConfig, team_torques
+from coopenv.actuation import ActuationConfig, compensated_drag, team_torques
 from coopenv.control import FOLLOWER_LAYOUT, AdaptiveStiffnessFollower, PrescribedPerformanceLeader
 from coopenv.sim import SceneConfig
 from coopenv.spatial import matrix_to_rpy
@@ -40,6 +40,7 @@ def test_batched_torques_equal_the_per_robot_reference(sim, seed, clip):
     W = rng.normal(0.0, 20.0, (N, 6))
     refs = np.column_stack((rng.normal(0.5, 0.1, (N, 3)), rng.uniform(-np.pi, np.pi, N)))
     effort = np.array([r.effort_limits for r in sim.scene.robots])
+    drag = np.array([compensated_drag(r, cfg) for r in sim.scene.robots])
     TAU = np.zeros((N, n))
     assert (
         team_torques(
@@ -53,6 +54,7 @@ def test_batched_torques_equal_the_per_robot_reference(sim, seed, clip):
             refs,
             cfg.gain_vector(),
             effort,
+            drag,
             clip,
             3,
             TAU,
@@ -73,6 +75,7 @@ def test_batched_torques_equal_the_per_robot_reference(sim, seed, clip):
             team.ee_rot[i],
             team.jacobian[i],
             team.gravity[i],
+            sim.scene.robots[i].joint_damping,
         )
         np.testing.assert_allclose(
             TAU[i], ref, rtol=0, atol=1e-10, err_msg=f"cond {np.linalg.cond(team.jacobian[i]):.3g}"
@@ -93,6 +96,7 @@ def test_singular_jacobian_is_reported():
         np.zeros((1, 4)),
         ActuationConfig(pinv_damping=0.0).gain_vector(),
         np.ones((1, 8)),
+        np.zeros((1, 8)),
         True,
         3,
         TAU,
@@ -217,3 +221,44 @@ def test_failures_end_the_rollout():
     assert result.reason == "physics_failed" and result.steps <= 2
     assert not sim.physics_ok()
     sim.close()
+
+
+def _ppc_run(formula_text, seconds=30.0):
+    from coopenv.control import PrescribedPerformanceLeader, default_leader_config
+    from coopenv.stl import compile_funnels, parse
+
+    formula = parse(formula_text)
+    sim = CoopSimulation(SimulationConfig(), followers=[AdaptiveStiffnessFollower() for _ in range(2)])
+    schedule = compile_funnels(formula, (0.0, 0.0, 0.4))
+    leader = PrescribedPerformanceLeader(schedule, default_leader_config(False, 16.0, 2.0))
+    n = int(round(seconds / sim.dt))
+    trace = np.empty((n + 1, TRACE_SIZE))
+    result = sim.rollout(n, leader=leader, trace=trace)
+    sim.close()
+    p = trace[:, 1:4]
+    times = trace[:, 0]
+    return result, leader, formula.robustness(times, {"p": p}), p
+
+
+@pytest.mark.parametrize("dz", [0.1, -0.1])
+def test_ppc_lifts_and_lowers_the_object_10_cm_with_the_default_followers(dz):
+    """A 10 cm height change in 20 s, held for 10 s: met, no funnel violation, not a 'drop'."""
+    z = 0.4 + dz
+    text = f"F[0,20](norm(p - [0,0,{z:g}]) <= 0.05) & G[20,30](norm(p - [0,0,{z:g}]) <= 0.05)"
+    result, leader, rho, p = _ppc_run(text)
+    assert result.reason is None, result.reason
+    assert leader.violations == 0
+    assert rho > 0.0
+    assert abs(p[-1, 2] - z) < 0.02
+
+
+def test_released_grasps_are_a_drop_and_one_lost_grasp_is_a_torn_grasp():
+    for released, expected in ((3, "object_dropped"), (1, "grasp_broken")):
+        sim = CoopSimulation(SimulationConfig(), followers=[AdaptiveStiffnessFollower() for _ in range(2)])
+        sim.rollout(24)
+        for g in sim.scene.grasps[:released]:
+            g.remove()
+        result = sim.rollout(2400)
+        assert result.reason == expected, (released, result.reason)
+        assert result.steps < 240  # within a second
+        sim.close()
