@@ -43,6 +43,14 @@ class FollowerConfig:
         set_point_time_constant: tau of the set point's moving average (default 0.5 s, authors').
         initial_estimate: m_hat(0) in kg (default 0: the weight is unknown).
         gravity: g in m/s^2 for the regressor Y_o = [0, 0, g, 0, 0, 0]^T (default 9.81).
+        estimate_bounds: (low, high) kg, ours, not the paper's: (13) with the estimate projected
+            onto [low, high] (see :class:`AdaptiveStiffnessFollower`). Default (0, 0.1): a mass is
+            not negative, and 0.1 kg per follower is 4x the default slab's share (0.025 kg) while
+            keeping what the followers push up at the bound (N_f g high = 1.96 N for two) within
+            what the leader can press down through its wrist (7.66 N, :mod:`coopenv.sim.workspace`).
+            A heavier object is still carried: each estimate stops at the bound and the leader
+            takes the rest. None: the paper's law as written (:meth:`paper_law`), whose estimate
+            is a vertical spring without bound.
     """
 
     stiffness: float | tuple = 1.0
@@ -51,6 +59,12 @@ class FollowerConfig:
     set_point_time_constant: float = 0.5
     initial_estimate: float = 0.0
     gravity: float = 9.81
+    estimate_bounds: tuple[float, float] | None = (0.0, 0.1)
+
+    @classmethod
+    def paper_law(cls, **kwargs) -> FollowerConfig:
+        """The paper's (13) as written: no projection of the estimate (other fields as given)."""
+        return cls(estimate_bounds=None, **kwargs)
 
     def __post_init__(self):
         _diag6(self.stiffness, "stiffness")
@@ -61,12 +75,20 @@ class FollowerConfig:
                 raise ValueError(f"{name} must be a positive number, got {v!r}")
         if not (isinstance(self.initial_estimate, (int, float)) and np.isfinite(self.initial_estimate)):
             raise ValueError(f"initial_estimate must be a finite number, got {self.initial_estimate!r}")
+        b = self.estimate_bounds
+        if b is not None:
+            if not (isinstance(b, (tuple, list)) and len(b) == 2 and all(isinstance(x, (int, float)) for x in b)
+                    and math.isfinite(b[0]) and math.isfinite(b[1]) and b[0] < b[1]):
+                raise ValueError(f"estimate_bounds must be None or (low, high) with low < high, got {b!r}")
+            if not b[0] <= self.initial_estimate <= b[1]:
+                raise ValueError(f"initial_estimate {self.initial_estimate!r} lies outside estimate_bounds {b!r}")
 
 
 #: Layout of a follower's adaptive state: [m_hat, t_prev, started, x_od (6)].
 STATE_SIZE = 9
-#: Layout of a follower's gains: [K_x (6), K_v (6), Gamma, g, tau].
-GAIN_SIZE = 15
+#: Layout of a follower's gains: [K_x (6), K_v (6), Gamma, g, tau, m_low, m_high] (the bounds
+#: -inf, inf for the paper's law).
+GAIN_SIZE = 17
 
 # Offsets of the agent fields every observation layout starts with (FOLLOWER_LAYOUT's order).
 _T, _P, _V, _OFFSET = FOLLOWER_LAYOUT.slice("t").start, FOLLOWER_LAYOUT.slice("p_o").start, \
@@ -79,7 +101,8 @@ def follower_law(obs, gains, state, out):
     the time of the last call, the set point x_od). Returns False at the Euler singularity
     (|cos pitch| < 1e-9, Assumption 1); ``out`` is then scratch.
 
-    (13): m_hat -= Gamma g v_z dt; set point: x_od += (1 - exp(-dt / tau)) (x_o - x_od), angles
+    (13): m_hat -= Gamma g v_z dt, then clipped to [m_low, m_high] (the projection; no-op for the
+    paper's law, whose bounds are infinite); set point: x_od += (1 - exp(-dt / tau)) (x_o - x_od), angles
     wrapped; object wrench w = Y_o m_hat + J_or^-T K_x dx - K_v v_o; u_fi = J_oi^-T w.
     """
     t = obs[_T]
@@ -93,7 +116,7 @@ def follower_law(obs, gains, state, out):
         dt = t - state[1]
     state[1] = t
     gamma_gain, g, tau = gains[12], gains[13], gains[14]
-    state[0] -= gamma_gain * g * obs[_V + 2] * dt
+    state[0] = min(max(state[0] - gamma_gain * g * obs[_V + 2] * dt, gains[15]), gains[16])
     alpha = 1.0 - math.exp(-dt / tau)
     k = out  # K_x dx, kept in the output until the wrench overwrites it
     for i in range(6):
@@ -138,6 +161,26 @@ class AdaptiveStiffnessFollower:
     * Set point: the exponential moving average tau xdot_od + x_od = x_o (integrated exactly over
       each step), and Delta x_e = x_od - x_o (angles wrapped). The object therefore comes to rest
       where the leader last released it (Theorem 1), not back at its start.
+    * Projection (ours, on by default; ``FollowerConfig.paper_law()`` turns it off): the update
+      (13) is projected onto [m_low, m_high], gamma_hat_dot = Proj(-Gamma Y_o^T v_o): zero when the
+      estimate sits at a bound and the update points out of it. Why: integrating (13) gives
+      m_hat = m_hat(0) - Gamma g (z_o - z_o(0)), so the paper's followers are a vertical spring of
+      N_f Gamma g^2 (1925 N/m for two followers at Gamma = 10): a leader limited to 60 N can move
+      the object by at most 3 cm. No linear law on the object's motion alone avoids this (the
+      estimate's steady state must depend on the height, or it would not adapt at all); the
+      projection bounds the spring's force instead: once an estimate sits at a bound, a further
+      height change adds nothing, so the leader's share stays below
+      max(m_o g - N_f g m_low, N_f g m_high - m_o g) (0.49 N up, 1.47 N down for the default team
+      and slab) at any height, past a band of Delta z = (m_high - m_low) / (Gamma g) (1 mm).
+      Within the bounds (the paper's run never reaches them) the law is (13) exactly.
+      Passivity is kept (the argument of Theorem 1): with V = 1/2 v_o^T M_o v_o + 1/2 Delta x^T K_x
+      Delta x + sum_i 1/(2 Gamma) (gamma_hat_i - gamma_i)^2 and each follower's share gamma_i in
+      [m_low, m_high], projection changes V_dot by sum_i (gamma_hat_i - gamma_i) (Proj(tau_i) -
+      tau_i) / Gamma, and each term is <= 0: it is nonzero only at a bound with tau_i pointing out,
+      where gamma_hat_i - gamma_i has tau_i's sign and Proj(tau_i) - tau_i = -tau_i. So V_dot is
+      at most the paper's, -v_o^T K_v v_o + v_o^T u_L: the followers stay passive from the
+      leader's wrench to the object's twist and, with u_L = 0, the object comes to rest
+      (Theorem 1), with estimates that are bounded whatever the leader does.
     * Wrench, eq. (14) per agent: the paper writes J_oi^-1 and J_or^-1; the wrench mapping and its
       own Lyapunov proof (V_dot = v_o^T G_f^T u_f ...) need the inverse transposes, which is what
       is applied here. The robot's own gravity g_fi is added by the actuation layer.
@@ -160,7 +203,8 @@ class AdaptiveStiffnessFollower:
         self.K_x = _diag6(self.config.stiffness, "stiffness")
         self.K_v = _diag6(self.config.damping, "damping")
         cfg = self.config
-        scalars = [cfg.adaptation_gain, cfg.gravity, cfg.set_point_time_constant]
+        low, high = cfg.estimate_bounds if cfg.estimate_bounds is not None else (-math.inf, math.inf)
+        scalars = [cfg.adaptation_gain, cfg.gravity, cfg.set_point_time_constant, low, high]
         self.gains = np.concatenate((self.K_x, self.K_v, scalars))
         self.state = np.zeros(STATE_SIZE)
         self.reset()

@@ -49,6 +49,14 @@ class LeaderConfig:
         saturation: |xi| is clipped to 1 - saturation before the transform (default 1e-3), so an
             error that reaches its funnel gives a large finite command, counted as a violation.
         max_force, max_moment: clip of the commanded wrench (default 60 N, 6 N m).
+        max_lift_force, max_press_force: tighter clips of the force's upward and downward
+            components (N), or None (default: ``max_force``). A vertical force on the object
+            reaches the leader's edge grasp with the moment p_l/o x f, and both load the wrist
+            pitch joint (2 N m, two thirds of it holding the arm's own distal links): past what
+            the joint has left it saturates, the torque J^T u is not produced, and the base/arm
+            null-space motion it was to avoid shakes the arm. The measured capacity of one arm
+            (:func:`coopenv.sim.workspace.vertical_workspace`) is 1.54 N up and 7.66 N down at
+            every reachable height; :data:`COMPILED_FUNNEL_LEADER` clips at 80 % of it.
     """
 
     c1: float = 1.0
@@ -66,11 +74,13 @@ class LeaderConfig:
     saturation: float = 1e-3
     max_force: float = 60.0
     max_moment: float = 6.0
+    max_lift_force: float | None = None
+    max_press_force: float | None = None
 
     def __post_init__(self):
         for name in self.__dataclass_fields__:
             v = getattr(self, name)
-            if name == "reference_width" and v is None:
+            if name in ("reference_width", "max_lift_force", "max_press_force") and v is None:
                 continue
             if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a positive number, got {v!r}")
@@ -126,6 +136,8 @@ def _config_vector(cfg: LeaderConfig) -> np.ndarray:
             cfg.saturation,
             cfg.max_force,
             cfg.max_moment,
+            cfg.max_force if cfg.max_lift_force is None else min(cfg.max_lift_force, cfg.max_force),
+            cfg.max_force if cfg.max_press_force is None else min(cfg.max_press_force, cfg.max_force),
         ],
         dtype=float,
     )
@@ -295,7 +307,10 @@ class PrescribedPerformanceLeader:
 
 
 #: The leader's gains for funnels compiled from a task (not the paper's hand-made ones).
-COMPILED_FUNNEL_LEADER = LeaderConfig(reference_width=3.0)
+#: The leader for funnels compiled from a formula: eq. (19) at the paper's settled bandwidth, and
+#: vertical forces clipped at 80 % of what one arm can add (1.54 N up, 7.66 N down, measured by
+#: :func:`coopenv.sim.workspace.vertical_workspace`; a test keeps the two in step).
+COMPILED_FUNNEL_LEADER = LeaderConfig(reference_width=3.0, max_lift_force=1.2, max_press_force=6.0)
 
 
 def default_leader_config(

@@ -11,6 +11,7 @@ closed-loop rollout that the paper's script, the benchmarks, the tests and the e
 from .config import TERMINATION_REASONS, SimulationConfig, TerminationConfig
 from .kernel import TRACE_SIZE, team_step
 from .loop import CoopSimulation, RolloutResult
+from .reach import targets_outside_workspace
 
 __all__ = [
     "CoopSimulation",
@@ -20,4 +21,5 @@ __all__ = [
     "TerminationConfig",
     "TERMINATION_REASONS",
     "team_step",
+    "targets_outside_workspace",
 ]

@@ -6,7 +6,7 @@ import pybullet as pb
 import pytest
 
 from coopenv.actuation import ActuationConfig
-from coopenv.control import AdaptiveStiffnessFollower, PrescribedPerformanceLeader
+from coopenv.control import AdaptiveStiffnessFollower, FollowerConfig, PrescribedPerformanceLeader
 from coopenv.sim import SceneConfig
 from coopenv.stl import paper_funnel_schedule
 from coopenv.team import TRACE_SIZE, CoopSimulation, SimulationConfig
@@ -65,12 +65,13 @@ def test_theorem_1_followers_only_come_to_rest_where_released():
 
 @pytest.mark.parametrize("effort_scale", [1.0, 1.25])
 def test_heavy_slab_is_held(effort_scale):
-    """0.5 kg (the arm's rated payload). At the URDF's rated 2 N m the followers' wrists saturate
-    (J_oi^-T adds the counter-moment p_io x f to the lift) and the leader carries the rest; with
-    25 % more wrist torque the followers' estimates reach m_o / N_f."""
+    """0.5 kg (the arm's rated payload), with followers whose estimate bounds admit its share
+    (0.25 kg; the default bound is 0.1 kg). At the URDF's rated 2 N m the followers' wrists
+    saturate (J_oi^-T adds the counter-moment p_io x f to the lift) and the leader carries the
+    rest; with 25 % more wrist torque the followers' estimates reach m_o / N_f."""
     cfg = SimulationConfig(scene=SceneConfig(object_mass=0.5), actuation=ActuationConfig(effort_scale=effort_scale))
     sim = CoopSimulation(cfg)
-    followers = [AdaptiveStiffnessFollower() for _ in range(2)]
+    followers = [AdaptiveStiffnessFollower(FollowerConfig(estimate_bounds=(0.0, 0.5))) for _ in range(2)]
     leader = PrescribedPerformanceLeader(paper_funnel_schedule())
     p, _ = run_team(sim, followers, leader, 25.0)
     sim.close()
@@ -92,3 +93,22 @@ def test_three_followers_share_the_weight():
     assert leader.violations == 0 and np.all(np.abs(p[:, 2] - 0.4) < 0.1)
     for f in followers:
         assert f.m_hat == pytest.approx(0.05 / 3, rel=0.10)
+
+
+def test_default_followers_keep_their_estimates_bounded_under_a_share_beyond_the_bound():
+    """The same 0.5 kg slab with the default followers: its share (0.25 kg) lies outside their
+    [0, 0.1] kg bounds, where the projection's argument no longer applies. The estimates stay
+    inside the bounds whatever happens, and the paper's leader holds the remainder: the slab
+    stays up with no funnel violation."""
+    sim = CoopSimulation(SimulationConfig(scene=SceneConfig(object_mass=0.5)))
+    followers = [AdaptiveStiffnessFollower() for _ in range(2)]
+    leader = PrescribedPerformanceLeader(paper_funnel_schedule())
+    estimates = []
+    sim.attach_followers(followers)
+    result = sim.rollout(25 * 240, leader=leader, before_step=lambda k: estimates.append(sim.mass_estimates))
+    z = sim.scene.payload.state.p[2]
+    sim.close()
+    assert result.reason is None and leader.violations == 0 and abs(z - 0.4) < 0.1
+    estimates = np.array(estimates)
+    assert estimates.min() >= 0.0 and estimates.max() <= 0.1
+    assert estimates.max() == pytest.approx(0.1)  # the sinking slab drove them to the bound

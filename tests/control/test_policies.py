@@ -121,3 +121,34 @@ def test_baselines_take_follower_and_leader_observations_by_default():
     np.testing.assert_allclose(lead.eta_d, [0.0, 0.1, 0.2])
     with pytest.raises(ValueError, match="36"):
         lead.act(np.zeros(30))
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.floats(-0.3, 0.3), min_size=1, max_size=60), st.floats(0.1, 20.0))
+def test_projected_estimate_stays_in_its_bounds_and_the_paper_law_does_not(vz, gain):
+    """(13) with projection: the estimate never leaves [low, high]; inside them it is (13) itself.
+    The paper's law integrates -Gamma g v_z without bound."""
+    projected = AdaptiveStiffnessFollower(FollowerConfig(adaptation_gain=gain, estimate_bounds=(0.0, 0.1)))
+    paper = AdaptiveStiffnessFollower(FollowerConfig.paper_law(adaptation_gain=gain))
+    projected.act(obs(0.0))
+    paper.act(obs(0.0))
+    expected = 0.0
+    for k, v in enumerate(vz, start=1):
+        before = projected.m_hat
+        projected.act(obs(0.05 * k, v=(0, 0, v, 0, 0, 0)))
+        paper.act(obs(0.05 * k, v=(0, 0, v, 0, 0, 0)))
+        expected -= gain * 9.81 * v * 0.05
+        assert 0.0 <= projected.m_hat <= 0.1
+        assert projected.m_hat == pytest.approx(min(max(before - gain * 9.81 * v * 0.05, 0.0), 0.1), abs=1e-12)
+    assert paper.m_hat == pytest.approx(expected, abs=1e-9)
+
+
+def test_estimate_bounds_are_checked():
+    with pytest.raises(ValueError, match="estimate_bounds"):
+        FollowerConfig(estimate_bounds=(0.2, 0.1))
+    with pytest.raises(ValueError, match="estimate_bounds"):
+        FollowerConfig(estimate_bounds=(0.0, float("inf")))
+    with pytest.raises(ValueError, match="initial_estimate"):
+        FollowerConfig(initial_estimate=0.5)  # outside the default (0, 0.1)
+    assert FollowerConfig.paper_law().estimate_bounds is None
+    assert FollowerConfig.paper_law(initial_estimate=0.5).initial_estimate == 0.5
