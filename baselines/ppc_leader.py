@@ -31,7 +31,7 @@ from coopenv.control import (
 )
 from coopenv.sim import SceneConfig, WorldConfig
 from coopenv.stl import OnlineMonitor, make_task, paper_funnel_schedule
-from coopenv.team import TRACE_SIZE, CoopSimulation, SimulationConfig
+from coopenv.team import TRACE_SIZE, CoopSimulation, SimulationConfig, targets_outside_workspace
 from coopenv.teleop.overlay import TaskOverlay
 
 
@@ -89,6 +89,9 @@ def setup(args):
         world=WorldConfig(gui=args.gui),
         actuation=ActuationConfig(effort_scale=args.effort_scale),
     )
+    outside = targets_outside_workspace(task.formula, config.scene)
+    if outside:
+        raise ValueError("--task: the team cannot take the object there: " + "; ".join(outside))
     followers = [AdaptiveStiffnessFollower(FollowerConfig()) for _ in range(args.followers)]
     sim = CoopSimulation(config, followers=followers)
     return task, use_paper, schedule, config, followers, sim

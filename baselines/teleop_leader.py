@@ -40,7 +40,10 @@ from coopenv.teleop import KEY_HELP, DemonstrationRecorder, KeyboardDevice, Scri
 from coopenv.teleop.overlay import TaskOverlay
 
 #: the env variant of each named task family (its leader limits); formulas use CoopManip-v0's
-TASK_VARIANTS = {"paper": "CoopManip-v0", "reach": "CoopManipReach-v0", "sequence": "CoopManipSequence-v0"}
+TASK_VARIANTS = {
+    "paper": "CoopManip-v0", "reach": "CoopManipReach-v0", "sequence": "CoopManipSequence-v0",
+    "lift": "CoopManipLift-v0",
+}
 
 
 def parse_args(argv=None):

@@ -26,6 +26,7 @@ VARIANTS = {
     "CoopManip-v0": {},  # the paper's task, dense reward, 20 Hz
     "CoopManipReach-v0": {"task": "reach", **_SHORT},  # a random reach-and-hold, ~20 s episodes
     "CoopManipSequence-v0": {"task": "sequence", **_SHORT},  # three waypoints with deadlines
+    "CoopManipLift-v0": {"task": "lift", **_SHORT},  # a reach that also lifts or lowers 5-10 cm
     "CoopManipReachSparse-v0": {"task": "reach", "reward_mode": "sparse", **_SHORT},
 }
 

@@ -15,6 +15,7 @@ CASES = [
     ("baselines/ppc_leader.py", ["--task", "reach", "--margin", "5"], "margin 5.0 is not below the radius"),
     ("baselines/ppc_leader.py", ["--followers", "9"], "largest team that fits is 5 robots"),
     ("baselines/ppc_leader.py", ["--task", "reech"], "unknown task 'reech'"),
+    ("baselines/ppc_leader.py", ["--task", "F[0,20](norm(p - [0,0,0.7]) <= 0.1)"], "outside the team's vertical"),
     ("train/train_leader.py", ["--timesteps", "0"], "--timesteps"),
     ("train/train_leader.py", ["--seed", "-3"], "--seed"),
     ("train/train_leader.py", ["--task", "nope"], "no hyperparameter file"),

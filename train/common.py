@@ -11,7 +11,10 @@ import yaml
 import coopenv  # noqa: F401  (registers the environments)
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
-TASK_ENV_IDS = {"reach": "CoopManipReach-v0", "sequence": "CoopManipSequence-v0", "paper": "CoopManip-v0"}
+TASK_ENV_IDS = {
+    "reach": "CoopManipReach-v0", "sequence": "CoopManipSequence-v0", "lift": "CoopManipLift-v0",
+    "paper": "CoopManip-v0",
+}
 ALGOS = ("ppo", "sac")
 
 

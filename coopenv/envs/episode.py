@@ -4,6 +4,7 @@ termination and rendering. The environments add their spaces and who acts."""
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pybullet as pb
@@ -12,7 +13,7 @@ from ..control.observation import FOLLOWER_LAYOUT, LEADER_LAYOUT, ROBUSTNESS_CLI
 from ..sim import SceneConfig
 from ..stl import EVAL_SEED_START, RobustnessReward, Task, make_task, paper_funnel_schedule
 from ..stl.funnels import FragmentError, FunnelSchedule
-from ..team import CoopSimulation, SimulationConfig
+from ..team import CoopSimulation, SimulationConfig, targets_outside_workspace
 from .config import EnvConfig
 
 __all__ = ["Episode"]
@@ -47,6 +48,9 @@ class Episode:
                 termination=config.termination,
             )
         )
+        if self.task.name == "formula":  # the named families lie inside the workspace by construction
+            for line in targets_outside_workspace(self.task.formula, self.sim.config.scene):
+                warnings.warn(f"task: {line}", stacklevel=3)
         self.schedule: FunnelSchedule | None
         self.uses_paper_funnels = self.task.name == "paper" and config.paper_funnels
         if self.uses_paper_funnels:

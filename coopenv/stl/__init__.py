@@ -30,13 +30,14 @@ from .funnels import (
     fragment_tasks,
     paper_funnel_schedule,
 )
-from .monitor import REWARD_MODES, OnlineMonitor, RobustnessReward
+from .monitor import REWARD_MODES, OnlineMonitor, RobustnessReward, WindowedValue
 from .parser import STLParseError, parse
-from .tasks import EVAL_SEED_START, PAPER_FORMULA, TASK_FAMILIES, Task, make_task
+from .tasks import EVAL_SEED_START, LIFT_HEIGHTS, PAPER_FORMULA, TASK_FAMILIES, Task, make_task
 
 __all__ = [
     "SIGNALS", "Always", "And", "Component", "Eventually", "F", "Formula", "G", "NormBall", "Not", "Or",
     "Predicate", "TrueFormula", "U", "Until", "norm_ball", "FragmentError", "FunnelSchedule", "FunnelSegment",
     "compile_funnels", "fragment_tasks", "paper_funnel_schedule", "REWARD_MODES", "OnlineMonitor", "RobustnessReward",
-    "STLParseError", "parse", "EVAL_SEED_START", "PAPER_FORMULA", "TASK_FAMILIES", "Task", "make_task",
+    "WindowedValue",
+    "STLParseError", "parse", "EVAL_SEED_START", "LIFT_HEIGHTS", "PAPER_FORMULA", "TASK_FAMILIES", "Task", "make_task",
 ]

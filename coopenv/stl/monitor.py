@@ -23,7 +23,17 @@ Rewards (:class:`RobustnessReward`), with Phi_k = ``hold`` after sample k:
 * ``dense``: r_k = Phi_k - Phi_{k-1}. The rewards telescope: their sum over an episode is
   Phi_end - Phi_0, the final robustness minus the start value Phi_0, the robustness of a trace that
   stays at its first sample forever. Phi_0 does not depend on the policy, so maximising the return
-  maximises the final robustness.
+  maximises the final robustness;
+* ``windowed`` (for the paper's fragment, conjunctions of F[a,b] / G[a,b] over balls): r_k =
+  Psi_k - Psi_{k-1}, where Psi_k is the min over the conjuncts of: for a window not yet open, the
+  predicate's best value r (its upper bound); for an open or closed window, the max (F) or min
+  (G) of its samples so far. Holding the last sample, as Phi does, scores a window that has not
+  opened by where the object is now: for ``F[0,t1](ball_1) & F[t1,t2](ball_2) & ...`` the binding
+  conjunct is then the farthest waypoint, and ``dense`` pays for moving away from ``ball_1``.
+  Psi scores each window by what has happened in it, so the binding conjunct is the open one.
+  Psi_0 depends on the start alone and Psi_end is the final robustness, so the rewards telescope
+  as ``dense``'s do and the same argument keeps the maximiser of the return the maximiser of the
+  robustness.
 """
 
 from __future__ import annotations
@@ -39,6 +49,7 @@ from .formula import (
     And,
     Eventually,
     Formula,
+    NormBall,
     Not,
     Or,
     Predicate,
@@ -49,9 +60,9 @@ from .formula import (
 )
 from .windows import until_kernel, window_max, window_min
 
-__all__ = ["OnlineMonitor", "RobustnessReward", "REWARD_MODES"]
+__all__ = ["OnlineMonitor", "RobustnessReward", "WindowedValue", "REWARD_MODES"]
 
-REWARD_MODES = ("dense", "sparse")
+REWARD_MODES = ("dense", "sparse", "windowed")
 _INF = math.inf
 
 
@@ -302,6 +313,46 @@ class OnlineMonitor:
         self.lower, self.upper, self.hold = float(lo[0]), float(hi[0]), float(h[0])
 
 
+class WindowedValue:
+    """Psi_k of the ``windowed`` reward (module notes) for a formula of the paper's fragment, fed
+    one sample at a time. ``value`` after the horizon equals the formula's robustness."""
+
+    def __init__(self, formula: Formula, dt: float):
+        conj = formula.operands if isinstance(formula, And) else (formula,)
+        self._windows = []
+        for c in conj:
+            ball = getattr(c, "operand", None)
+            if not (isinstance(c, (Eventually, Always)) and isinstance(ball, NormBall) and ball.inside
+                    and ball.signal == "p"):
+                raise ValueError(
+                    "reward mode 'windowed' needs a conjunction of F[a,b] / G[a,b] over norm(p - c) <= r; "
+                    f"this conjunct is not: {c}"
+                )
+            lo, hi = _window_indices(c.a, c.b, dt, "F" if isinstance(c, Eventually) else "G")
+            self._windows.append((isinstance(c, Eventually), lo, hi, np.array(ball.center), ball.radius))
+        self._seen = [math.nan] * len(self._windows)
+        self.k = -1
+        self.value = math.nan
+
+    def update(self, p) -> float:
+        self.k += 1
+        k = self.k
+        p = np.asarray(p, dtype=float)
+        value = math.inf
+        for i, (eventually, lo, hi, centre, radius) in enumerate(self._windows):
+            if lo <= k <= hi:
+                margin = radius - math.sqrt(float((p - centre) @ (p - centre)))
+                seen = self._seen[i]
+                if math.isnan(seen):
+                    self._seen[i] = margin
+                else:
+                    self._seen[i] = max(seen, margin) if eventually else min(seen, margin)
+            w = radius if math.isnan(self._seen[i]) else self._seen[i]
+            value = min(value, w)
+        self.value = value
+        return value
+
+
 class RobustnessReward:
     """Per-step rewards from an :class:`OnlineMonitor` (see the module notes for the definitions)."""
 
@@ -312,14 +363,19 @@ class RobustnessReward:
         self.dt = dt
         self.mode = mode
         self.monitor = OnlineMonitor(formula, dt)
+        self.windowed = WindowedValue(formula, dt) if mode == "windowed" else None
         self.start_value = math.nan
         self._last = math.nan
+        self._last_windowed = math.nan
 
     def reset(self, sample) -> None:
         """Start an episode with its first sample (no reward for it)."""
         self.monitor = OnlineMonitor(self.formula, self.dt)
         self.monitor.update(sample)
         self.start_value = self._last = self.monitor.hold
+        if self.windowed is not None:
+            self.windowed = WindowedValue(self.formula, self.dt)
+            self._last_windowed = self.windowed.update(sample["p"])
 
     def step(self, sample, episode_over: bool = False) -> float:
         """Feed the next sample; its reward. ``episode_over`` marks the episode's last step."""
@@ -327,6 +383,10 @@ class RobustnessReward:
         value = self.monitor.hold
         if self.mode == "dense":
             r = value - self._last
+        elif self.mode == "windowed":
+            psi = self.windowed.update(sample["p"])
+            r = psi - self._last_windowed
+            self._last_windowed = psi
         else:
             r = value if episode_over else 0.0
         self._last = value

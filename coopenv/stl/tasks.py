@@ -8,6 +8,12 @@ start position. Families draw their parameters from a seed: training draws seeds
 * ``reach``: reach a random target 0.4-1.2 m away within 10-16 s and hold it for 5 s (radius 0.1 m).
 * ``sequence``: ``k`` waypoints (default 3), each 0.4-1.0 m from the last, each within its own
   10-15 s window, radius 0.15 m, the last held for 5 s.
+* ``lift``: reach a target 0.2-0.8 m away that is also 5-10 cm higher or lower (heights inside
+  :data:`LIFT_HEIGHTS`) within 15-20 s and hold it for 5 s (radius 0.1 m).
+
+:data:`LIFT_HEIGHTS` is the band of object heights the lift family draws from: inside the default
+team's vertical workspace (0.275-0.520 m for 2 or 3 followers, measured by
+:func:`coopenv.sim.workspace.vertical_workspace`; a test keeps the two in step).
 """
 
 from __future__ import annotations
@@ -30,6 +36,8 @@ __all__ = [
     "paper_task",
     "reach_task",
     "sequence_task",
+    "lift_task",
+    "LIFT_HEIGHTS",
 ]
 
 PAPER_FORMULA = (
@@ -40,6 +48,8 @@ PAPER_FORMULA = (
 #: Seeds from here up are never drawn in training: held-out evaluation uses them.
 EVAL_SEED_START = 10_000
 DEFAULT_START = (0.0, 0.0, 0.4)
+#: Object heights (m) the lift family's targets lie in: the team's workspace, less 2.5 cm.
+LIFT_HEIGHTS = (0.30, 0.50)
 
 
 @dataclass(frozen=True)
@@ -101,11 +111,27 @@ def sequence_task(seed: int, k: int = 3, start=DEFAULT_START, radius: float = 0.
     return Task("sequence", text, parse(text), tuple(start), seed)
 
 
-TASK_FAMILIES: dict[str, Callable[..., Task]] = {"paper": paper_task, "reach": reach_task, "sequence": sequence_task}
+def lift_task(seed: int, start=DEFAULT_START, radius: float = 0.1, hold: float = 5.0) -> Task:
+    rng = np.random.default_rng(seed)
+    d, bearing = rng.uniform(0.2, 0.8), rng.uniform(-np.pi, np.pi)
+    dz = rng.uniform(0.05, 0.10) * rng.choice((-1.0, 1.0))
+    deadline = round(float(rng.uniform(15.0, 20.0)), 1)
+    z = float(np.clip(start[2] + dz, *LIFT_HEIGHTS))
+    c = np.round([start[0] + d * np.cos(bearing), start[1] + d * np.sin(bearing), z], 3)
+    text = (
+        f"F[0,{_fmt(deadline)}]({_ball(c)} <= {_fmt(radius)}) & "
+        f"G[{_fmt(deadline)},{_fmt(deadline + hold)}]({_ball(c)} <= {_fmt(radius)})"
+    )
+    return Task("lift", text, parse(text), tuple(start), seed)
+
+
+TASK_FAMILIES: dict[str, Callable[..., Task]] = {
+    "paper": paper_task, "reach": reach_task, "sequence": sequence_task, "lift": lift_task,
+}
 
 
 def make_task(spec: str, seed: int | None = None, start=DEFAULT_START) -> Task:
-    """A named family (``paper``, ``reach``, ``sequence``) drawn with ``seed``, or a formula text."""
+    """A named family (``paper``, ``reach``, ``sequence``, ``lift``) drawn with ``seed``, or a formula text."""
     if not isinstance(spec, str):
         raise TypeError(f"task must be a family name or formula text, got {type(spec).__name__}")
     if spec in TASK_FAMILIES:

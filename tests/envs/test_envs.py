@@ -1,5 +1,6 @@
 import gc
 import importlib.util
+import warnings
 from pathlib import Path
 
 import gymnasium as gym
@@ -218,3 +219,15 @@ def test_record_video_wrapper(tmp_path):
         env.step(env.action_space.sample())
     env.close()
     assert list(tmp_path.glob("*.mp4"))
+
+
+def test_a_formula_beyond_the_vertical_workspace_is_warned_of_before_the_run():
+    g = gym.make("CoopManip-v0", task="F[0,5](norm(p - [0,0,0.75]) <= 0.1)")
+    with pytest.warns(UserWarning, match="outside the team's vertical workspace"):
+        g.reset(seed=0)
+    g.close()
+    lift = gym.make("CoopManipLift-v0")
+    with warnings.catch_warnings():
+        warnings.filterwarnings("error", message=".*vertical workspace.*")
+        lift.reset(seed=1)  # the lift family lies inside by construction
+    lift.close()

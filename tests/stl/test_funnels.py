@@ -5,7 +5,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from coopenv.stl import EVAL_SEED_START, PAPER_FORMULA, compile_funnels, make_task, paper_funnel_schedule, parse
+from coopenv.stl import (
+    EVAL_SEED_START,
+    LIFT_HEIGHTS,
+    PAPER_FORMULA,
+    compile_funnels,
+    fragment_tasks,
+    make_task,
+    paper_funnel_schedule,
+    parse,
+)
 from coopenv.stl.funnels import PAPER_SWITCH_TIMES, PAPER_TARGETS
 
 
@@ -38,7 +47,7 @@ def _inside_trajectory(sched, times, rng, fill=0.98):
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.sampled_from(["paper", "reach", "sequence"]), st.integers(0, 5000), st.floats(0.01, 0.05))
+@given(st.sampled_from(["paper", "reach", "sequence", "lift"]), st.integers(0, 5000), st.floats(0.01, 0.05))
 def test_trajectory_inside_compiled_funnels_satisfies_with_margin(family, seed, margin):
     task = make_task(family, seed=seed)
     sched = task.schedule(margin=margin)
@@ -149,3 +158,15 @@ def test_leader_gains_follow_the_limits_they_act_under():
     assert (short.max_force, short.max_moment) == (16.0, 2.0)
     assert short.c2 == pytest.approx(25.0 * math.sqrt(16.0 / 60.0))
     assert default_leader_config(False, 64.0, 8.0) == default_leader_config(False)  # above the caps: unchanged
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_lift_targets_change_height_inside_the_workspace_band(seed):
+    task = make_task("lift", seed=seed)
+    (_, _, centre, radius, _), *_ = fragment_tasks(task.formula)
+    dz = centre[2] - task.start[2]
+    assert 0.05 - 1e-3 <= abs(dz) <= 0.10 + 1e-3
+    assert LIFT_HEIGHTS[0] <= centre[2] <= LIFT_HEIGHTS[1]
+    assert 0.2 - 1e-3 <= np.hypot(*(centre[:2] - task.start[:2])) <= 0.8 + 1e-3
+    assert radius == 0.1 and 20 <= task.horizon <= 25

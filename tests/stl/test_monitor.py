@@ -96,4 +96,56 @@ def test_bad_monitor_input():
     with pytest.raises(TypeError):
         OnlineMonitor("p[0] <= 1", 0.1)
     with pytest.raises(ValueError, match="reward mode"):
-        RobustnessReward(parse("p[0] <= 1"), 0.1, "shaped")
+        RobustnessReward(parse("p[0] <= 1"), 0.1, "discounted")
+
+
+def _fragment_formula(draw_windows, rng):
+    parts = []
+    for kind, a, width in draw_windows:
+        c = np.round(rng.normal(size=3), 2)
+        r = round(float(rng.uniform(0.2, 1.5)), 2)
+        parts.append(f"{kind}[{a:g},{a + width:g}](norm(p - [{c[0]:g},{c[1]:g},{c[2]:g}]) <= {r:g})")
+    return parse(" & ".join(parts))
+
+
+fragment_cases = st.tuples(
+    st.lists(st.tuples(st.sampled_from("FG"), st.integers(0, 8), st.integers(0, 6)), min_size=1, max_size=4),
+    st.integers(0, 2**31 - 1),
+)
+
+
+@settings(max_examples=200, deadline=None)
+@given(fragment_cases)
+def test_windowed_rewards_telescope_to_the_robustness(case):
+    """Psi ends at the offline robustness, starts at a value of the first sample alone, and never
+    exceeds the formula's best value; so the windowed rewards sum to rho - Psi_0 like dense's."""
+    windows, seed = case
+    rng = np.random.default_rng(seed)
+    f = _fragment_formula(windows, rng)
+    dt = 0.5
+    times, p = _trace(f, dt, seed)
+    offline = f.robustness(times, {"p": p})
+    rew = RobustnessReward(f, dt, "windowed")
+    rew.reset({"p": p[0]})
+    psi0 = rew._last_windowed
+    # Psi_0 is the same for every continuation of the first sample
+    other = RobustnessReward(f, dt, "windowed")
+    other.reset({"p": p[0]})
+    assert other._last_windowed == psi0
+    total = sum(rew.step({"p": p[k]}, episode_over=(k == len(p) - 1)) for k in range(1, len(p)))
+    assert total == pytest.approx(offline - psi0, abs=1e-9)
+    assert rew.windowed.value == pytest.approx(offline, abs=1e-12)
+
+
+def test_windowed_scores_a_window_by_its_own_samples():
+    """Two waypoints in order: heading for the first is rewarded under windowed; under dense the
+    far second waypoint binds and the same move is penalised."""
+    f = parse("F[0,10](norm(p - [1,0,0]) <= 0.1) & F[10,20](norm(p - [-2,0,0]) <= 0.1)")
+    rewards = {}
+    for mode in ("dense", "windowed"):
+        rew = RobustnessReward(f, 1.0, mode)
+        rew.reset({"p": np.zeros(3)})
+        rewards[mode] = rew.step({"p": np.array([0.5, 0.0, 0.0])})
+    assert rewards["windowed"] == pytest.approx(0.5) and rewards["dense"] < 0
+    with pytest.raises(ValueError, match="windowed"):
+        RobustnessReward(parse("F[0,1](p[0] >= 0)"), 1.0, "windowed")
