@@ -10,7 +10,12 @@ from ..sim import WorldConfig
 from ..stl.monitor import REWARD_MODES
 from ..team import TerminationConfig
 
-__all__ = ["RandomizationConfig", "EnvConfig"]
+__all__ = ["RandomizationConfig", "EnvConfig", "ROLES", "FOLLOWER_ACTIONS"]
+
+#: the agents' roles, as agent names begin
+ROLES = ("follower", "leader")
+#: what a follower agent's action can mean (see :attr:`EnvConfig.follower_action`)
+FOLLOWER_ACTIONS = ("residual", "wrench")
 
 
 @dataclass(frozen=True)
@@ -69,6 +74,16 @@ class EnvConfig:
         failure_penalty: subtracted from the reward of a step that ends the episode by a failure
             (drop, broken grasp, singularity, physics), default 1.0. Without it a learner could
             lock in a good held robustness by breaking the grasp.
+        follower_action: what a follower agent's action means in the ParallelEnv. ``residual``
+            (default): a wrench added to the paper's law (12)-(14), which runs inside the env at
+            every physics step, so the zero action is the paper's follower at 240 Hz.
+            ``wrench``: the raw end-effector wrench, held for ``control_substeps`` steps.
+        residual_force_limit, residual_moment_limit: the residual an action of 1 means (default
+            4 N, 0.5 N m: several times the law's own wrench on the default slab).
+        baseline_roles: roles (``"follower"``, ``"leader"``) that the paper's controllers drive
+            inside the ParallelEnv at every physics step; their robots are not agents. Default
+            () (every robot an agent). ``"leader"`` needs one leader and a task in the paper's
+            fragment. CoopManip-v0 always runs its followers' law inside and refuses ``"leader"``.
     """
 
     task: str = "paper"
@@ -89,8 +104,18 @@ class EnvConfig:
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
     termination: TerminationConfig = field(default_factory=TerminationConfig)
     failure_penalty: float = 1.0
+    follower_action: str = "residual"
+    residual_force_limit: float = 4.0
+    residual_moment_limit: float = 0.5
+    baseline_roles: tuple[str, ...] = ()
 
     def __post_init__(self):
+        if self.follower_action not in FOLLOWER_ACTIONS:
+            raise ValueError(f"follower_action must be one of {FOLLOWER_ACTIONS}, got {self.follower_action!r}")
+        roles = self.baseline_roles
+        if isinstance(roles, str) or not all(r in ROLES for r in roles):
+            raise ValueError(f"baseline_roles must be a tuple of roles from {ROLES}, got {roles!r}")
+        object.__setattr__(self, "baseline_roles", tuple(dict.fromkeys(roles)))
         if not (
             isinstance(self.failure_penalty, (int, float))
             and math.isfinite(self.failure_penalty)
@@ -109,6 +134,8 @@ class EnvConfig:
             "leader_force_limit",
             "leader_moment_limit",
             "object_mass",
+            "residual_force_limit",
+            "residual_moment_limit",
         ):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):

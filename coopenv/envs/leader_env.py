@@ -112,6 +112,8 @@ class CoopManipEnv(gym.Env):
         config = config if config is not None else EnvConfig(**kwargs)
         if config.n_leaders != 1:
             raise ValueError(f"CoopManip-v0 has one learned leader, got n_leaders={config.n_leaders}")
+        if "leader" in config.baseline_roles:
+            raise ValueError("baseline_roles: CoopManip-v0's leader is the learner; use the ParallelEnv for that")
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         if render_mode == "human" and not config.world.gui:

@@ -30,6 +30,7 @@ from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec, wrappers
 
+from ..control import FollowerConfig
 from ..control.observation import FOLLOWER_LAYOUT, LEADER_LAYOUT
 from .common import BaselineAgent, action_to_wrench, make_follower, make_leader
 from .config import EnvConfig
@@ -104,7 +105,14 @@ class CoopManipParallelEnv(ParallelEnv):
         "is_parallelizable": True,
     }
 
-    def __init__(self, render_mode: str | None = None, *, config: EnvConfig | None = None, **kwargs):
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        *,
+        config: EnvConfig | None = None,
+        follower_config: FollowerConfig | None = None,
+        **kwargs,
+    ):
         if config is not None and kwargs:
             raise TypeError("give either config or keyword arguments, not both")
         config = config if config is not None else EnvConfig(**kwargs)
@@ -113,16 +121,27 @@ class CoopManipParallelEnv(ParallelEnv):
         if render_mode == "human" and not config.world.gui:
             config = _with_gui(config)
         self.config = config
+        self.follower_config = follower_config
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / config.control_dt))}
-        self.possible_agents = [f"follower_{i}" for i in range(config.n_followers)] + [
-            f"leader_{i}" for i in range(config.n_leaders)
-        ]
+        robots = [f"follower_{i}" for i in range(config.n_followers)] + [f"leader_{i}" for i in range(config.n_leaders)]
+        if "leader" in config.baseline_roles and config.n_leaders != 1:
+            raise ValueError(f"baseline_roles: the PPC baseline drives one leader, got n_leaders={config.n_leaders}")
+        self._index = {a: i for i, a in enumerate(robots)}
+        self.possible_agents = [a for a in robots if a.split("_")[0] not in config.baseline_roles]
+        if not self.possible_agents:
+            raise ValueError(f"baseline_roles={config.baseline_roles!r} leaves no agent to act")
         self.agents: list[str] = []
-        self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        #: the followers' law runs inside (residual actions, or followers as baselines)
+        self._laws_inside = config.n_followers > 0 and (
+            config.follower_action == "residual" or "follower" in config.baseline_roles
+        )
+        self._follower_agents = [a for a in self.possible_agents if a.startswith("follower")]
+        self._leader_agents = [a for a in self.possible_agents if a.startswith("leader")]
+        self._inside_leader = None
         self._episode: Episode | None = None
         self._np_random, _ = seeding.np_random(None)
-        n_state = 1 + 12 + 16 * len(self.possible_agents) + (LEADER_LAYOUT.size - FOLLOWER_LAYOUT.size)
+        n_state = 1 + 12 + 16 * len(robots) + (LEADER_LAYOUT.size - FOLLOWER_LAYOUT.size)
         self.state_space = spaces.Box(-np.inf, np.inf, (n_state,), np.float64)
         def layout(agent):
             return LEADER_LAYOUT if agent.startswith("leader") else FOLLOWER_LAYOUT
@@ -141,7 +160,11 @@ class CoopManipParallelEnv(ParallelEnv):
 
     def _limits(self, agent: str) -> np.ndarray:
         ep = self._episode
-        return ep.leader_limits if agent.startswith("leader") else ep.follower_limits
+        if agent.startswith("leader"):
+            return ep.leader_limits
+        if self._laws_inside:
+            return self._residual_limits
+        return ep.follower_limits
 
     # ---------------------------------------------------------------------- API
     def reset(self, seed: int | None = None, options: dict | None = None):
@@ -149,7 +172,14 @@ class CoopManipParallelEnv(ParallelEnv):
             self._np_random, _ = seeding.np_random(seed)
         if self._episode is not None:
             self._episode.close()
-        self._episode = Episode(self.config, self._np_random)
+        ep = self._episode = Episode(self.config, self._np_random)
+        cfg = self.config
+        self._residual_limits = np.array([cfg.residual_force_limit] * 3 + [cfg.residual_moment_limit] * 3)
+        if self._laws_inside:
+            ep.sim.attach_followers([make_follower(self.follower_config) for _ in range(cfg.n_followers)])
+        self._inside_leader = None
+        if "leader" in cfg.baseline_roles:
+            self._inside_leader = make_leader(ep.schedule, None, ep.uses_paper_funnels, ep.leader_limits)
         self.agents = self.possible_agents[:]
         obs = {a: self._episode.observation(self._index[a]) for a in self.agents}
         info = self._episode.info()
@@ -165,9 +195,19 @@ class CoopManipParallelEnv(ParallelEnv):
         if unknown:
             raise ValueError(f"actions for agents that are not alive: {unknown} (alive: {self.agents})")
         ep = self._episode
-        wrenches = [action_to_wrench(actions[a], self._limits(a), a) for a in self.agents]
+        sim = ep.sim
+        if self._laws_inside:
+            residuals = np.zeros((self.config.n_followers, 6))
+            for a in self._follower_agents:
+                residuals[self._index[a]] = action_to_wrench(actions[a], self._residual_limits, a)
+            sim.set_follower_residuals(residuals)
+            held = self._leader_agents[1:] if self._inside_leader is not None else self._leader_agents
+        else:
+            held = self.agents
+        wrenches = [action_to_wrench(actions[a], self._limits(a), a) for a in held]
         substeps = self.config.control_substeps
-        ep.sim.rollout(substeps, wrenches=np.array(wrenches), check_every=substeps)
+        sim.rollout(substeps, wrenches=np.array(wrenches).reshape(len(held), 6), leader=self._inside_leader,
+                    check_every=substeps)
         reward, terminated, truncated, info = ep.finish_step()
         agents = self.agents
         obs = {a: ep.observation(self._index[a]) for a in agents}
@@ -215,7 +255,8 @@ def _with_gui(config: EnvConfig) -> EnvConfig:
 
 
 def parallel_env(render_mode: str | None = None, **kwargs) -> CoopManipParallelEnv:
-    """The PettingZoo ParallelEnv (keyword arguments: the fields of :class:`EnvConfig`)."""
+    """The PettingZoo ParallelEnv (keyword arguments: the fields of :class:`EnvConfig`, and
+    ``follower_config`` for the law that runs inside)."""
     return CoopManipParallelEnv(render_mode=render_mode, **kwargs)
 
 
@@ -235,6 +276,16 @@ def baseline_policies(penv: CoopManipParallelEnv, follower_config=None, leader_c
         if a.startswith("leader"):
             leader = make_leader(ep.schedule, leader_config, ep.uses_paper_funnels, ep.leader_limits)
             out[a] = BaselineAgent(leader, ep.leader_limits)
+        elif penv._laws_inside:
+            if follower_config is not None:
+                raise ValueError("follower_config: with residual actions the law runs inside the env; "
+                                 "give it to parallel_env(follower_config=...)")
+            out[a] = zero_residual
         else:
             out[a] = BaselineAgent(make_follower(follower_config), ep.follower_limits)
     return out
+
+
+def zero_residual(obs) -> np.ndarray:
+    """A follower agent's baseline under residual actions: nothing added to the paper's law."""
+    return np.zeros(6)

@@ -61,7 +61,7 @@ def team_step(
     sense, actuate, t, trace, trace_row, leader_segments, leader_cfg, leader_state, leader_last,
     origins, kinds, q_index, table, gravity,
     Q, QD, ee_pos, ee_rot, jac, grav, twist, work,
-    obj, offsets, obs, follower_state, follower_gains,
+    obj, offsets, obs, follower_state, follower_gains, follower_residual,
     W, references, actuation_gains, effort, drag, clip, n_base, TAU, limits,
 ):
     """One team step; see the module docstring. Returns a ``STATUS_*`` code.
@@ -73,7 +73,8 @@ def team_step(
     (N, 3, 3); jac (N, 6, n); twist, W (N, 6); obs (N, 28); offsets (N, 3) grasp offsets p_i/o in
     the object frame; references (N, 4) the actuators' B_i p_i^d and approach yaw; effort (N, n).
     obj is the object's PayloadState.packed (p, quat and v filled from pybullet). The followers'
-    laws run on rows 0 .. len(follower_state) - 1; a compiled PPC leader (leader_segments
+    laws run on rows 0 .. len(follower_state) - 1, each wrench plus its row of follower_residual
+    (nf, 6; zeros for the paper's law alone); a compiled PPC leader (leader_segments
     non-empty) on the next row. limits = [z_o(0), drop band (inf: off), max_pitch, grasp_tolerance, max_joint_speed,
     fall_speed, min_height] (see :class:`~coopenv.team.TerminationConfig`).
     trace row ``trace_row`` (if inside ``trace``) gets the first 13 observation entries.
@@ -101,6 +102,8 @@ def team_step(
         for i in range(follower_state.shape[0]):
             if not follower_law(obs[i], follower_gains[i], follower_state[i], W[i]):
                 return STATUS_ORIENTATION
+            for j in range(6):
+                W[i, j] += follower_residual[i, j]
         # failure checks: the team lost the object (every grasp lost, falling, on the floor, out
         # of the optional band), the Euler singularity, one grasp lost
         R = obj[16:25].reshape(3, 3)

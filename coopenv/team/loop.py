@@ -85,6 +85,7 @@ class CoopSimulation:
         self._followers: list[AdaptiveStiffnessFollower] = []
         self._fstate = np.zeros((0, STATE_SIZE))
         self._fgains = np.zeros((0, GAIN_SIZE))
+        self._fresidual = np.zeros((0, 6))
         self.set_termination(self.config.termination)
         self._status = STATUS_OK
         #: the robot whose Jacobian was singular when a rollout ended with "jacobian_singular"
@@ -148,6 +149,7 @@ class CoopSimulation:
                 raise TypeError(f"followers must be AdaptiveStiffnessFollower, got {type(f).__name__}")
         self._fstate = np.zeros((len(followers), STATE_SIZE))
         self._fgains = np.array([f.gains for f in followers]).reshape(len(followers), GAIN_SIZE)
+        self._fresidual = np.zeros((len(followers), 6))
         for f, row in zip(followers, self._fstate):
             f.bind_state(row)
         self._followers = followers
@@ -164,7 +166,7 @@ class CoopSimulation:
         self._static = (
             m.origins, m.kinds, m.q_index, m.table, float(self.config.world.gravity),
             st.q, st.qd, st.ee_pos, st.ee_rot, st.jacobian, st.gravity, st.ee_twist, self._work,
-            self._obj, self._offsets, self._obs, self._fstate, self._fgains,
+            self._obj, self._offsets, self._obs, self._fstate, self._fgains, self._fresidual,
             self._W, self._references, self._gains, self._effort, self._drag, self._clip, self._n_base, self._TAU,
             self._limits,
         )
@@ -172,6 +174,16 @@ class CoopSimulation:
 
     def _kernel(self, sense: bool, actuate: bool, trace, trace_row: int, leader=_NO_LEADER) -> int:
         return self._entry(sense, actuate, self.steps * self.dt, trace, trace_row, *leader, *self._static)
+
+    def set_follower_residuals(self, residuals) -> None:
+        """Wrenches (world frame, one row per attached follower) added to the followers' law at
+        every physics step from now on, until set again (zeros: the paper's law alone)."""
+        r = np.asarray(residuals, dtype=float)
+        if r.shape != self._fresidual.shape:
+            raise ValueError(f"residuals: need shape {self._fresidual.shape} (a row per follower), got {r.shape}")
+        if not np.all(np.isfinite(r)):
+            raise ValueError(f"residuals hold NaN or inf: {r.tolist()}")
+        self._fresidual[:] = r
 
     def _set_wrenches(self, wrenches, first: int) -> None:
         rows = self._W.shape[0] - first

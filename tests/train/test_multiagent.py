@@ -1,0 +1,41 @@
+"""RLlib multi-agent training through the ParallelEnv: RLlib's env check, one tiny training
+iteration on a local Ray instance, a checkpoint, and its policies acting on a held-out seed."""
+
+import json
+
+import numpy as np
+import yaml
+
+from train import evaluate_multiagent, train_multiagent
+
+
+def test_rllibs_own_check_passes_on_the_wrapped_parallel_env():
+    from ray.rllib.utils.pre_checks.env import check_multiagent_environments
+
+    for roles in (["follower"], ["leader"], ["follower", "leader"]):
+        env = train_multiagent.make_env(train_multiagent.env_config_for("reach", 2, roles))
+        check_multiagent_environments(env)
+        obs, _ = env.reset(seed=10000)
+        assert {train_multiagent.policy_for(a) for a in obs} == set(roles)
+        env.close()
+
+
+def test_one_iteration_checkpoint_restore_and_act(tmp_path):
+    cfg = yaml.safe_load(open(train_multiagent.CONFIG_DIR / "rllib_reach.yml"))
+    cfg["training"].update(train_batch_size_per_learner=256, minibatch_size=128, num_epochs=1)
+    cfg["env_runners"]["rollout_fragment_length"] = 256
+    (tmp_path / "tiny.yml").write_text(yaml.safe_dump(cfg))
+    out = tmp_path / "run"
+    rc = train_multiagent.main(["--roles", "follower", "--iterations", "1", "--num-env-runners", "0",
+                                "--num-cpus", "1", "--config", str(tmp_path / "tiny.yml"), "--out", str(out)])
+    assert rc == 0
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["roles"] == ["follower"] and meta["env_config"]["baseline_roles"] == ["leader"]
+    assert meta["iterations"][0]["env_steps"] >= 256
+    policies = train_multiagent.load_policies(out / "checkpoints" / "final")
+    assert set(policies) == {"follower"}
+    action = policies["follower"](np.zeros(28))
+    assert action.shape == (6,) and np.all(np.abs(action) <= 1)
+    row = evaluate_multiagent.run_episode(meta["env_config"], 10000, policies)  # a held-out seed
+    assert np.isfinite(row["robustness"]) and 0.0 <= row["violation_rate"] <= 1.0
+    assert np.isfinite(row["load_share"])

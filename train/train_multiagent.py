@@ -1,0 +1,223 @@
+"""Multi-agent training on Ray RLlib: learned followers and/or leader through the ParallelEnv.
+
+    python train/train_multiagent.py --roles follower --task reach --iterations 50 --out runs/ma_followers
+
+RLlib's PPO on the new API stack over ``ParallelPettingZooEnv(coopenv.parallel_env(...))``, one
+policy (RLModule) per role: ``follower`` (shared by every follower) and ``leader``, mapped by the
+agent's name (RLlib's wrapper does not keep the agents' order). ``--roles`` says which roles learn;
+the others are driven inside the env by the paper's controllers (``baseline_roles``), so "learned
+followers + PPC leader" (``--roles follower``), "PPC followers + learned leader" (``--roles
+leader``) and "both learned" (``--roles follower leader``) are one flag. Followers act through
+residual wrenches added to the paper's law at every physics step (the env's default action mode).
+
+Hyperparameters come from ``train/configs/rllib_{task}.yml`` (or ``--config``). Sampling scales
+with ``--num-env-runners`` (Ray actors, one CPU each, on this machine or on a cluster given by
+``--address``: start it with ``ray start --head`` and join machines with ``ray start --address``).
+Writes into ``--out``: run.json (command, config, per-iteration progress), checkpoints/iter_N
+and checkpoints/final (``Algorithm.from_checkpoint``; the policies alone load with
+:func:`load_policies`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from coopenv.cli import nonnegative_int, positive_int  # noqa: E402
+from coopenv.envs.config import ROLES  # noqa: E402
+
+CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+ENV_NAME = "coopmanip_parallel"
+
+
+def load_config(task: str, path: str | None = None) -> dict:
+    """The RLlib hyperparameters for ``task`` (train/configs/rllib_{task}.yml, or ``path``)."""
+    file = Path(path) if path else CONFIG_DIR / f"rllib_{task}.yml"
+    if not file.is_file():
+        raise ValueError(f"no RLlib hyperparameter file {file}")
+    with open(file) as fh:
+        cfg = yaml.safe_load(fh)
+    if not isinstance(cfg, dict) or "training" not in cfg:
+        raise ValueError(f"{file} must be a mapping with a 'training' section")
+    return cfg
+
+
+def policy_for(agent_id: str, *args, **kwargs) -> str:
+    """The policy (RLModule) of an agent: its role, the name before the underscore."""
+    role = agent_id.split("_")[0]
+    if role not in ROLES:
+        raise ValueError(f"agent {agent_id!r} has no role in {ROLES}")
+    return role
+
+
+def make_env(env_config: dict):
+    """RLlib's view of the ParallelEnv (registered as ``coopmanip_parallel``)."""
+    from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
+
+    import coopenv
+
+    return ParallelPettingZooEnv(coopenv.parallel_env(**env_config))
+
+
+def env_config_for(task: str, n_followers: int, roles, extra: dict | None = None) -> dict:
+    """The ParallelEnv's keywords: the roles that do not learn are driven inside it."""
+    baseline = tuple(r for r in ROLES if r not in roles)
+    return {"task": task, "n_followers": n_followers, "baseline_roles": list(baseline), **(extra or {})}
+
+
+def build_config(args, cfg: dict):
+    """The PPOConfig for these arguments and hyperparameters (new API stack)."""
+    from ray.rllib.algorithms.ppo import PPOConfig
+    from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
+    from ray.rllib.core.rl_module.multi_rl_module import MultiRLModuleSpec
+    from ray.rllib.core.rl_module.rl_module import RLModuleSpec
+    from ray.tune.registry import register_env
+
+    register_env(ENV_NAME, make_env)
+    roles = list(dict.fromkeys(args.roles))
+    env_config = env_config_for(args.task, args.n_followers, roles, cfg.get("env_kwargs"))
+    sampling = cfg.get("env_runners", {})
+    model = cfg.get("model", {})
+    return (
+        PPOConfig()
+        .environment(ENV_NAME, env_config=env_config)
+        .env_runners(num_env_runners=args.num_env_runners, **sampling)
+        .learners(num_learners=0)
+        .training(**cfg["training"])
+        .multi_agent(policies=set(roles), policy_mapping_fn=policy_for, policies_to_train=roles)
+        .rl_module(
+            rl_module_spec=MultiRLModuleSpec(rl_module_specs={r: RLModuleSpec() for r in roles}),
+            model_config=DefaultModelConfig(**model),
+        )
+        .debugging(seed=args.seed)
+    )
+
+
+def parse_args(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--task", default="reach", help="task family of the ParallelEnv (default reach)")
+    ap.add_argument("--n-followers", type=positive_int, default=2)
+    ap.add_argument("--roles", nargs="+", choices=ROLES, default=["follower"], help="roles that learn")
+    ap.add_argument("--iterations", type=positive_int, default=50)
+    ap.add_argument("--num-env-runners", type=nonnegative_int, default=1,
+                    help="sampling actors (0: sample in the driver)")
+    ap.add_argument("--address", default=None, help="an existing Ray cluster (default: start a local one)")
+    ap.add_argument("--num-cpus", type=positive_int, default=None, help="CPUs of the local Ray instance")
+    ap.add_argument("--max-minutes", type=float, default=None, help="stop after this wall time")
+    ap.add_argument("--checkpoint-every", type=positive_int, default=10, help="iterations between checkpoints")
+    ap.add_argument("--seed", type=nonnegative_int, default=0)
+    ap.add_argument("--config", default=None, help="hyperparameter file (default train/configs/rllib_{task}.yml)")
+    ap.add_argument("--out", default=None, help="output folder (default runs/rllib_{task}_{roles})")
+    args = ap.parse_args(argv)
+    try:
+        args.cfg = load_config(args.task, args.config)
+        import coopenv
+
+        coopenv.parallel_env(**env_config_for(args.task, args.n_followers, args.roles)).close()
+    except ValueError as exc:
+        ap.error(str(exc))
+    return args
+
+
+def _metric(result: dict, *keys, default=float("nan")):
+    for key in keys:
+        node = result
+        for part in key.split("/"):
+            if not isinstance(node, dict) or part not in node:
+                break
+            node = node[part]
+        else:
+            return node
+    return default
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    import ray
+
+    out = Path(args.out or f"runs/rllib_{args.task}_{'_'.join(sorted(set(args.roles)))}")
+    (out / "checkpoints").mkdir(parents=True, exist_ok=True)
+    if args.address:
+        ray.init(address=args.address)
+    else:
+        ray.init(num_cpus=args.num_cpus, include_dashboard=False, log_to_driver=False)
+    config = build_config(args, args.cfg)
+    meta = {
+        "command": "python " + " ".join([sys.argv[0], *(argv if argv is not None else sys.argv[1:])]),
+        "task": args.task, "n_followers": args.n_followers, "roles": sorted(set(args.roles)),
+        "env_config": config.env_config, "hyperparameters": args.cfg, "seed": args.seed,
+        "num_env_runners": args.num_env_runners, "address": args.address, "iterations": [],
+    }
+    algo = config.build_algo()
+    start = time.perf_counter()
+    try:
+        for it in range(1, args.iterations + 1):
+            result = algo.train()
+            row = {
+                "iteration": it,
+                "wall_seconds": time.perf_counter() - start,
+                "env_steps": _metric(result, "env_runners/num_env_steps_sampled_lifetime",
+                                     "num_env_steps_sampled_lifetime"),
+                "episode_return_mean": _metric(result, "env_runners/episode_return_mean"),
+                "episode_len_mean": _metric(result, "env_runners/episode_len_mean"),
+            }
+            meta["iterations"].append(row)
+            print(f"iter {it:4d}  {row['wall_seconds']:7.1f} s  env steps {row['env_steps']}  "
+                  f"return {row['episode_return_mean']:.3f}  length {row['episode_len_mean']:.1f}", flush=True)
+            if it % args.checkpoint_every == 0:
+                algo.save_to_path(str((out / "checkpoints" / f"iter_{it}").resolve()))
+            (out / "run.json").write_text(json.dumps(meta, indent=2, default=str))
+            if args.max_minutes is not None and time.perf_counter() - start > 60.0 * args.max_minutes:
+                break
+        final = (out / "checkpoints" / "final").resolve()
+        algo.save_to_path(str(final))
+        meta["final_checkpoint"] = str(final.relative_to(Path.cwd().resolve())) if final.is_relative_to(
+            Path.cwd().resolve()) else str(final)
+        meta["wall_seconds"] = time.perf_counter() - start
+        (out / "run.json").write_text(json.dumps(meta, indent=2, default=str))
+        print(f"checkpoint: {final}")
+    finally:
+        algo.stop()
+        ray.shutdown()
+    return 0
+
+
+def load_policies(checkpoint: str | Path) -> dict:
+    """``{role: predict(obs) -> action}`` from an RLlib checkpoint's RLModules, without Ray: the
+    deterministic action (the Gaussian's mean, clipped to [-1, 1])."""
+    import numpy as np
+    import torch
+    from ray.rllib.core import COMPONENT_LEARNER, COMPONENT_LEARNER_GROUP, COMPONENT_RL_MODULE
+    from ray.rllib.core.rl_module.rl_module import RLModule
+
+    base = Path(checkpoint) / COMPONENT_LEARNER_GROUP / COMPONENT_LEARNER / COMPONENT_RL_MODULE
+    if not base.is_dir():
+        raise ValueError(f"checkpoint: no RLModules under {base}")
+    out = {}
+    for module_dir in sorted(p for p in base.iterdir() if p.is_dir() and p.name in ROLES):
+        module = RLModule.from_checkpoint(module_dir)
+
+        def predict(obs, module=module):
+            with torch.no_grad():
+                x = torch.as_tensor(np.asarray(obs, dtype=np.float32))[None]
+                dist = module.forward_inference({"obs": x})["action_dist_inputs"][0].numpy()
+            mean = dist[: dist.shape[0] // 2]
+            return np.clip(mean.astype(np.float64), -1.0, 1.0)
+
+        out[module_dir.name] = predict
+    if not out:
+        raise ValueError(f"checkpoint: no follower or leader module under {base}")
+    return out
+
+
+if __name__ == "__main__":
+    sys.exit(main())
