@@ -18,17 +18,23 @@ TASK_ENV_IDS = {
 ALGOS = ("ppo", "sac")
 
 
+def read_config(file: Path, required: str, hint: str = "") -> dict:
+    """A YAML hyperparameter file as a mapping that holds ``required`` (ValueError otherwise)."""
+    if not file.is_file():
+        raise ValueError(f"no hyperparameter file {file}{hint}")
+    with open(file) as fh:
+        cfg = yaml.safe_load(fh)
+    if not isinstance(cfg, dict) or required not in cfg:
+        raise ValueError(f"{file} must be a mapping with {required!r}")
+    return cfg
+
+
 def load_config(algo: str, task: str, path: str | None = None) -> dict:
     """The hyperparameters for (algo, task) from train/configs/{algo}_{task}.yml (or ``path``)."""
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {ALGOS}, got {algo!r}")
     file = Path(path) if path else CONFIG_DIR / f"{algo}_{task}.yml"
-    if not file.is_file():
-        raise ValueError(f"no hyperparameter file {file} (tasks with configs: {sorted(TASK_ENV_IDS)})")
-    with open(file) as fh:
-        cfg = yaml.safe_load(fh)
-    if not isinstance(cfg, dict) or "env_id" not in cfg:
-        raise ValueError(f"{file} must be a mapping with an env_id")
+    cfg = read_config(file, "env_id", f" (tasks with configs: {sorted(TASK_ENV_IDS)})")
     wrapper = cfg.get("wrapper")
     if wrapper is not None:
         from coopenv.envs.wrappers import WRAPPERS

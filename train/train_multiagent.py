@@ -26,14 +26,13 @@ import sys
 import time
 from pathlib import Path
 
-import yaml
-
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from coopenv.cli import nonnegative_int, positive_int  # noqa: E402
 from coopenv.envs.config import ROLES  # noqa: E402
+from train.common import read_config  # noqa: E402
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 ENV_NAME = "coopmanip_parallel"
@@ -41,14 +40,7 @@ ENV_NAME = "coopmanip_parallel"
 
 def load_config(task: str, path: str | None = None) -> dict:
     """The RLlib hyperparameters for ``task`` (train/configs/rllib_{task}.yml, or ``path``)."""
-    file = Path(path) if path else CONFIG_DIR / f"rllib_{task}.yml"
-    if not file.is_file():
-        raise ValueError(f"no RLlib hyperparameter file {file}")
-    with open(file) as fh:
-        cfg = yaml.safe_load(fh)
-    if not isinstance(cfg, dict) or "training" not in cfg:
-        raise ValueError(f"{file} must be a mapping with a 'training' section")
-    return cfg
+    return read_config(Path(path) if path else CONFIG_DIR / f"rllib_{task}.yml", "training")
 
 
 def policy_for(agent_id: str, *args, **kwargs) -> str:

@@ -74,6 +74,11 @@ class EnvConfig:
         failure_penalty: subtracted from the reward of a step that ends the episode by a failure
             (drop, broken grasp, singularity, physics), default 1.0. Without it a learner could
             lock in a good held robustness by breaking the grasp.
+        target_potential: w (per metre), or 0 (default, off): adds the potential-based shaping
+            gamma psi(s') - psi(s), psi = -w |p_o - active funnel target|, to the reward; it keeps
+            the optimal policy when ``potential_discount`` is the learner's discount
+            (:mod:`coopenv.stl.shaping`). Needs a task in the paper's fragment.
+        potential_discount: that gamma (default 0.99).
         follower_action: what a follower agent's action means in the ParallelEnv. ``residual``
             (default): a wrench added to the paper's law (12)-(14), which runs inside the env at
             every physics step, so the zero action is the paper's follower at 240 Hz.
@@ -104,12 +109,18 @@ class EnvConfig:
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
     termination: TerminationConfig = field(default_factory=TerminationConfig)
     failure_penalty: float = 1.0
+    target_potential: float = 0.0
+    potential_discount: float = 0.99
     follower_action: str = "residual"
     residual_force_limit: float = 4.0
     residual_moment_limit: float = 0.5
     baseline_roles: tuple[str, ...] = ()
 
     def __post_init__(self):
+        if not (isinstance(self.target_potential, (int, float)) and self.target_potential >= 0):
+            raise ValueError(f"target_potential must be a non-negative number, got {self.target_potential!r}")
+        if not (isinstance(self.potential_discount, (int, float)) and 0 < self.potential_discount <= 1):
+            raise ValueError(f"potential_discount must be in (0, 1], got {self.potential_discount!r}")
         if self.follower_action not in FOLLOWER_ACTIONS:
             raise ValueError(f"follower_action must be one of {FOLLOWER_ACTIONS}, got {self.follower_action!r}")
         roles = self.baseline_roles

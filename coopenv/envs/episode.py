@@ -13,6 +13,7 @@ from ..control.observation import FOLLOWER_LAYOUT, LEADER_LAYOUT, ROBUSTNESS_CLI
 from ..sim import SceneConfig
 from ..stl import EVAL_SEED_START, RobustnessReward, Task, make_task, paper_funnel_schedule
 from ..stl.funnels import FragmentError, FunnelSchedule
+from ..stl.shaping import TargetPotential
 from ..team import CoopSimulation, SimulationConfig, targets_outside_workspace
 from .config import EnvConfig
 
@@ -62,6 +63,12 @@ class Episode:
                 self.schedule = None  # outside the paper's fragment: no funnels to offer
         self.reward = RobustnessReward(self.task.formula, config.control_dt, config.reward_mode)
         self.reward.reset(self.sample())
+        self.potential: TargetPotential | None = None
+        if config.target_potential > 0:
+            if self.schedule is None:
+                raise ValueError(f"target_potential needs a task in the paper's fragment, got {self.task.text!r}")
+            self.potential = TargetPotential(self.schedule, float(config.target_potential), config.potential_discount)
+            self.potential.reset(self.sim.time, self.sim.scene.payload.state.p)
         self.horizon_steps = int(math.ceil(self.task.horizon / config.control_dt - 1e-9))
         self.env_steps = 0
         self.termination_reason: str | None = None
@@ -115,6 +122,8 @@ class Episode:
             reward = 0.0
         else:
             reward = self.reward.step(self.sample(), episode_over=over)
+        if self.potential is not None and reason != "physics_failed":
+            reward += self.potential.step(self.sim.time, self.sim.scene.payload.state.p, failed=reason is not None)
         if reason is not None:
             reward -= self.config.failure_penalty
         self.termination_reason = reason

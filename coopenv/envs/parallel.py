@@ -12,14 +12,19 @@
 | observation values | (-inf, inf), float64 |
 | state shape | (1 + 12 + 16 N + 8,): time, object pose and twist, every robot's q and qd, the task features |
 
-Each agent's action is its end-effector wrench normalised to [-1, 1]^6 (force components scaled by
-the agent's force limit, moments by its moment limit; values outside are clipped to the space).
-All actions are held for ``control_substeps`` physics steps. Rewards are the STL team reward
-(every agent gets it); observations follow :data:`coopenv.control.FOLLOWER_LAYOUT` and, for
-leaders, :data:`coopenv.control.LEADER_LAYOUT`. ``state()`` is a global state for centralised
-critics. Episodes terminate when the object drops, a grasp breaks, the orientation nears the
-J_or singularity or the physics fails (``info["termination_reason"]``), and truncate at the task's
-horizon.
+A leader's action is its end-effector wrench normalised to [-1, 1]^6 (force components scaled by
+its force limit, moments by its moment limit; values outside are clipped to the space), held for
+``control_substeps`` physics steps. A follower's action (``follower_action``) is by default a
+*residual*: a wrench (over ``residual_force_limit`` / ``residual_moment_limit``) added to the
+paper's law (12)-(14), which runs inside the env at every physics step, so the zero action is the
+paper's follower at 240 Hz; ``follower_action="wrench"`` makes it the raw held wrench.
+``baseline_roles`` (``"follower"``, ``"leader"``) drives whole roles by the paper's controllers
+inside the env (the PPC leader compiled, at every physics step); their robots are not agents.
+Rewards are the STL team reward (every agent gets it); observations follow
+:data:`coopenv.control.FOLLOWER_LAYOUT` and, for leaders, :data:`coopenv.control.LEADER_LAYOUT`.
+``state()`` is a global state for centralised critics. Episodes terminate when the team loses
+the object, a grasp breaks, the orientation nears the J_or singularity or the physics fails
+(``info["termination_reason"]``), and truncate at the task's horizon.
 """
 
 from __future__ import annotations
@@ -48,11 +53,14 @@ class CoopManipParallelEnv(ParallelEnv):
 
     ## Action space
 
-    For every agent ``Box(-1, 1, (6,), float64)``: the end-effector wrench [force; moment] (world
-    frame) over the agent's limits (``follower_force_limit`` / ``follower_moment_limit``, default
-    16 N / 2 N m; ``leader_force_limit`` / ``leader_moment_limit``, default 64 N / 8 N m); clipped to
-    the space; NaN, inf or a wrong shape raise ValueError naming the agent. Every action is held for
-    ``control_substeps`` physics steps (default 12).
+    For every agent ``Box(-1, 1, (6,), float64)``, clipped to the space; NaN, inf or a wrong shape
+    raise ValueError naming the agent. Leaders: the end-effector wrench [force; moment] (world
+    frame) over ``leader_force_limit`` / ``leader_moment_limit`` (default 64 N / 8 N m), held for
+    ``control_substeps`` physics steps (default 12). Followers, with ``follower_action="residual"``
+    (default): a wrench over ``residual_force_limit`` / ``residual_moment_limit`` (4 N / 0.5 N m)
+    added to the paper's law, which runs at every physics step (zero: the paper's follower); with
+    ``"wrench"``: the raw wrench over ``follower_force_limit`` / ``follower_moment_limit`` (16 N /
+    2 N m), held like the leaders'. Roles in ``baseline_roles`` are driven inside, not agents.
 
     ## Observation space
 
@@ -91,7 +99,8 @@ class CoopManipParallelEnv(ParallelEnv):
     ## Arguments
 
     ``coopenv.parallel_env(render_mode=None, **kwargs)`` with the fields of
-    :class:`~coopenv.envs.EnvConfig` as keywords, or ``config=EnvConfig(...)``.
+    :class:`~coopenv.envs.EnvConfig` as keywords, or ``config=EnvConfig(...)``;
+    ``follower_config`` (the gains of the law that runs inside).
 
     ## Version history
 

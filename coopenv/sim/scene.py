@@ -212,11 +212,15 @@ def _ee_target(config: SceneConfig, angle: float, p_o: np.ndarray, R_o: np.ndarr
     return g_local, R_local, p_o + R_o @ g_local, R_o @ R_local
 
 
-def _solve_configuration(robot: Robot, p_des, R_des, q_start, q_nominal, tol: float, max_iter: int = 300):
-    """Damped least-squares IK over base and arm with a posture bias in the null space."""
+def solve_configuration(robot: Robot, p_des, R_des, q_start, q_nominal=None, tol: float = 1e-6,
+                        max_iter: int = 300, joints: slice | None = None):
+    """Damped least-squares IK for the end-effector pose (p_des, R_des) from ``q_start``, over
+    ``joints`` (default all: base and arm), with a posture bias toward ``q_nominal`` in the null
+    space if given. Returns (q, the largest residual in m and rad)."""
+    sel = slice(None) if joints is None else joints
     q = q_start.copy()
-    lo = np.where(np.isfinite(robot.lower_limits), robot.lower_limits, -1e9)
-    hi = np.where(np.isfinite(robot.upper_limits), robot.upper_limits, 1e9)
+    lo = np.where(np.isfinite(robot.lower_limits), robot.lower_limits, -1e9)[sel]
+    hi = np.where(np.isfinite(robot.upper_limits), robot.upper_limits, 1e9)[sel]
     lam2 = 1e-6
     err = np.inf
     for _ in range(max_iter):
@@ -226,12 +230,13 @@ def _solve_configuration(robot: Robot, p_des, R_des, q_start, q_nominal, tol: fl
         err = float(np.max(np.abs(e)))
         if err < tol:
             break
-        J = st.jacobian
+        J = st.jacobian[:, sel]
         JJt = J @ J.T + lam2 * np.eye(6)
         dq = J.T @ np.linalg.solve(JJt, e)
-        bias = 0.2 * (q_nominal - q)
-        dq += bias - J.T @ np.linalg.solve(JJt, J @ bias)
-        q = np.clip(q + dq, lo, hi)
+        if q_nominal is not None:
+            bias = 0.2 * (q_nominal[sel] - q[sel])
+            dq += bias - J.T @ np.linalg.solve(JJt, J @ bias)
+        q[sel] = np.clip(q[sel] + dq, lo, hi)
     return q, err
 
 
@@ -296,7 +301,7 @@ def build_scene(config: SceneConfig | None = None, world_config: WorldConfig | N
             ex, ey = ee_in_base[0], ee_in_base[1]
             base_xy = p_des[:2] - np.array([c * ex - s * ey, s * ex + c * ey])
             q_nominal = np.concatenate(([base_xy[0], base_xy[1], yaw], arm))
-            q, err = _solve_configuration(robot, p_des, R_des, q_nominal, q_nominal, config.ik_tolerance)
+            q, err = solve_configuration(robot, p_des, R_des, q_nominal, q_nominal, config.ik_tolerance)
             if err > config.ik_tolerance:
                 raise ValueError(
                     f"scene: robot {name!r} cannot reach its grasp pose at {np.round(p_des, 3).tolist()} "

@@ -25,10 +25,9 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .robot import Robot
-from .scene import SceneConfig, build_scene
+from .scene import SceneConfig, build_scene, solve_configuration
 from .world import WorldConfig
 
 __all__ = ["VerticalWorkspace", "vertical_workspace", "vertical_force_capacity", "team_workspace"]
@@ -112,24 +111,6 @@ def vertical_force_capacity(robot: Robot, grasp_offset_world: np.ndarray) -> tup
     return largest(1.0), largest(-1.0)
 
 
-def _solve_arm(robot: Robot, q: np.ndarray, p_des, R_des, tol: float, iterations: int = 200):
-    """Arm-only damped least squares from ``q`` (the base stays); returns (q, residual)."""
-    lo, hi = robot.lower_limits, robot.upper_limits
-    arm = slice(robot.n_base, robot.n)
-    q = q.copy()
-    err = math.inf
-    for _ in range(iterations):
-        robot.reset_joints(q)
-        st = robot.state
-        e = np.concatenate((p_des - st.ee_pos, Rotation.from_matrix(R_des @ st.ee_rot.T).as_rotvec()))
-        err = float(np.max(np.abs(e)))
-        if err < tol:
-            break
-        J = st.jacobian[:, arm]
-        q[arm] = np.clip(q[arm] + J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(6), e), lo[arm], hi[arm])
-    return q, err
-
-
 def vertical_workspace(
     config: SceneConfig | None = None,
     step: float = 0.005,
@@ -163,7 +144,8 @@ def vertical_workspace(
                 dz = sign * k * step
                 caps, reason = [], None
                 for i, (robot, (_, p0, R0)) in enumerate(zip(robots, starts)):
-                    q, err = _solve_arm(robot, qs[i], p0 + np.array([0.0, 0.0, dz]), R0, tol)
+                    q, err = solve_configuration(robot, p0 + np.array([0.0, 0.0, dz]), R0, qs[i], tol=tol,
+                                                 max_iter=200, joints=slice(robot.n_base, robot.n))
                     if err > tol:
                         reason = f"{robot.name} cannot reach its grasp (residual {err:.2g})"
                         break

@@ -149,3 +149,26 @@ def test_windowed_scores_a_window_by_its_own_samples():
     assert rewards["windowed"] == pytest.approx(0.5) and rewards["dense"] < 0
     with pytest.raises(ValueError, match="windowed"):
         RobustnessReward(parse("F[0,1](p[0] >= 0)"), 1.0, "windowed")
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.floats(0.9, 1.0), st.booleans())
+def test_target_potential_telescopes_in_the_discounted_return(seed, gamma, fails):
+    """sum_k gamma^k F_k = gamma^T psi(s_T) - psi(s_0), psi(s_T) = 0 when the episode fails: the
+    same for every policy up to the last state (Ng et al.'s argument)."""
+    from coopenv.stl.shaping import TargetPotential
+
+    task = make_task("sequence", seed=seed % 1000)
+    shaping = TargetPotential(task.schedule(), weight=2.0, gamma=gamma)
+    rng = np.random.default_rng(seed)
+    times = np.arange(0.0, 20.0, 0.5)
+    p = np.cumsum(rng.normal(0.0, 0.1, (len(times), 3)), axis=0) + task.start
+    shaping.reset(times[0], p[0])
+    psi0 = shaping.potential(times[0], p[0])
+    total = 0.0
+    for k in range(1, len(times)):
+        last = k == len(times) - 1
+        total += gamma ** (k - 1) * shaping.step(times[k], p[k], failed=fails and last)
+    end = 0.0 if fails else shaping.potential(times[-1], p[-1])
+    assert total == pytest.approx(gamma ** (len(times) - 1) * end - psi0, abs=1e-9)
+    assert shaping.potential(times[5], task.schedule().target(times[5])) == 0.0
