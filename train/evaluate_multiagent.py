@@ -116,8 +116,8 @@ def _release(penv, policy) -> dict:
     for _ in range(int(round(RELEASE_SECONDS / (substeps * sim.dt)))):
         residuals = np.zeros((nf, 6))
         for a in followers:
-            residuals[penv._index[a]] = action_to_wrench(policy[a](ep.observation(penv._index[a])),
-                                                         penv._residual_limits, a)
+            i = penv.robot_index(a)
+            residuals[i] = action_to_wrench(policy[a](ep.observation(i)), penv.residual_limits, a)
         sim.set_follower_residuals(residuals)
         result = sim.rollout(substeps, wrenches=np.zeros((sim.scene.config.n_robots - nf, 6)), check_every=substeps)
         if result.reason is not None:

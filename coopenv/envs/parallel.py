@@ -183,7 +183,7 @@ class CoopManipParallelEnv(ParallelEnv):
             self._episode.close()
         ep = self._episode = Episode(self.config, self._np_random)
         cfg = self.config
-        self._residual_limits = np.array([cfg.residual_force_limit] * 3 + [cfg.residual_moment_limit] * 3)
+        self._residual_limits = self.residual_limits
         if self._laws_inside:
             ep.sim.attach_followers([make_follower(self.follower_config) for _ in range(cfg.n_followers)])
         self._inside_leader = None
@@ -250,6 +250,22 @@ class CoopManipParallelEnv(ParallelEnv):
 
     # ---------------------------------------------------------------------- extras
     @property
+    def follower_laws_inside(self) -> bool:
+        """Whether the paper's follower law runs inside the env (residual actions, or the
+        followers as a baseline role)."""
+        return self._laws_inside
+
+    @property
+    def residual_limits(self) -> np.ndarray:
+        """The residual wrench an action of 1 means for a follower (force x3, moment x3)."""
+        cfg = self.config
+        return np.array([cfg.residual_force_limit] * 3 + [cfg.residual_moment_limit] * 3)
+
+    def robot_index(self, agent: str) -> int:
+        """The row of ``agent``'s robot in the team (followers first, then leaders)."""
+        return self._index[agent]
+
+    @property
     def episode(self) -> Episode:
         """The running episode (task, schedule, simulation)."""
         if self._episode is None:
@@ -285,7 +301,7 @@ def baseline_policies(penv: CoopManipParallelEnv, follower_config=None, leader_c
         if a.startswith("leader"):
             leader = make_leader(ep.schedule, leader_config, ep.uses_paper_funnels, ep.leader_limits)
             out[a] = BaselineAgent(leader, ep.leader_limits)
-        elif penv._laws_inside:
+        elif penv.follower_laws_inside:
             if follower_config is not None:
                 raise ValueError("follower_config: with residual actions the law runs inside the env; "
                                  "give it to parallel_env(follower_config=...)")
