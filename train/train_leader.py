@@ -139,6 +139,7 @@ def train(args) -> dict:
     cfg = load_config(args.algo, args.task, args.config)
     env_id = cfg.pop("env_id")
     env_kwargs = cfg.pop("env_kwargs", None) or {}
+    warmup = cfg.pop("warmup", None)
     wrapper = cfg.pop("wrapper", None)
     norm_kwargs = cfg.pop("normalize", None)
     policy = cfg.pop("policy", "MlpPolicy")
@@ -146,9 +147,19 @@ def train(args) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     previous = json.loads((out / "run.json").read_text()) if args.resume else {}
 
-    fns = [make_env_fn(env_id, env_kwargs, wrapper) for _ in range(args.n_envs)]
-    venv = SubprocVecEnv(fns, start_method="fork") if args.n_envs > 1 else DummyVecEnv(fns)
-    venv.seed(args.seed + (previous.get("timesteps", 0) if args.resume else 0))
+    if warmup is not None and args.resume:
+        raise ValueError("--resume: a run with a warm-up stage resumes on its main env only; drop 'warmup'")
+
+    def make_venv(stage_env_id: str, stage_kwargs: dict):
+        fns = [make_env_fn(stage_env_id, stage_kwargs, wrapper) for _ in range(args.n_envs)]
+        v = SubprocVecEnv(fns, start_method="fork") if args.n_envs > 1 else DummyVecEnv(fns)
+        v.seed(args.seed + (previous.get("timesteps", 0) if args.resume else 0))
+        return v
+
+    main_env = (env_id, env_kwargs)
+    if warmup is not None:  # the first stage of the curriculum; the main env takes over after it
+        env_id, env_kwargs = warmup["env_id"], warmup.get("env_kwargs") or {}
+    venv = make_venv(env_id, env_kwargs)
     resume_from = None
     if args.resume:
         model_path, norm_path, resume_steps = _latest_checkpoint(out)
@@ -222,9 +233,10 @@ def train(args) -> dict:
         return {
             "algo": args.algo,
             "task": args.task,
-            "env_id": env_id,
-            "env_kwargs": env_kwargs,
+            "env_id": main_env[0],
+            "env_kwargs": main_env[1],
             "wrapper": wrapper,
+            "warmup": warmup,
             "config_file": args.config,
             "timesteps": int(model.num_timesteps),
             "timesteps_asked": args.timesteps,
@@ -248,13 +260,34 @@ def train(args) -> dict:
     handlers = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     t0 = time.perf_counter()
     try:
+        if warmup is not None:
+            share = float(warmup["fraction"])
+            stage = [c for c in callbacks if not isinstance(c, WallClockBudget)]
+            if args.max_minutes is not None:
+                stage.append(WallClockBudget(share * args.max_minutes * 60.0))
+            model.learn(total_timesteps=int(share * args.timesteps), callback=stage,
+                        progress_bar=not args.no_progress, reset_num_timesteps=True)
+            stats = venv if norm_kwargs else None
+            (out / "warmup.json").write_text(json.dumps(
+                {"env_id": env_id, "env_kwargs": env_kwargs, "timesteps": int(model.num_timesteps),
+                 "wall_seconds": time.perf_counter() - t0}, indent=2))
+            venv.close()
+            env_id, env_kwargs = main_env
+            venv = make_venv(env_id, env_kwargs)
+            if norm_kwargs:  # the normalisation carries over: the policy's inputs keep their scale
+                venv = VecNormalize(venv, gamma=cfg.get("gamma", 0.99), **norm_kwargs)
+                venv.obs_rms, venv.ret_rms = stats.obs_rms, stats.ret_rms
+            model.set_env(venv)
+            if args.max_minutes is not None:
+                callbacks = [c for c in callbacks if not isinstance(c, WallClockBudget)]
+                callbacks.append(WallClockBudget(args.max_minutes * 60.0 - (time.perf_counter() - t0)))
         remaining = max(args.timesteps - model.num_timesteps, 0)
-        if remaining:
+        if remaining and flag.get("signal") is None:
             model.learn(
                 total_timesteps=remaining,
                 callback=callbacks,
                 progress_bar=not args.no_progress,
-                reset_num_timesteps=resume_from is None,
+                reset_num_timesteps=resume_from is None and warmup is None,
             )
     finally:
         for sig, old in handlers.items():

@@ -14,14 +14,15 @@ Hyperparameters come from ``train/configs/rllib_{task}.yml`` (or ``--config``). 
 with ``--num-env-runners`` (Ray actors, one CPU each, on this machine or on a cluster given by
 ``--address``: start it with ``ray start --head`` and join machines with ``ray start --address``).
 Writes into ``--out``: run.json (command, config, per-iteration progress), checkpoints/iter_N
-and checkpoints/final (``Algorithm.from_checkpoint``; the policies alone load with
-:func:`load_policies`).
+and checkpoints/final, also after SIGINT or SIGTERM (at the end of the running iteration).
+``Algorithm.from_checkpoint`` resumes one; :func:`load_policies` loads the policies alone.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 import time
 from pathlib import Path
@@ -151,6 +152,9 @@ def main(argv=None) -> int:
     }
     algo = config.build_algo()
     start = time.perf_counter()
+    stop = {}
+    previous = {sig: signal.signal(sig, lambda signum, _f: stop.setdefault("signal", signal.Signals(signum).name))
+                for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         for it in range(1, args.iterations + 1):
             result = algo.train()
@@ -170,6 +174,9 @@ def main(argv=None) -> int:
             (out / "run.json").write_text(json.dumps(meta, indent=2, default=str))
             if args.max_minutes is not None and time.perf_counter() - start > 60.0 * args.max_minutes:
                 break
+            if stop:  # SIGINT / SIGTERM: finish with a final checkpoint
+                meta["interrupted_by"] = stop["signal"]
+                break
         final = (out / "checkpoints" / "final").resolve()
         algo.save_to_path(str(final))
         meta["final_checkpoint"] = str(final.relative_to(Path.cwd().resolve())) if final.is_relative_to(
@@ -178,6 +185,8 @@ def main(argv=None) -> int:
         (out / "run.json").write_text(json.dumps(meta, indent=2, default=str))
         print(f"checkpoint: {final}")
     finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
         algo.stop()
         ray.shutdown()
     return 0

@@ -129,3 +129,23 @@ def test_an_interrupted_run_saves_everything_and_resumes(tmp_path, sig):
     assert run["interrupted_by"] is None
     assert target <= run["timesteps"] < target + 512  # carried on, not restarted
     assert run["resumed_from"][0]["timesteps"] == first
+
+
+def test_a_warmup_stage_trains_on_its_env_first_and_hands_over_its_normalisation(tmp_path):
+    """The sequence config's curriculum: reaches first, then the main env, one model throughout."""
+    from train.common import CONFIG_DIR
+
+    base = (CONFIG_DIR / "ppo_sequence.yml").read_text()
+    cfg = tmp_path / "cfg.yml"
+    kept = [line for line in base.splitlines() if line.split(":")[0].strip() not in ("n_steps", "batch_size")]
+    cfg.write_text("\n".join(kept) + "\nn_steps: 256\nbatch_size: 64\n")
+    out = tmp_path / "run"
+    cmd = [sys.executable, str(ROOT / "train" / "train_leader.py"), "--algo", "ppo", "--task", "sequence",
+           "--config", str(cfg), "--timesteps", "1024", "--n-envs", "1", "--out", str(out), "--eval-freq", "0",
+           "--no-progress"]
+    subprocess.run(cmd, check=True, cwd=ROOT, timeout=600)
+    warm = json.loads((out / "warmup.json").read_text())
+    run = json.loads((out / "run.json").read_text())
+    assert warm["env_id"] == "CoopManipReach-v0" and 0 < warm["timesteps"] < run["timesteps"]
+    assert run["env_id"] == "CoopManipSequence-v0" and run["warmup"]["fraction"] == 0.6
+    assert run["timesteps"] >= 1024

@@ -1,6 +1,12 @@
 # PPO on CoopManipSequence-v0 (Stable-Baselines3 keyword arguments, as in rl-zoo).
 env_id: CoopManipSequence-v0
 wrapper: target_relative   # coopenv.envs.wrappers: features relative to the active target, float32
+env_kwargs:
+  reward_mode: windowed    # telescoping robustness that scores each window by its own samples
+warmup:                    # a curriculum: the first part of the budget on single reaches
+  env_id: CoopManipReach-v0
+  env_kwargs: {}
+  fraction: 0.6            # of --max-minutes (and of --timesteps)
 policy: MlpPolicy
 n_steps: 512           # per environment; rollout = n_steps x n_envs
 batch_size: 256
