@@ -200,7 +200,8 @@ def load_policies(checkpoint: str | Path) -> dict:
     from ray.rllib.core import COMPONENT_LEARNER, COMPONENT_LEARNER_GROUP, COMPONENT_RL_MODULE
     from ray.rllib.core.rl_module.rl_module import RLModule
 
-    base = Path(checkpoint) / COMPONENT_LEARNER_GROUP / COMPONENT_LEARNER / COMPONENT_RL_MODULE
+    # absolute: RLlib reads it through pyarrow's filesystem, which wants a URI or an absolute path
+    base = Path(checkpoint).resolve() / COMPONENT_LEARNER_GROUP / COMPONENT_LEARNER / COMPONENT_RL_MODULE
     if not base.is_dir():
         raise ValueError(f"checkpoint: no RLModules under {base}")
     out = {}

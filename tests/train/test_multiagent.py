@@ -2,6 +2,7 @@
 iteration on a local Ray instance, a checkpoint, and its policies acting on a held-out seed."""
 
 import json
+import os
 
 import numpy as np
 import yaml
@@ -32,7 +33,7 @@ def test_one_iteration_checkpoint_restore_and_act(tmp_path):
     meta = json.loads((out / "run.json").read_text())
     assert meta["roles"] == ["follower"] and meta["env_config"]["baseline_roles"] == ["leader"]
     assert meta["iterations"][0]["env_steps"] >= 256
-    policies = train_multiagent.load_policies(out / "checkpoints" / "final")
+    policies = train_multiagent.load_policies(os.path.relpath(out / "checkpoints" / "final"))  # relative works
     assert set(policies) == {"follower"}
     action = policies["follower"](np.zeros(28))
     assert action.shape == (6,) and np.all(np.abs(action) <= 1)
