@@ -278,6 +278,9 @@ def train(args) -> dict:
                 venv = VecNormalize(venv, gamma=cfg.get("gamma", 0.99), **norm_kwargs)
                 venv.obs_rms, venv.ret_rms = stats.obs_rms, stats.ret_rms
             model.set_env(venv)
+            for c in callbacks:  # the clock goes on counting from the start of the run
+                if isinstance(c, CheckpointClock):
+                    c.offset += time.perf_counter() - t0
             if args.max_minutes is not None:
                 callbacks = [c for c in callbacks if not isinstance(c, WallClockBudget)]
                 callbacks.append(WallClockBudget(args.max_minutes * 60.0 - (time.perf_counter() - t0)))
