@@ -22,12 +22,14 @@ ENTRY_POINT = "coopenv.envs.leader_env:CoopManipEnv"
 #: Short tasks need less force than the paper's 3 m funnels: 16 N / 2 N m keeps random exploration
 #: from tearing the grasps (and is still a power of two).
 _SHORT = {"leader_force_limit": 16.0, "leader_moment_limit": 2.0}
+#: One height: the paper's followers as written (their benchmarks are defined on them).
+_LEVEL = {**_SHORT, "follower_law": "paper"}
 VARIANTS = {
     "CoopManip-v0": {},  # the paper's task, dense reward, 20 Hz
-    "CoopManipReach-v0": {"task": "reach", **_SHORT},  # a random reach-and-hold, ~20 s episodes
-    "CoopManipSequence-v0": {"task": "sequence", **_SHORT},  # three waypoints with deadlines
+    "CoopManipReach-v0": {"task": "reach", **_LEVEL},  # a random reach-and-hold, ~20 s episodes
+    "CoopManipSequence-v0": {"task": "sequence", **_LEVEL},  # three waypoints with deadlines
     "CoopManipLift-v0": {"task": "lift", **_SHORT},  # a reach that also lifts or lowers 5-10 cm
-    "CoopManipReachSparse-v0": {"task": "reach", "reward_mode": "sparse", **_SHORT},
+    "CoopManipReachSparse-v0": {"task": "reach", "reward_mode": "sparse", **_LEVEL},
 }
 
 

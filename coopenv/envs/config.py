@@ -10,12 +10,14 @@ from ..sim import WorldConfig
 from ..stl.monitor import REWARD_MODES
 from ..team import TerminationConfig
 
-__all__ = ["RandomizationConfig", "EnvConfig", "ROLES", "FOLLOWER_ACTIONS"]
+__all__ = ["RandomizationConfig", "EnvConfig", "ROLES", "FOLLOWER_ACTIONS", "FOLLOWER_LAWS"]
 
 #: the agents' roles, as agent names begin
 ROLES = ("follower", "leader")
 #: what a follower agent's action can mean (see :attr:`EnvConfig.follower_action`)
 FOLLOWER_ACTIONS = ("residual", "wrench")
+#: the followers' adaptive law (see :attr:`EnvConfig.follower_law`)
+FOLLOWER_LAWS = ("projected", "paper")
 
 
 @dataclass(frozen=True)
@@ -79,6 +81,12 @@ class EnvConfig:
             the optimal policy when ``potential_discount`` is the learner's discount
             (:mod:`coopenv.stl.shaping`). Needs a task in the paper's fragment.
         potential_discount: that gamma (default 0.99).
+        follower_law: the followers' weight estimate: ``projected`` (default; (13) projected onto
+            FollowerConfig's bounds, ours: the team can lift and lower the object) or ``paper``
+            ((13) as written: a stiff vertical spring that holds the start height). The reach and
+            sequence variants use ``paper``: their tasks keep one height, and their benchmarks
+            (and learned leaders) are defined on the paper's model. A ``follower_config`` given
+            to the env overrides this.
         follower_action: what a follower agent's action means in the ParallelEnv. ``residual``
             (default): a wrench added to the paper's law (12)-(14), which runs inside the env at
             every physics step, so the zero action is the paper's follower at 240 Hz.
@@ -111,6 +119,7 @@ class EnvConfig:
     failure_penalty: float = 1.0
     target_potential: float = 0.0
     potential_discount: float = 0.99
+    follower_law: str = "projected"
     follower_action: str = "residual"
     residual_force_limit: float = 4.0
     residual_moment_limit: float = 0.5
@@ -121,6 +130,8 @@ class EnvConfig:
             raise ValueError(f"target_potential must be a non-negative number, got {self.target_potential!r}")
         if not (isinstance(self.potential_discount, (int, float)) and 0 < self.potential_discount <= 1):
             raise ValueError(f"potential_discount must be in (0, 1], got {self.potential_discount!r}")
+        if self.follower_law not in FOLLOWER_LAWS:
+            raise ValueError(f"follower_law must be one of {FOLLOWER_LAWS}, got {self.follower_law!r}")
         if self.follower_action not in FOLLOWER_ACTIONS:
             raise ValueError(f"follower_action must be one of {FOLLOWER_ACTIONS}, got {self.follower_action!r}")
         roles = self.baseline_roles
@@ -159,6 +170,12 @@ class EnvConfig:
             raise ValueError("an environment needs at least two robots")
         if self.task_seed is not None and not isinstance(self.task_seed, int):
             raise TypeError(f"task_seed must be an int or None, got {self.task_seed!r}")
+
+    def follower_config(self):
+        """The FollowerConfig of ``follower_law`` (the default gains)."""
+        from ..control import FollowerConfig
+
+        return FollowerConfig() if self.follower_law == "projected" else FollowerConfig.paper_law()
 
     @property
     def control_dt(self) -> float:

@@ -89,7 +89,8 @@ class CoopManipEnv(gym.Env):
     as keywords (``task``, ``task_seed``, ``reward_mode``, ``object_mass``, ``n_followers``,
     ``control_substeps``, the force and moment limits, ``margin``, ``randomization``,
     ``termination``, ``world``, ``actuation``, ``failure_penalty``), or ``config=EnvConfig(...)``;
-    ``render_mode`` (``"rgb_array"`` or ``"human"``); ``follower_config`` (the followers' gains).
+    ``render_mode`` (``"rgb_array"`` or ``"human"``); ``follower_config`` (the followers' gains;
+    default the ``follower_law``'s).
     Variants: ``CoopManipReach-v0``, ``CoopManipSequence-v0``, ``CoopManipReachSparse-v0``.
 
     ## Version history
@@ -120,7 +121,7 @@ class CoopManipEnv(gym.Env):
             config = replace(config, world=replace(config.world, gui=True))
         self.config = config
         self.render_mode = render_mode
-        self.follower_config = follower_config or FollowerConfig()
+        self.follower_config = follower_config or config.follower_config()
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / config.control_dt))}
         self.observation_space = spaces.Box(-np.inf, np.inf, (LEADER_LAYOUT.size,), np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, (6,), np.float64)

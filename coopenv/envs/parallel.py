@@ -130,7 +130,7 @@ class CoopManipParallelEnv(ParallelEnv):
         if render_mode == "human" and not config.world.gui:
             config = _with_gui(config)
         self.config = config
-        self.follower_config = follower_config
+        self.follower_config = follower_config or config.follower_config()
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / config.control_dt))}
         robots = [f"follower_{i}" for i in range(config.n_followers)] + [f"leader_{i}" for i in range(config.n_leaders)]
