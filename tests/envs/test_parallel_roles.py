@@ -71,3 +71,19 @@ def test_bad_roles_and_actions_are_refused():
         coopenv.parallel_env(follower_action="torque")
     with pytest.raises(ValueError, match="CoopManip-v0's leader is the learner"):
         gym.make("CoopManip-v0", baseline_roles=("leader",))
+
+
+def test_follower_law_per_variant_and_its_validation():
+    """Reach and sequence keep the paper's law (their benchmarks' model); lift and the paper task
+    use the projected one; a follower_config given to the env wins."""
+    from coopenv.control import FollowerConfig
+
+    assert gym.make("CoopManipReach-v0").unwrapped.follower_config.estimate_bounds is None
+    assert gym.make("CoopManipSequence-v0").unwrapped.follower_config.estimate_bounds is None
+    assert gym.make("CoopManipLift-v0").unwrapped.follower_config.estimate_bounds == (0.0, 0.1)
+    assert gym.make("CoopManip-v0").unwrapped.follower_config.estimate_bounds == (0.0, 0.1)
+    assert coopenv.parallel_env(follower_law="paper").follower_config.estimate_bounds is None
+    mine = FollowerConfig(adaptation_gain=2.0)
+    assert gym.make("CoopManipReach-v0", follower_config=mine).unwrapped.follower_config is mine
+    with pytest.raises(ValueError, match="follower_law"):
+        coopenv.parallel_env(follower_law="stiff")
