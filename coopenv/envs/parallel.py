@@ -136,6 +136,10 @@ class CoopManipParallelEnv(ParallelEnv):
         robots = [f"follower_{i}" for i in range(config.n_followers)] + [f"leader_{i}" for i in range(config.n_leaders)]
         if "leader" in config.baseline_roles and config.n_leaders != 1:
             raise ValueError(f"baseline_roles: the PPC baseline drives one leader, got n_leaders={config.n_leaders}")
+        if "leader" in config.baseline_roles and config.n_followers and config.follower_action != "residual":
+            # the team loop runs the PPC leader on the robot after the followers whose law it runs
+            raise ValueError("baseline_roles=('leader',) needs the followers' law inside: follower_action='residual', "
+                             f"got {config.follower_action!r}")
         self._index = {a: i for i, a in enumerate(robots)}
         self.possible_agents = [a for a in robots if a.split("_")[0] not in config.baseline_roles]
         if not self.possible_agents:

@@ -69,6 +69,8 @@ def test_bad_roles_and_actions_are_refused():
         coopenv.parallel_env(n_leaders=2, baseline_roles=("leader",))
     with pytest.raises(ValueError, match="follower_action"):
         coopenv.parallel_env(follower_action="torque")
+    with pytest.raises(ValueError, match="needs the followers' law inside"):
+        coopenv.parallel_env(baseline_roles=("leader",), follower_action="wrench")
     with pytest.raises(ValueError, match="CoopManip-v0's leader is the learner"):
         gym.make("CoopManip-v0", baseline_roles=("leader",))
 
