@@ -111,3 +111,21 @@ def load_leader(model_dir: str | Path):
     d = Path(model_dir)
     meta = json.loads((d / "run.json").read_text())
     return leader_from_files(meta, d / "model.zip", d / "vecnormalize.pkl"), meta
+
+
+def report_table(rows: list[dict], cols: list[str], out: Path, width: int = 14) -> None:
+    """Print ``rows`` as a table of ``cols`` and write every field of them to ``out``/results.csv
+    (lists as JSON)."""
+    import csv
+    import json
+
+    print()
+    print(" | ".join(f"{c:>{width}s}" for c in cols))
+    for r in rows:
+        print(" | ".join(f"{r[c]:>{width}.4f}" if isinstance(r[c], float) else f"{str(r[c]):>{width}s}" for c in cols))
+    fields = list(rows[0].keys()) + [k for r in rows[1:] for k in r if k not in rows[0]]
+    with open(Path(out) / "results.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(dict.fromkeys(fields)))
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (json.dumps(v) if isinstance(v, list) else v) for k, v in r.items()})

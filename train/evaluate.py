@@ -12,7 +12,6 @@ robustness.png (the distributions) and trajectory.png (one seed, each leader aga
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import math
 import sys
@@ -28,9 +27,9 @@ from coopenv.envs import baseline_leader
 from coopenv.stl import fragment_tasks
 
 if __package__:  # python -m train.evaluate
-    from .common import TASK_ENV_IDS, load_leader
+    from .common import TASK_ENV_IDS, load_leader, report_table
 else:  # python train/evaluate.py: this folder is on sys.path
-    from common import TASK_ENV_IDS, load_leader
+    from common import TASK_ENV_IDS, load_leader, report_table
 
 
 def parse_args(argv=None):
@@ -175,15 +174,7 @@ def main(argv=None) -> int:
         "failures",
         "wall_seconds_per_episode",
     ]
-    print()
-    print(" | ".join(f"{c:>14s}" for c in cols))
-    for r in rows:
-        print(" | ".join(f"{r[c]:>14.4f}" if isinstance(r[c], float) else f"{str(r[c]):>14s}" for c in cols))
-    with open(out / "results.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0].keys()) + [k for r in rows[1:] for k in r if k not in rows[0]])
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (json.dumps(v) if isinstance(v, list) else v) for k, v in r.items()})
+    report_table(rows, cols, out)
     per_episode = {n: [{k: v for k, v in e.items() if k != "trace"} for e in eps] for n, eps in episodes.items()}
     (out / "results.json").write_text(
         json.dumps(

@@ -20,7 +20,6 @@ Writes results.json and results.csv into --out (default the run's folder, eval/)
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import math
 import sys
@@ -34,6 +33,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from coopenv.cli import nonnegative_int, positive_int  # noqa: E402
+from train.common import report_table  # noqa: E402
 from train.evaluate import wilson  # noqa: E402
 from train.train_multiagent import load_policies  # noqa: E402
 
@@ -166,17 +166,9 @@ def main(argv=None) -> int:
               f"mean robustness {rows[-1]['robustness_mean']:.4f}", flush=True)
     cols = ["controllers", "episodes", "satisfaction_rate", "robustness_mean", "robustness_min", "violation_rate",
             "effort", "failures", "load_share", "release_speed", "release_drift_m", "wall_seconds_per_episode"]
-    print()
-    print(" | ".join(f"{c:>16s}" for c in cols))
-    for r in rows:
-        print(" | ".join(f"{r[c]:>16.4f}" if isinstance(r[c], float) else f"{str(r[c]):>16s}" for c in cols))
     out = Path(args.out or Path(args.run) / "eval")
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "results.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0].keys()))
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (json.dumps(v) if isinstance(v, list) else v) for k, v in r.items()})
+    report_table(rows, cols, out, width=16)
     (out / "results.json").write_text(json.dumps(
         {"run": str(args.run), "checkpoint": str(args.checkpoint), "env_config": env_config, "seeds": seeds,
          "rows": rows, "episodes": episodes}, indent=2, default=str))

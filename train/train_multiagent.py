@@ -179,8 +179,8 @@ def main(argv=None) -> int:
                 break
         final = (out / "checkpoints" / "final").resolve()
         algo.save_to_path(str(final))
-        meta["final_checkpoint"] = str(final.relative_to(Path.cwd().resolve())) if final.is_relative_to(
-            Path.cwd().resolve()) else str(final)
+        cwd = Path.cwd().resolve()
+        meta["final_checkpoint"] = str(final.relative_to(cwd) if final.is_relative_to(cwd) else final)
         meta["wall_seconds"] = time.perf_counter() - start
         (out / "run.json").write_text(json.dumps(meta, indent=2, default=str))
         print(f"checkpoint: {final}")

@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, field
 
 from ..actuation import ActuationConfig
+from ..control import FollowerConfig
 from ..sim import WorldConfig
 from ..stl.monitor import REWARD_MODES
 from ..team import TerminationConfig
@@ -171,10 +172,8 @@ class EnvConfig:
         if self.task_seed is not None and not isinstance(self.task_seed, int):
             raise TypeError(f"task_seed must be an int or None, got {self.task_seed!r}")
 
-    def follower_config(self):
+    def follower_config(self) -> FollowerConfig:
         """The FollowerConfig of ``follower_law`` (the default gains)."""
-        from ..control import FollowerConfig
-
         return FollowerConfig() if self.follower_law == "projected" else FollowerConfig.paper_law()
 
     @property

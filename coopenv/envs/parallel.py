@@ -152,6 +152,7 @@ class CoopManipParallelEnv(ParallelEnv):
         self._follower_agents = [a for a in self.possible_agents if a.startswith("follower")]
         self._leader_agents = [a for a in self.possible_agents if a.startswith("leader")]
         self._inside_leader = None
+        self._residual_limits = np.array([config.residual_force_limit] * 3 + [config.residual_moment_limit] * 3)
         self._episode: Episode | None = None
         self._np_random, _ = seeding.np_random(None)
         n_state = 1 + 12 + 16 * len(robots) + (LEADER_LAYOUT.size - FOLLOWER_LAYOUT.size)
@@ -187,7 +188,6 @@ class CoopManipParallelEnv(ParallelEnv):
             self._episode.close()
         ep = self._episode = Episode(self.config, self._np_random)
         cfg = self.config
-        self._residual_limits = self.residual_limits
         if self._laws_inside:
             ep.sim.attach_followers([make_follower(self.follower_config) for _ in range(cfg.n_followers)])
         self._inside_leader = None
@@ -214,7 +214,7 @@ class CoopManipParallelEnv(ParallelEnv):
             for a in self._follower_agents:
                 residuals[self._index[a]] = action_to_wrench(actions[a], self._residual_limits, a)
             sim.set_follower_residuals(residuals)
-            held = self._leader_agents[1:] if self._inside_leader is not None else self._leader_agents
+            held = self._leader_agents  # an inside PPC leader is not an agent
         else:
             held = self.agents
         wrenches = [action_to_wrench(actions[a], self._limits(a), a) for a in held]
@@ -261,9 +261,8 @@ class CoopManipParallelEnv(ParallelEnv):
 
     @property
     def residual_limits(self) -> np.ndarray:
-        """The residual wrench an action of 1 means for a follower (force x3, moment x3)."""
-        cfg = self.config
-        return np.array([cfg.residual_force_limit] * 3 + [cfg.residual_moment_limit] * 3)
+        """The residual wrench an action of 1 means for a follower (force x3, moment x3; a copy)."""
+        return self._residual_limits.copy()
 
     def robot_index(self, agent: str) -> int:
         """The row of ``agent``'s robot in the team (followers first, then leaders)."""
