@@ -78,9 +78,11 @@ class EnvConfig:
             (drop, broken grasp, singularity, physics), default 1.0. Without it a learner could
             lock in a good held robustness by breaking the grasp.
         target_potential: w (per metre), or 0 (default, off): adds the potential-based shaping
-            gamma psi(s') - psi(s), psi = -w |p_o - active funnel target|, to the reward; it keeps
-            the optimal policy when ``potential_discount`` is the learner's discount
-            (:mod:`coopenv.stl.shaping`). Needs a task in the paper's fragment.
+            gamma psi(s') - psi(s), psi = -w |p_o - active funnel target| (0 at the episode's end),
+            to the reward. It keeps the maximiser of the undiscounted return (the formula's
+            robustness) with ``potential_discount=1``, and of the learner's discounted return when
+            it is the learner's discount (:mod:`coopenv.stl.shaping`). Needs a task in the paper's
+            fragment.
         potential_discount: that gamma (default 0.99).
         follower_law: the followers' weight estimate: ``projected`` (default; (13) projected onto
             FollowerConfig's bounds, ours: the team can lift and lower the object) or ``paper``

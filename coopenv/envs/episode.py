@@ -123,7 +123,7 @@ class Episode:
         else:
             reward = self.reward.step(self.sample(), episode_over=over)
         if self.potential is not None and reason != "physics_failed":
-            reward += self.potential.step(self.sim.time, self.sim.scene.payload.state.p, failed=reason is not None)
+            reward += self.potential.step(self.sim.time, self.sim.scene.payload.state.p, episode_over=over)
         if reason is not None:
             reward -= self.config.failure_penalty
         self.termination_reason = reason

@@ -2,16 +2,20 @@
 
 With psi(t, p) = -w |p - target(t)| (target(t): the schedule's active segment, so psi is a
 function of the state: time and position), a step from s to s' gets the extra reward
-``F = gamma psi(s') - psi(s)``; a step that ends the episode by a failure takes psi(s') = 0.
+``F = gamma psi(s') - psi(s)``; the step that ends the episode (a failure, or the formula's
+horizon, after which the robustness cannot change) takes psi(s') = 0.
 
 Why the optimal policy is kept (Ng, Harada and Russell, 1999): along any trajectory from s_0 the
-discounted sum of F telescopes to -psi(s_0) + gamma^T psi(s_T), and the second term is zero at a
-terminal state and, at a truncation, carried by the bootstrapped value of s_T. Every policy's
-discounted return from s_0 moves by the same -psi(s_0), so their order is that of the unshaped
-reward. This needs the learner's own discount gamma. With gamma < 1 the term also pays
-(1 - gamma) w d per step for being at distance d; a learner whose discount horizon is short
-against the time the object needs to move sees that as a reason to stay away, so the shaping
-wants a discount near 1 (the training config's 0.999: a 50 s horizon at 20 Hz).
+sum of gamma^k F_k telescopes to -psi(s_0) + gamma^T psi(s_T), and psi(s_T) = 0 at the episode's
+end. Every policy's return from s_0 moves by the same -psi(s_0), so their order is that of the
+unshaped reward. Two readings of "the return":
+
+* gamma = 1 (``potential_discount=1``): the undiscounted return, which for the ``dense`` and
+  ``windowed`` rewards is the formula's final robustness (less its start value). The shaping keeps
+  that objective's maximiser exactly (a learner's discount is then its own approximation of it).
+* gamma = the learner's discount: the discounted return the learner maximises. The term then also
+  pays (1 - gamma) w d per step for being at distance d, which a learner whose discount horizon is
+  short against the time the object needs to move reads as a reason to stay away.
 """
 
 from __future__ import annotations
@@ -47,8 +51,9 @@ class TargetPotential:
     def reset(self, t: float, p) -> None:
         self._last = self.potential(t, p)
 
-    def step(self, t: float, p, failed: bool = False) -> float:
-        nxt = 0.0 if failed else self.potential(t, p)
+    def step(self, t: float, p, episode_over: bool = False) -> float:
+        """F for the step that arrived at (t, p); ``episode_over`` marks the episode's last step."""
+        nxt = 0.0 if episode_over else self.potential(t, p)
         r = self.gamma * nxt - self._last
         self._last = nxt
         return r

@@ -153,9 +153,9 @@ def test_windowed_scores_a_window_by_its_own_samples():
 
 @settings(max_examples=100, deadline=None)
 @given(st.integers(0, 2**31 - 1), st.floats(0.9, 1.0), st.booleans())
-def test_target_potential_telescopes_in_the_discounted_return(seed, gamma, fails):
-    """sum_k gamma^k F_k = gamma^T psi(s_T) - psi(s_0), psi(s_T) = 0 when the episode fails: the
-    same for every policy up to the last state (Ng et al.'s argument)."""
+def test_target_potential_telescopes_in_the_discounted_return(seed, gamma, ends):
+    """sum_k gamma^k F_k = gamma^T psi(s_T) - psi(s_0), psi(s_T) = 0 at the episode's end: the
+    same -psi(s_0) for every policy (Ng et al.'s argument)."""
     from coopenv.stl.shaping import TargetPotential
 
     task = make_task("sequence", seed=seed % 1000)
@@ -168,7 +168,7 @@ def test_target_potential_telescopes_in_the_discounted_return(seed, gamma, fails
     total = 0.0
     for k in range(1, len(times)):
         last = k == len(times) - 1
-        total += gamma ** (k - 1) * shaping.step(times[k], p[k], failed=fails and last)
-    end = 0.0 if fails else shaping.potential(times[-1], p[-1])
+        total += gamma ** (k - 1) * shaping.step(times[k], p[k], episode_over=ends and last)
+    end = 0.0 if ends else shaping.potential(times[-1], p[-1])
     assert total == pytest.approx(gamma ** (len(times) - 1) * end - psi0, abs=1e-9)
     assert shaping.potential(times[5], task.schedule().target(times[5])) == 0.0

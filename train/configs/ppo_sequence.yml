@@ -3,6 +3,8 @@ env_id: CoopManipSequence-v0
 wrapper: target_relative   # coopenv.envs.wrappers: features relative to the active target, float32
 env_kwargs:
   reward_mode: windowed    # telescoping robustness that scores each window by its own samples
+  target_potential: 1.0    # shaping psi = -1.0 |p - active target| (coopenv.stl.shaping) ...
+  potential_discount: 1.0  # ... undiscounted: it keeps the maximiser of the final robustness
 warmup:                    # a curriculum: the first part of the budget on single reaches
   env_id: CoopManipReach-v0
   env_kwargs: {}
