@@ -22,14 +22,12 @@ import numpy as np
 from coopenv.cli import nonnegative_int, positive_int
 
 if __package__:  # python -m train.curves
-    from .common import leader_from_files
-    from .evaluate import run_episode, wilson
+    from .evaluate import run_episodes, wilson
 else:  # python train/curves.py: this folder is on sys.path
-    from common import leader_from_files
-    from evaluate import run_episode, wilson
+    from evaluate import run_episodes, wilson
 
 
-def curve(run_dir: Path, seeds: list[int], every: int = 1) -> list[dict]:
+def curve(run_dir: Path, seeds: list[int], every: int = 1, jobs: int = 1) -> list[dict]:
     run = json.loads((run_dir / "run.json").read_text())
     clock = {}
     clock_file = run_dir / "checkpoints" / "clock.csv"
@@ -38,11 +36,16 @@ def curve(run_dir: Path, seeds: list[int], every: int = 1) -> list[dict]:
             clock = {int(r["timesteps"]): float(r["wall_seconds"]) for r in csv.DictReader(fh)}
     points = []
     checkpoints = sorted((run_dir / "checkpoints").glob("model_*_steps.zip"), key=lambda p: int(p.stem.split("_")[1]))
-    for model_path in checkpoints[every - 1 :: every]:
+    chosen = checkpoints[every - 1 :: every]
+    requests = []
+    for model_path in chosen:
         steps = int(model_path.stem.split("_")[1])
-        norm_path = model_path.with_name(f"model_vecnormalize_{steps}_steps.pkl")
-        predict = leader_from_files(run, model_path, norm_path)
-        eps = [run_episode(run["env_id"], s, "model", predict, run.get("env_kwargs")) for s in seeds]
+        source = (run, model_path, model_path.with_name(f"model_vecnormalize_{steps}_steps.pkl"))
+        requests += [(run["env_id"], s, "model", source, run.get("env_kwargs")) for s in seeds]
+    results = run_episodes(requests, jobs)
+    for i, model_path in enumerate(chosen):
+        steps = int(model_path.stem.split("_")[1])
+        eps = results[i * len(seeds) : (i + 1) * len(seeds)]
         k = sum(e["satisfied"] for e in eps)
         points.append({"timesteps": steps, "wall_seconds": clock.get(steps), "satisfied": k, "episodes": len(eps),
                        "ci95": wilson(k, len(eps)), "robustness_mean": float(np.mean([e["robustness"] for e in eps]))})
@@ -58,12 +61,13 @@ def main(argv=None) -> int:
     ap.add_argument("--ppc-rate", type=float, default=None, help="PPC's held-out satisfaction rate, drawn as a line")
     ap.add_argument("--every", type=positive_int, default=1, help="use every N-th checkpoint (default all)")
     ap.add_argument("--out", default="docs/learning_curve.png")
+    ap.add_argument("--jobs", type=positive_int, default=1, help="episodes run in parallel processes (default 1)")
     args = ap.parse_args(argv)
     for r in args.runs:
         if not (Path(r) / "run.json").is_file():
             ap.error(f"--runs: {r!r} holds no run.json")
     seeds = list(range(args.seed_start, args.seed_start + args.episodes))
-    curves = {r: curve(Path(r), seeds, args.every) for r in args.runs}
+    curves = {r: curve(Path(r), seeds, args.every, args.jobs) for r in args.runs}
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     numbers = {"seeds": seeds, "ppc_rate": args.ppc_rate, "runs": curves}

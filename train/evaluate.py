@@ -27,9 +27,9 @@ from coopenv.envs import baseline_leader
 from coopenv.stl import fragment_tasks
 
 if __package__:  # python -m train.evaluate
-    from .common import TASK_ENV_IDS, load_leader, report_table
+    from .common import TASK_ENV_IDS, leader_from_files, report_table
 else:  # python train/evaluate.py: this folder is on sys.path
-    from common import TASK_ENV_IDS, load_leader, report_table
+    from common import TASK_ENV_IDS, leader_from_files, report_table
 
 
 def parse_args(argv=None):
@@ -42,6 +42,7 @@ def parse_args(argv=None):
     ap.add_argument("--out", default=None, help="output folder (default runs/eval_{task})")
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--trajectory-seed", type=nonnegative_int, default=None, help="seed of the trajectory plot")
+    ap.add_argument("--jobs", type=positive_int, default=1, help="episodes run in parallel processes (default 1)")
     args = ap.parse_args(argv)
     if args.task not in TASK_ENV_IDS:
         ap.error(f"--task: expected one of {sorted(TASK_ENV_IDS)}, got {args.task!r}")
@@ -93,6 +94,42 @@ def run_episode(env_id: str, seed: int, leader: str, predict=None, env_kwargs: d
     }
 
 
+_PREDICTORS: dict = {}  # (model, statistics) -> predict, per process
+
+
+def one_thread() -> None:
+    """Batch-of-one inference wants one torch thread: more only contend with the simulation (with
+    two processes on two cores, torch's default made an episode 4x slower)."""
+    import torch
+
+    torch.set_num_threads(1)
+
+
+def _run_request(request: tuple) -> dict:
+    env_id, seed, leader, source, env_kwargs = request
+    predict = None
+    if source is not None:
+        meta, model_path, norm_path = source
+        key = (str(model_path), str(norm_path))
+        if key not in _PREDICTORS:
+            _PREDICTORS[key] = leader_from_files(meta, Path(model_path), Path(norm_path))
+        predict = _PREDICTORS[key]
+    return run_episode(env_id, seed, leader, predict, env_kwargs)
+
+
+def run_episodes(requests: list[tuple], jobs: int = 1) -> list[dict]:
+    """:func:`run_episode` for each request ``(env_id, seed, leader, source, env_kwargs)``, in order;
+    ``source`` is None for PPC or ``(run metadata, model path, VecNormalize path)``. ``jobs > 1``
+    runs them in that many forked processes, each loading a model once."""
+    one_thread()
+    if jobs == 1 or len(requests) <= 1:
+        return [_run_request(r) for r in requests]
+    import multiprocessing
+
+    with multiprocessing.get_context("fork").Pool(min(jobs, len(requests)), initializer=one_thread) as pool:
+        return pool.map(_run_request, requests, chunksize=1)
+
+
 def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     p = k / n
     d = 1 + z * z / n
@@ -139,7 +176,7 @@ def summarise(name: str, eps: list[dict], meta: dict | None) -> dict:
 def main(argv=None) -> int:
     args = parse_args(argv)
     env_id, env_kwargs = TASK_ENV_IDS[args.task], {}
-    loaded = [load_leader(m) for m in args.models]
+    loaded = [(None, json.loads((Path(m) / "run.json").read_text())) for m in args.models]
     if loaded:  # the models' own env (id and keyword arguments, from their run.json)
         envs = {(meta["env_id"], json.dumps(meta.get("env_kwargs") or {}, sort_keys=True)) for _, meta in loaded}
         if len(envs) > 1:
@@ -151,11 +188,15 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     seeds = list(range(args.seed_start, args.seed_start + args.episodes))
     leaders = [] if args.no_ppc else [("ppc", None, None)]
-    for m, (predict, meta) in zip(args.models, loaded):
-        leaders.append((f"{meta['algo']}:{Path(m).name}", predict, meta))
+    for m, (_, meta) in zip(args.models, loaded):
+        source = (meta, Path(m) / "model.zip", Path(m) / "vecnormalize.pkl")
+        leaders.append((f"{meta['algo']}:{Path(m).name}", source, meta))
+    requests = [(env_id, s, "ppc" if source is None else name, source, env_kwargs)
+                for name, source, _ in leaders for s in seeds]
+    results = run_episodes(requests, args.jobs)
     rows, episodes = [], {}
-    for name, predict, meta in leaders:
-        eps = [run_episode(env_id, s, "ppc" if predict is None else name, predict, env_kwargs) for s in seeds]
+    for i, (name, _, meta) in enumerate(leaders):
+        eps = results[i * len(seeds) : (i + 1) * len(seeds)]
         episodes[name] = eps
         rows.append(summarise(name, eps, meta))
         print(

@@ -84,6 +84,23 @@ def test_evaluate_runs_ppc_on_held_out_seeds(tmp_path):
     assert (tmp_path / "results.csv").is_file() and (tmp_path / "robustness.png").is_file()
 
 
+def test_episodes_in_parallel_processes_are_the_serial_ones():
+    """--jobs: the same episodes, in the same order, whether run here or in forked workers."""
+    from train.evaluate import run_episodes
+
+    reference = ROOT / "train" / "reference" / "ppo_reach"
+    meta = json.loads((reference / "run.json").read_text())
+    source = (meta, reference / "model.zip", reference / "vecnormalize.pkl")
+    requests = [("CoopManipReach-v0", 10_000, "ppc", None, {})] + [
+        (meta["env_id"], seed, "reference", source, meta["env_kwargs"]) for seed in (10_000, 10_001)
+    ]
+    serial, parallel = run_episodes(requests, jobs=1), run_episodes(requests, jobs=2)
+    order = [(e["leader"], e["seed"]) for e in parallel]
+    assert order == [("ppc", 10_000), ("reference", 10_000), ("reference", 10_001)]
+    for a, b in zip(serial, parallel):
+        assert a["robustness"] == b["robustness"] and np.array_equal(a["trace"]["p"], b["trace"]["p"])
+
+
 def test_unknown_config_is_a_clear_error():
     from train.common import load_config
 
