@@ -149,6 +149,12 @@ def train(args) -> dict:
 
     if warmup is not None and args.resume:
         raise ValueError("--resume: a run with a warm-up stage resumes on its main env only; drop 'warmup'")
+    after = dict((warmup or {}).get("after") or {})  # hyperparameters of the stage after the warm-up
+    for key, value in after.items():
+        if key != "learning_rate":
+            raise ValueError(f"warmup.after: only learning_rate can change after the warm-up, got {key!r}")
+        if not (isinstance(value, (int, float)) and value > 0):
+            raise ValueError(f"warmup.after.learning_rate must be a positive number, got {value!r}")
 
     def make_venv(stage_env_id: str, stage_kwargs: dict):
         fns = [make_env_fn(stage_env_id, stage_kwargs, wrapper) for _ in range(args.n_envs)]
@@ -278,6 +284,9 @@ def train(args) -> dict:
                 venv = VecNormalize(venv, gamma=cfg.get("gamma", 0.99), **norm_kwargs)
                 venv.obs_rms, venv.ret_rms = stats.obs_rms, stats.ret_rms
             model.set_env(venv)
+            if "learning_rate" in after:  # fine-tune on the main env at its own step size
+                model.learning_rate = float(after["learning_rate"])
+                model._setup_lr_schedule()
             for c in callbacks:  # the clock goes on counting from the start of the run
                 if isinstance(c, CheckpointClock):
                     c.offset += time.perf_counter() - t0

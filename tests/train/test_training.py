@@ -166,3 +166,22 @@ def test_a_warmup_stage_trains_on_its_env_first_and_hands_over_its_normalisation
     assert warm["env_id"] == "CoopManipReach-v0" and 0 < warm["timesteps"] < run["timesteps"]
     assert run["env_id"] == "CoopManipSequence-v0" and run["warmup"]["fraction"] == 0.6
     assert run["timesteps"] >= 1024
+    from stable_baselines3 import PPO
+
+    # the fine-tuning step size of warmup.after took over from the config's learning_rate
+    assert run["hyperparameters"]["learning_rate"] == 3.0e-4
+    assert PPO.load(out / "model.zip", device="cpu").learning_rate == run["warmup"]["after"]["learning_rate"] == 1.0e-4
+
+
+@pytest.mark.parametrize("after, match", [({"gamma": 0.9}, "only learning_rate"), ({"learning_rate": -1}, "positive")])
+def test_a_bad_warmup_after_is_a_clear_error(tmp_path, after, match):
+    from train import train_leader
+
+    cfg = tmp_path / "cfg.yml"
+    cfg.write_text(
+        "env_id: CoopManipSequence-v0\npolicy: MlpPolicy\nwarmup:\n  env_id: CoopManipReach-v0\n  fraction: 0.5\n"
+        f"  after: {json.dumps(after)}\n"
+    )
+    args = train_leader.parse_args(["--config", str(cfg), "--task", "sequence", "--out", str(tmp_path / "run")])
+    with pytest.raises(ValueError, match=match):
+        train_leader.train(args)

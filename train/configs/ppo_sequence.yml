@@ -9,6 +9,8 @@ warmup:                    # a curriculum: the first part of the budget on singl
   env_id: CoopManipReach-v0
   env_kwargs: {}
   fraction: 0.6            # of --max-minutes (and of --timesteps)
+  after:                   # then fine-tune on the sequences with a smaller step
+    learning_rate: 1.0e-4
 policy: MlpPolicy
 n_steps: 512           # per environment; rollout = n_steps x n_envs
 batch_size: 256
