@@ -239,7 +239,11 @@ class CoopManipParallelEnv(ParallelEnv):
             raise RuntimeError("call reset() before state()")
         return self._episode.state()
 
-    def render(self):
+    def render(self, mode: str | None = None):
+        """The frame for ``render_mode`` (``rgb_array``: an RGB array; ``human``: the GUI shows
+        itself). ``mode``, if given, must be the env's own render_mode (RLlib's wrapper passes it)."""
+        if mode is not None and mode != self.render_mode:
+            raise ValueError(f"mode: this env renders as render_mode={self.render_mode!r}, got {mode!r}")
         if self.render_mode is None or self._episode is None:
             return None
         if self.render_mode == "rgb_array":

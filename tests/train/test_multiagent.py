@@ -40,3 +40,19 @@ def test_one_iteration_checkpoint_restore_and_act(tmp_path):
     row = evaluate_multiagent.run_episode(meta["env_config"], 10000, policies)  # a held-out seed
     assert np.isfinite(row["robustness"]) and 0.0 <= row["violation_rate"] <= 1.0
     assert np.isfinite(row["load_share"])
+
+
+def test_rllibs_wrapper_renders_the_parallel_env():
+    """ParallelPettingZooEnv.render() calls render(render_mode): coopenv accepts its own mode."""
+    import pytest
+    from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
+
+    import coopenv
+
+    env = ParallelPettingZooEnv(coopenv.parallel_env(task="reach", task_seed=10000, render_mode="rgb_array"))
+    env.reset(seed=10000)
+    frame = env.render()
+    assert frame.ndim == 3 and frame.shape[2] == 3 and frame.std() > 0
+    with pytest.raises(ValueError, match="render_mode"):
+        env.par_env.render("human")
+    env.close()
