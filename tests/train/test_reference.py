@@ -1,21 +1,25 @@
-"""The committed reference leader still loads and acts with the current code and observation layout."""
+"""The committed reference leaders still load and act with the current code and observation layout."""
 
+import json
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-REFERENCE = ROOT / "train" / "reference" / "ppo_reach"
+REFERENCES = ROOT / "train" / "reference"
 
 
 @pytest.mark.slow
-def test_reach_reference_meets_most_held_out_tasks():
-    from train.common import load_leader
-    from train.evaluate import run_episode
+@pytest.mark.parametrize("task", ["reach", "sequence"])
+def test_reference_meets_most_held_out_tasks(task):
+    """>= 8 of 10 held-out seeds never used in training, tuning or the README's tables."""
+    from train.evaluate import run_episodes
 
-    predict, meta = load_leader(REFERENCE)
-    assert meta["task"] == "reach" and meta["wrapper"] == "target_relative"
-    kwargs = meta.get("env_kwargs")
-    episodes = [run_episode(meta["env_id"], seed, "reference", predict, kwargs) for seed in range(30_000, 30_010)]
+    reference = REFERENCES / f"ppo_{task}"
+    meta = json.loads((reference / "run.json").read_text())
+    assert meta["task"] == task and meta["wrapper"] == "target_relative"
+    source = (meta, reference / "model.zip", reference / "vecnormalize.pkl")
+    requests = [(meta["env_id"], seed, "reference", source, meta.get("env_kwargs")) for seed in range(30_000, 30_010)]
+    episodes = run_episodes(requests, jobs=2)
     satisfied = sum(e["satisfied"] for e in episodes)
     assert satisfied >= 8, [(e["seed"], round(e["robustness"], 3), e["termination"]) for e in episodes]
