@@ -176,19 +176,19 @@ def summarise(name: str, eps: list[dict], meta: dict | None) -> dict:
 def main(argv=None) -> int:
     args = parse_args(argv)
     env_id, env_kwargs = TASK_ENV_IDS[args.task], {}
-    loaded = [(None, json.loads((Path(m) / "run.json").read_text())) for m in args.models]
-    if loaded:  # the models' own env (id and keyword arguments, from their run.json)
-        envs = {(meta["env_id"], json.dumps(meta.get("env_kwargs") or {}, sort_keys=True)) for _, meta in loaded}
+    metas = [json.loads((Path(m) / "run.json").read_text()) for m in args.models]
+    if metas:  # the models' own env (id and keyword arguments, from their run.json)
+        envs = {(meta["env_id"], json.dumps(meta.get("env_kwargs") or {}, sort_keys=True)) for meta in metas}
         if len(envs) > 1:
             raise SystemExit(f"the models were trained on different envs {sorted(envs)}: evaluate them separately")
-        env_id, env_kwargs = loaded[0][1]["env_id"], loaded[0][1].get("env_kwargs") or {}
-        if loaded[0][1]["task"] != args.task:
-            raise SystemExit(f"--task {args.task!r}, but the models were trained on {loaded[0][1]['task']!r}")
+        env_id, env_kwargs = metas[0]["env_id"], metas[0].get("env_kwargs") or {}
+        if metas[0]["task"] != args.task:
+            raise SystemExit(f"--task {args.task!r}, but the models were trained on {metas[0]['task']!r}")
     out = Path(args.out or f"runs/eval_{args.task}")
     out.mkdir(parents=True, exist_ok=True)
     seeds = list(range(args.seed_start, args.seed_start + args.episodes))
     leaders = [] if args.no_ppc else [("ppc", None, None)]
-    for m, (_, meta) in zip(args.models, loaded):
+    for m, meta in zip(args.models, metas):
         source = (meta, Path(m) / "model.zip", Path(m) / "vecnormalize.pkl")
         leaders.append((f"{meta['algo']}:{Path(m).name}", source, meta))
     requests = [(env_id, s, "ppc" if source is None else name, source, env_kwargs)
