@@ -36,15 +36,13 @@ def curve(run_dir: Path, seeds: list[int], every: int = 1, jobs: int = 1) -> lis
             clock = {int(r["timesteps"]): float(r["wall_seconds"]) for r in csv.DictReader(fh)}
     points = []
     checkpoints = sorted((run_dir / "checkpoints").glob("model_*_steps.zip"), key=lambda p: int(p.stem.split("_")[1]))
-    chosen = checkpoints[every - 1 :: every]
+    chosen = [(int(m.stem.split("_")[1]), m) for m in checkpoints[every - 1 :: every]]
     requests = []
-    for model_path in chosen:
-        steps = int(model_path.stem.split("_")[1])
+    for steps, model_path in chosen:
         source = (run, model_path, model_path.with_name(f"model_vecnormalize_{steps}_steps.pkl"))
         requests += [(run["env_id"], s, "model", source, run.get("env_kwargs")) for s in seeds]
     results = run_episodes(requests, jobs)
-    for i, model_path in enumerate(chosen):
-        steps = int(model_path.stem.split("_")[1])
+    for i, (steps, _) in enumerate(chosen):
         eps = results[i * len(seeds) : (i + 1) * len(seeds)]
         k = sum(e["satisfied"] for e in eps)
         points.append({"timesteps": steps, "wall_seconds": clock.get(steps), "satisfied": k, "episodes": len(eps),

@@ -117,6 +117,12 @@ def _run_request(request: tuple) -> dict:
     return run_episode(env_id, seed, leader, predict, env_kwargs)
 
 
+def model_source(model_dir: str | Path) -> tuple:
+    """A saved model as a request's ``source``: (its run.json, model.zip, vecnormalize.pkl)."""
+    d = Path(model_dir)
+    return json.loads((d / "run.json").read_text()), d / "model.zip", d / "vecnormalize.pkl"
+
+
 def run_episodes(requests: list[tuple], jobs: int = 1) -> list[dict]:
     """:func:`run_episode` for each request ``(env_id, seed, leader, source, env_kwargs)``, in order;
     ``source`` is None for PPC or ``(run metadata, model path, VecNormalize path)``. ``jobs > 1``
@@ -176,7 +182,8 @@ def summarise(name: str, eps: list[dict], meta: dict | None) -> dict:
 def main(argv=None) -> int:
     args = parse_args(argv)
     env_id, env_kwargs = TASK_ENV_IDS[args.task], {}
-    metas = [json.loads((Path(m) / "run.json").read_text()) for m in args.models]
+    sources = [model_source(m) for m in args.models]
+    metas = [meta for meta, _, _ in sources]
     if metas:  # the models' own env (id and keyword arguments, from their run.json)
         envs = {(meta["env_id"], json.dumps(meta.get("env_kwargs") or {}, sort_keys=True)) for meta in metas}
         if len(envs) > 1:
@@ -188,9 +195,8 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     seeds = list(range(args.seed_start, args.seed_start + args.episodes))
     leaders = [] if args.no_ppc else [("ppc", None, None)]
-    for m, meta in zip(args.models, metas):
-        source = (meta, Path(m) / "model.zip", Path(m) / "vecnormalize.pkl")
-        leaders.append((f"{meta['algo']}:{Path(m).name}", source, meta))
+    for m, source in zip(args.models, sources):
+        leaders.append((f"{source[0]['algo']}:{Path(m).name}", source, source[0]))
     requests = [(env_id, s, "ppc" if source is None else name, source, env_kwargs)
                 for name, source, _ in leaders for s in seeds]
     results = run_episodes(requests, args.jobs)

@@ -86,11 +86,10 @@ def test_evaluate_runs_ppc_on_held_out_seeds(tmp_path):
 
 def test_episodes_in_parallel_processes_are_the_serial_ones():
     """--jobs: the same episodes, in the same order, whether run here or in forked workers."""
-    from train.evaluate import run_episodes
+    from train.evaluate import model_source, run_episodes
 
-    reference = ROOT / "train" / "reference" / "ppo_reach"
-    meta = json.loads((reference / "run.json").read_text())
-    source = (meta, reference / "model.zip", reference / "vecnormalize.pkl")
+    source = model_source(ROOT / "train" / "reference" / "ppo_reach")
+    meta = source[0]
     requests = [("CoopManipReach-v0", 10_000, "ppc", None, {})] + [
         (meta["env_id"], seed, "reference", source, meta["env_kwargs"]) for seed in (10_000, 10_001)
     ]
