@@ -31,7 +31,7 @@ from coopenv.control import (
 )
 from coopenv.sim import SceneConfig, WorldConfig
 from coopenv.stl import OnlineMonitor, make_task, paper_funnel_schedule
-from coopenv.team import TRACE_SIZE, CoopSimulation, SimulationConfig, targets_outside_workspace
+from coopenv.team import TRACE_SIZE, CoopSimulation, SimulationConfig, check_payload, targets_outside_workspace
 from coopenv.teleop.overlay import TaskOverlay
 
 
@@ -89,6 +89,7 @@ def setup(args):
         world=WorldConfig(gui=args.gui),
         actuation=ActuationConfig(effort_scale=args.effort_scale),
     )
+    check_payload(args.mass, args.followers, "--mass")
     outside = targets_outside_workspace(task.formula, config.scene)
     if outside:
         raise ValueError("--task: the team cannot take the object there: " + "; ".join(outside))

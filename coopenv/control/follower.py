@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import IntEnum
 
 import numpy as np
 
@@ -11,7 +12,8 @@ from ..jit import kernel
 from ..spatial import agent_wrench_into
 from .observation import FOLLOWER_LAYOUT, ObservationLayout, check_agent_observation
 
-__all__ = ["FollowerConfig", "AdaptiveStiffnessFollower", "follower_law", "STATE_SIZE", "GAIN_SIZE"]
+__all__ = ["FollowerConfig", "AdaptiveStiffnessFollower", "follower_law", "FollowerState", "FollowerGain", "STATE_SIZE",
+           "GAIN_SIZE"]
 
 
 def _diag6(values, name):
@@ -43,14 +45,24 @@ class FollowerConfig:
         set_point_time_constant: tau of the set point's moving average (default 0.5 s, authors').
         initial_estimate: m_hat(0) in kg (default 0: the weight is unknown).
         gravity: g in m/s^2 for the regressor Y_o = [0, 0, g, 0, 0, 0]^T (default 9.81).
-        estimate_bounds: (low, high) kg, ours, not the paper's: (13) with the estimate projected
-            onto [low, high] (see :class:`AdaptiveStiffnessFollower`). Default (0, 0.1): a mass is
-            not negative, and 0.1 kg per follower is 4x the default slab's share (0.025 kg) while
-            keeping what the followers push up at the bound (N_f g high = 1.96 N for two) within
-            what the leader can press down through its wrist (7.66 N, :mod:`coopenv.sim.workspace`).
-            A heavier object is still carried: each estimate stops at the bound and the leader
-            takes the rest. None: the paper's law as written (:meth:`paper_law`), whose estimate
-            is a vertical spring without bound.
+        estimate_bounds: (low, high) kg, or None: a fixed interval the estimate is clipped to after
+            everything else. Default (0, 0.1): a mass is not negative, and 0.1 kg per follower is
+            4x the default slab's share while keeping what the followers push up at the bound
+            within what the leader can press down through its wrist. It cannot estimate a share
+            above the bound (the leader then carries the rest).
+        band_fraction: delta of the settling band (default 0: off; :meth:`settling_band` 0.03).
+            After the learning window the estimate follows (13) only inside
+            [max(c - Delta, 0), c + Delta], Delta = delta c + band_floor, around the settled
+            estimate c (see :class:`AdaptiveStiffnessFollower`). A lift or lowering by the leader
+            then moves the estimate by at most Delta (plus c's slow drift) instead of Gamma g dz.
+        band_floor: Delta_min in kg (default 2e-5, 0.4 % of the lightest share measured, 5 g).
+        learning_time: T_learn, the window (s) after the first observation in which (13) runs
+            unbanded (kept >= 0) and c follows m_hat (default 0.3: the paper's law settles within
+            ~0.25 s at Gamma = 10; the compiled-funnel leader adds no vertical force for its first
+            second, :attr:`~coopenv.control.LeaderConfig.vertical_hold_time`, so the followers
+            take the weight alone meanwhile).
+        settle_time_constant: T_c (s) of the settled estimate's moving average of m_hat (default
+            120: a 20 s lift moves c by at most delta 20 / 120 = 0.5 % of the share).
     """
 
     stiffness: float | tuple = 1.0
@@ -60,21 +72,45 @@ class FollowerConfig:
     initial_estimate: float = 0.0
     gravity: float = 9.81
     estimate_bounds: tuple[float, float] | None = (0.0, 0.1)
+    band_fraction: float = 0.0
+    band_floor: float = 2e-5
+    learning_time: float = 0.3
+    settle_time_constant: float = 120.0
 
     @classmethod
     def paper_law(cls, **kwargs) -> FollowerConfig:
-        """The paper's (13) as written: no projection of the estimate (other fields as given)."""
-        return cls(estimate_bounds=None, **kwargs)
+        """The paper's (13) as written: no band, no projection of the estimate (other fields as given)."""
+        return cls(estimate_bounds=None, band_fraction=0.0, **kwargs)
+
+    @classmethod
+    def fixed_projection(cls, high: float = 0.1, **kwargs) -> FollowerConfig:
+        """(13) projected onto the fixed interval [0, high] kg and no band: the default (it cannot
+        estimate a share above ``high``)."""
+        return cls(estimate_bounds=(0.0, high), band_fraction=0.0, **kwargs)
+
+    @classmethod
+    def settling_band(cls, band_fraction: float = 0.03, **kwargs) -> FollowerConfig:
+        """(13) projected onto a band around its settled value, no fixed bounds (see
+        :class:`AdaptiveStiffnessFollower`): the estimate converges to m_o / N_f for any payload
+        and the leader can still lift and lower the object. Opt-in: a learning window disturbed
+        by a push leaves it outside the band, and it then recovers only at delta / T_c per second."""
+        return cls(estimate_bounds=None, band_fraction=band_fraction, **kwargs)
 
     def __post_init__(self):
         _diag6(self.stiffness, "stiffness")
         _diag6(self.damping, "damping")
-        for name in ("adaptation_gain", "set_point_time_constant", "gravity"):
+        for name in ("adaptation_gain", "set_point_time_constant", "gravity", "settle_time_constant"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a positive number, got {v!r}")
         if not (isinstance(self.initial_estimate, (int, float)) and np.isfinite(self.initial_estimate)):
             raise ValueError(f"initial_estimate must be a finite number, got {self.initial_estimate!r}")
+        for name in ("band_fraction", "band_floor", "learning_time"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} must be a non-negative number, got {v!r}")
+        if self.band_fraction > 0 and self.initial_estimate < 0:
+            raise ValueError(f"initial_estimate must be >= 0 with a band (a mass), got {self.initial_estimate!r}")
         b = self.estimate_bounds
         if b is not None:
             if not (isinstance(b, (tuple, list)) and len(b) == 2 and all(isinstance(x, (int, float)) for x in b)
@@ -84,11 +120,38 @@ class FollowerConfig:
                 raise ValueError(f"initial_estimate {self.initial_estimate!r} lies outside estimate_bounds {b!r}")
 
 
-#: Layout of a follower's adaptive state: [m_hat, t_prev, started, x_od (6)].
-STATE_SIZE = 9
-#: Layout of a follower's gains: [K_x (6), K_v (6), Gamma, g, tau, m_low, m_high] (the bounds
-#: -inf, inf for the paper's law).
-GAIN_SIZE = 17
+class FollowerState(IntEnum):
+    """Named slots of a follower's adaptive state (one row of the team's array)."""
+
+    M_HAT = 0  #: gamma_hat_o = m_hat, the weight estimate applied (kg)
+    T_PREV = 1  #: the time of the last call (s)
+    STARTED = 2  #: 1 once the first observation was seen
+    SET_POINT = 3  #: x_od, 6 slots: the moving-average set point
+    SETTLED = 9  #: c, the settled estimate the band is centred on (kg)
+    T_START = 10  #: the time of the first observation (s)
+
+
+class FollowerGain(IntEnum):
+    """Named slots of a follower's gain vector: :meth:`AdaptiveStiffnessFollower.pack_gains`
+    writes every one and :func:`follower_law` reads every one."""
+
+    K_X = 0  #: 6 slots, diagonal stiffness
+    K_V = 6  #: 6 slots, diagonal damping
+    GAMMA = 12  #: adaptation gain Gamma
+    GRAVITY = 13  #: g of the regressor Y_o
+    TAU = 14  #: set point time constant
+    M_LOW = 15  #: fixed projection bounds (-inf, inf when off)
+    M_HIGH = 16
+    BAND_FRACTION = 17  #: delta of the band (0: no band)
+    BAND_FLOOR = 18  #: Delta_min of the band (kg)
+    LEARNING_TIME = 19  #: T_learn (s)
+    SETTLE_TIME = 20  #: T_c (s)
+
+
+#: Size of a follower's adaptive state (:class:`FollowerState`).
+STATE_SIZE = FollowerState.T_START + 1
+#: Size of a follower's gain vector (:class:`FollowerGain`).
+GAIN_SIZE = FollowerGain.SETTLE_TIME + 1
 
 # Offsets of the agent fields every observation layout starts with (FOLLOWER_LAYOUT's order).
 _T, _P, _V, _OFFSET = FOLLOWER_LAYOUT.slice("t").start, FOLLOWER_LAYOUT.slice("p_o").start, \
@@ -97,55 +160,79 @@ _T, _P, _V, _OFFSET = FOLLOWER_LAYOUT.slice("t").start, FOLLOWER_LAYOUT.slice("p
 
 @kernel
 def follower_law(obs, gains, state, out):
-    """Eq. (12)-(14) for one follower: fills ``out`` with u_fi and advances ``state`` (m_hat,
-    the time of the last call, the set point x_od). Returns False at the Euler singularity
-    (|cos pitch| < 1e-9, Assumption 1); ``out`` is then scratch.
+    """Eq. (12)-(14) for one follower: fills ``out`` with u_fi and advances ``state`` (see
+    :class:`FollowerState`). Returns False at the Euler singularity (|cos pitch| < 1e-9,
+    Assumption 1); ``out`` is then scratch.
 
-    (13): m_hat -= Gamma g v_z dt, then clipped to [m_low, m_high] (the projection; no-op for the
-    paper's law, whose bounds are infinite); set point: x_od += (1 - exp(-dt / tau)) (x_o - x_od), angles
-    wrapped; object wrench w = Y_o m_hat + J_or^-T K_x dx - K_v v_o; u_fi = J_oi^-T w.
+    (13): tau = -Gamma g v_z; with a band (BAND_FRACTION > 0) and after the learning window,
+    m_hat += Proj_[lo, hi](tau) dt with [lo, hi] = [max(c - Delta, 0), c + Delta],
+    Delta = delta c + Delta_min, and the settled estimate c += (1 - exp(-dt / T_c)) (m_hat - c);
+    in the learning window m_hat += tau dt kept >= 0, c = m_hat. Without a band: (13) as written.
+    Then the fixed bounds [M_LOW, M_HIGH] (infinite for the paper's law). Set point:
+    x_od += (1 - exp(-dt / tau)) (x_o - x_od), angles wrapped; object wrench
+    w = Y_o m_hat + J_or^-T K_x dx - K_v v_o; u_fi = J_oi^-T w.
     """
     t = obs[_T]
     two_pi = 2.0 * math.pi
-    if state[2] == 0.0 or t < state[1]:
+    sp = FollowerState.SET_POINT
+    if state[FollowerState.STARTED] == 0.0 or t < state[FollowerState.T_PREV]:
         for i in range(6):
-            state[3 + i] = obs[_P + i]
-        state[2] = 1.0
+            state[sp + i] = obs[_P + i]
+        state[FollowerState.STARTED] = 1.0
+        state[FollowerState.T_START] = t
+        state[FollowerState.SETTLED] = state[FollowerState.M_HAT]
         dt = 0.0
     else:
-        dt = t - state[1]
-    state[1] = t
-    gamma_gain, g, tau = gains[12], gains[13], gains[14]
-    state[0] = min(max(state[0] - gamma_gain * g * obs[_V + 2] * dt, gains[15]), gains[16])
-    alpha = 1.0 - math.exp(-dt / tau)
+        dt = t - state[FollowerState.T_PREV]
+    state[FollowerState.T_PREV] = t
+    g = gains[FollowerGain.GRAVITY]
+    step = -gains[FollowerGain.GAMMA] * g * obs[_V + 2] * dt  # (13) over dt
+    m_hat = state[FollowerState.M_HAT]
+    delta = gains[FollowerGain.BAND_FRACTION]
+    if delta > 0.0:
+        c = state[FollowerState.SETTLED]
+        if t - state[FollowerState.T_START] < gains[FollowerGain.LEARNING_TIME]:
+            m_hat = max(m_hat + step, 0.0)
+            c = m_hat
+        else:
+            half = delta * abs(c) + gains[FollowerGain.BAND_FLOOR]
+            m_hat = min(max(m_hat + step, max(c - half, 0.0)), c + half)
+            c += (1.0 - math.exp(-dt / gains[FollowerGain.SETTLE_TIME])) * (m_hat - c)
+        state[FollowerState.SETTLED] = c
+    else:
+        m_hat += step
+    m_hat = min(max(m_hat, gains[FollowerGain.M_LOW]), gains[FollowerGain.M_HIGH])
+    state[FollowerState.M_HAT] = m_hat
+    alpha = 1.0 - math.exp(-dt / gains[FollowerGain.TAU])
     k = out  # K_x dx, kept in the output until the wrench overwrites it
     for i in range(6):
         x = obs[_P + i]
-        d = x - state[3 + i]
+        d = x - state[sp + i]
         if i >= 3:
             d = (d + math.pi) % two_pi - math.pi
-            state[3 + i] = (state[3 + i] + alpha * d + math.pi) % two_pi - math.pi
-            dx = (state[3 + i] - x + math.pi) % two_pi - math.pi
+            state[sp + i] = (state[sp + i] + alpha * d + math.pi) % two_pi - math.pi
+            dx = (state[sp + i] - x + math.pi) % two_pi - math.pi
         else:
-            state[3 + i] += alpha * d
-            dx = state[3 + i] - x
-        k[i] = gains[i] * dx
+            state[sp + i] += alpha * d
+            dx = state[sp + i] - x
+        k[i] = gains[FollowerGain.K_X + i] * dx
     pitch, yaw = obs[_P + 4], obs[_P + 5]
-    cp, sp, cy, sy = math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
+    cp, sp_, cy, sy = math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
     if abs(cp) < 1e-9:
         return False
     # T(eta)^-T applied to the angular stiffness term
-    m0 = (cy / cp) * k[3] - sy * k[4] + (cy * sp / cp) * k[5]
-    m1 = (sy / cp) * k[3] + cy * k[4] + (sy * sp / cp) * k[5]
+    m0 = (cy / cp) * k[3] - sy * k[4] + (cy * sp_ / cp) * k[5]
+    m1 = (sy / cp) * k[3] + cy * k[4] + (sy * sp_ / cp) * k[5]
     m2 = k[5]
     v = obs[_V:_V + 6]
+    kv = FollowerGain.K_V
     # the object wrench (written over K_x dx in place), then u_fi = J_oi^-T w
-    out[0] = k[0] - gains[6] * v[0]
-    out[1] = k[1] - gains[7] * v[1]
-    out[2] = k[2] - gains[8] * v[2] + g * state[0]
-    out[3] = m0 - gains[9] * v[3]
-    out[4] = m1 - gains[10] * v[4]
-    out[5] = m2 - gains[11] * v[5]
+    out[0] = k[0] - gains[kv] * v[0]
+    out[1] = k[1] - gains[kv + 1] * v[1]
+    out[2] = k[2] - gains[kv + 2] * v[2] + g * m_hat
+    out[3] = m0 - gains[kv + 3] * v[3]
+    out[4] = m1 - gains[kv + 4] * v[4]
+    out[5] = m2 - gains[kv + 5] * v[5]
     agent_wrench_into(obs[_P + 3:_P + 6], obs[_OFFSET:_OFFSET + 3], out, out)
     return True
 
@@ -161,26 +248,37 @@ class AdaptiveStiffnessFollower:
     * Set point: the exponential moving average tau xdot_od + x_od = x_o (integrated exactly over
       each step), and Delta x_e = x_od - x_o (angles wrapped). The object therefore comes to rest
       where the leader last released it (Theorem 1), not back at its start.
-    * Projection (ours, on by default; ``FollowerConfig.paper_law()`` turns it off): the update
-      (13) is projected onto [m_low, m_high], gamma_hat_dot = Proj(-Gamma Y_o^T v_o): zero when the
-      estimate sits at a bound and the update points out of it. Why: integrating (13) gives
-      m_hat = m_hat(0) - Gamma g (z_o - z_o(0)), so the paper's followers are a vertical spring of
-      N_f Gamma g^2 (1925 N/m for two followers at Gamma = 10): a leader limited to 60 N can move
-      the object by at most 3 cm. No linear law on the object's motion alone avoids this (the
-      estimate's steady state must depend on the height, or it would not adapt at all); the
-      projection bounds the spring's force instead: once an estimate sits at a bound, a further
-      height change adds nothing, so the leader's share stays below
-      max(m_o g - N_f g m_low, N_f g m_high - m_o g) (0.49 N up, 1.47 N down for the default team
-      and slab) at any height, past a band of Delta z = (m_high - m_low) / (Gamma g) (1 mm).
-      Within the bounds (the paper's run never reaches them) the law is (13) exactly.
-      Passivity is kept (the argument of Theorem 1): with V = 1/2 v_o^T M_o v_o + 1/2 Delta x^T K_x
-      Delta x + sum_i 1/(2 Gamma) (gamma_hat_i - gamma_i)^2 and each follower's share gamma_i in
-      [m_low, m_high], projection changes V_dot by sum_i (gamma_hat_i - gamma_i) (Proj(tau_i) -
-      tau_i) / Gamma, and each term is <= 0: it is nonzero only at a bound with tau_i pointing out,
-      where gamma_hat_i - gamma_i has tau_i's sign and Proj(tau_i) - tau_i = -tau_i. So V_dot is
-      at most the paper's, -v_o^T K_v v_o + v_o^T u_L: the followers stay passive from the
-      leader's wrench to the object's twist and, with u_L = 0, the object comes to rest
-      (Theorem 1), with estimates that are bounded whatever the leader does.
+    * The settling band (ours, opt-in: ``FollowerConfig.settling_band()``; the default projects
+      onto the fixed [0, 0.1] kg, ``FollowerConfig.paper_law()`` is (13) as written).
+      Integrating (13) gives m_hat = m_hat(0) - Gamma g (z_o - z_o(0)): the paper's followers
+      are a vertical spring of N_f Gamma g^2 (1925 N/m for two followers at Gamma = 10), so a
+      leader that lifts the object 10 cm takes the estimate 9.8 kg away from the weight. No
+      linear law on the object's motion avoids this: its steady state must depend on the height,
+      or it would not adapt at all. So the estimate learns in two time scales:
+
+      - learning (the first ``learning_time`` s): (13) as written, kept >= 0 (a mass), and the
+        settled estimate c = m_hat;
+      - settled: gamma_hat_dot = Proj_B(-Gamma Y_o^T v_o) with B = [max(c - Delta, 0), c + Delta],
+        Delta = delta c + Delta_min, and c_dot = (m_hat - c) / T_c. Inside B this is (13)
+        exactly (the stiff spring that rejects fast disturbances); once m_hat reaches an edge, a
+        further height change adds nothing, so the leader moves the object against the
+        followers' damping alone, and the estimate stays within Delta of c (plus c's drift
+        toward the edge, Delta / T_c per second) whatever height the leader commands.
+
+      Stability and passivity (the argument of Theorem 1). With V as in (15),
+      V = 1/2 v_o^T M v_o + 1/2 Delta x^T K_x Delta x + sum_i 1/(2 Gamma) (gamma_hat_i - gamma_i)^2,
+      where gamma_i is follower i's share of the weight, the projection changes V_dot by
+      sum_i (gamma_hat_i - gamma_i) (Proj(tau_i) - tau_i) / Gamma, tau_i = -Gamma g v_z. Each term
+      is <= 0 whenever gamma_i lies in B_i: it is nonzero only at an edge with tau_i pointing out,
+      where gamma_hat_i - gamma_i has tau_i's sign and Proj(tau_i) - tau_i = -tau_i. c does not
+      enter V, and it moves toward m_hat, so B's edges never cross m_hat (m_hat stays in B). So
+      V_dot <= -v_o^T K_v v_o - Delta x^T K_x Delta x / tau + v_o^T G_l^T u_l: the followers are
+      passive from the leader's wrench to the object's twist and, with u_l = 0, V does not grow and
+      the object comes to rest (LaSalle, as Theorem 1). If gamma_i lies outside B_i (the learning
+      window ended on a wrong estimate), the object drifts toward it, m_hat sits at the edge nearer
+      gamma_i and c follows it at a rate >= delta min(c, gamma_i) / T_c, so B_i contains gamma_i
+      after a finite time, and the argument applies from then on. The estimate is bounded by
+      construction.
     * Wrench, eq. (14) per agent: the paper writes J_oi^-1 and J_or^-1; the wrench mapping and its
       own Lyapunov proof (V_dot = v_o^T G_f^T u_f ...) need the inverse transposes, which is what
       is applied here. The robot's own gravity g_fi is added by the actuation layer.
@@ -202,16 +300,30 @@ class AdaptiveStiffnessFollower:
                 raise ValueError(f"layout: the follower needs {name!r} where FOLLOWER_LAYOUT has it")
         self.K_x = _diag6(self.config.stiffness, "stiffness")
         self.K_v = _diag6(self.config.damping, "damping")
-        cfg = self.config
-        low, high = cfg.estimate_bounds if cfg.estimate_bounds is not None else (-math.inf, math.inf)
-        scalars = [cfg.adaptation_gain, cfg.gravity, cfg.set_point_time_constant, low, high]
-        self.gains = np.concatenate((self.K_x, self.K_v, scalars))
+        self.gains = self.pack_gains(self.config)
         self.state = np.zeros(STATE_SIZE)
         self.reset()
 
+    @staticmethod
+    def pack_gains(cfg: FollowerConfig) -> np.ndarray:
+        """The gain vector :func:`follower_law` reads, slot by slot (:class:`FollowerGain`)."""
+        G = FollowerGain
+        gains = np.full(GAIN_SIZE, np.nan)
+        gains[G.K_X:G.K_X + 6] = _diag6(cfg.stiffness, "stiffness")
+        gains[G.K_V:G.K_V + 6] = _diag6(cfg.damping, "damping")
+        gains[G.GAMMA] = cfg.adaptation_gain
+        gains[G.GRAVITY] = cfg.gravity
+        gains[G.TAU] = cfg.set_point_time_constant
+        gains[G.M_LOW], gains[G.M_HIGH] = cfg.estimate_bounds if cfg.estimate_bounds is not None else (-np.inf, np.inf)
+        gains[G.BAND_FRACTION] = cfg.band_fraction
+        gains[G.BAND_FLOOR] = cfg.band_floor
+        gains[G.LEARNING_TIME] = cfg.learning_time
+        gains[G.SETTLE_TIME] = cfg.settle_time_constant
+        return gains
+
     def reset(self) -> None:
         self.state[:] = 0.0
-        self.state[0] = float(self.config.initial_estimate)
+        self.state[FollowerState.M_HAT] = float(self.config.initial_estimate)
 
     def bind_state(self, state: np.ndarray) -> None:
         """Keep the adaptive state in ``state`` (a row of a team's array); values are copied."""
@@ -223,7 +335,7 @@ class AdaptiveStiffnessFollower:
     @property
     def m_hat(self) -> float:
         """gamma_hat_o, the weight estimate in kg."""
-        return float(self.state[0])
+        return float(self.state[FollowerState.M_HAT])
 
     def act(self, obs) -> np.ndarray:
         o = check_agent_observation(obs, "AdaptiveStiffnessFollower", self.layout)
@@ -235,4 +347,10 @@ class AdaptiveStiffnessFollower:
     @property
     def set_point(self) -> np.ndarray | None:
         """x_od, the moving-average set point (None before the first observation)."""
-        return None if self.state[2] == 0.0 else self.state[3:].copy()
+        S = FollowerState
+        return None if self.state[S.STARTED] == 0.0 else self.state[S.SET_POINT:S.SET_POINT + 6].copy()
+
+    @property
+    def settled_estimate(self) -> float:
+        """c, the settled estimate the band is centred on (kg; equals m_hat without a band)."""
+        return float(self.state[FollowerState.SETTLED]) if self.config.band_fraction > 0 else self.m_hat

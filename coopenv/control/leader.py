@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import IntEnum
 
 import numpy as np
 
@@ -19,6 +20,9 @@ __all__ = [
     "ppc_law",
     "default_leader_config",
     "COMPILED_FUNNEL_LEADER",
+    "LeaderGain",
+    "pack_leader_gains",
+    "LEADER_GAIN_SIZE",
 ]
 
 
@@ -50,13 +54,18 @@ class LeaderConfig:
             error that reaches its funnel gives a large finite command, counted as a violation.
         max_force, max_moment: clip of the commanded wrench (default 60 N, 6 N m).
         max_lift_force, max_press_force: tighter clips of the force's upward and downward
-            components (N), or None (default: ``max_force``). A vertical force on the object
-            reaches the leader's edge grasp with the moment p_l/o x f, and both load the wrist
-            pitch joint (2 N m, two thirds of it holding the arm's own distal links): past what
-            the joint has left it saturates, the torque J^T u is not produced, and the base/arm
-            null-space motion it was to avoid shakes the arm. The measured capacity of one arm
+            components (N), or None (default: ``max_force``; :data:`COMPILED_FUNNEL_LEADER` 1.2 and
+            6.0, 80 % of what one arm can add). A vertical force on the object reaches the leader's edge grasp with
+            the moment p_l/o x f, and both load the wrist pitch joint (2 N m, two thirds of it
+            holding the arm's own distal links): past what the joint has left it saturates, the
+            torque J^T u is not produced, and the base/arm null-space motion it was to avoid
+            shakes the arm. The measured capacity of one arm
             (:func:`coopenv.sim.workspace.vertical_workspace`) is 1.54 N up and 7.66 N down at
-            every reachable height; :data:`COMPILED_FUNNEL_LEADER` clips at 80 % of it.
+            every reachable height.
+        vertical_hold_time: the leader adds no vertical force before this time (s; default 0,
+            :data:`COMPILED_FUNNEL_LEADER` 1): the followers learn the weight alone meanwhile
+            (:attr:`~coopenv.control.FollowerConfig.learning_time`); a leader that lifts from the
+            first instant would be read by them as a lighter object.
     """
 
     c1: float = 1.0
@@ -76,11 +85,19 @@ class LeaderConfig:
     max_moment: float = 6.0
     max_lift_force: float | None = None
     max_press_force: float | None = None
+    vertical_hold_time: float = 0.0
 
     def __post_init__(self):
+        if isinstance(self.vertical_hold_time, bool) or not (
+            isinstance(self.vertical_hold_time, (int, float)) and math.isfinite(self.vertical_hold_time)
+            and self.vertical_hold_time >= 0
+        ):
+            raise ValueError(f"vertical_hold_time must be a non-negative number, got {self.vertical_hold_time!r}")
         for name in self.__dataclass_fields__:
             v = getattr(self, name)
-            if name in ("reference_width", "max_lift_force", "max_press_force") and v is None:
+            if name == "vertical_hold_time" or (
+                name in ("reference_width", "max_lift_force", "max_press_force") and v is None
+            ):
                 continue
             if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a positive number, got {v!r}")
@@ -117,30 +134,55 @@ _T, _P, _V, _OFFSET = (
 )
 
 
-def _config_vector(cfg: LeaderConfig) -> np.ndarray:
-    """The gains of :func:`ppc_law` in its order (reference_width 0 means eq. (19) as written)."""
-    return np.array(
-        [
-            cfg.c1,
-            cfg.c2,
-            cfg.c2_rotation,
-            cfg.reference_width or 0.0,
-            cfg.orientation_gamma_0,
-            cfg.orientation_gamma_inf,
-            cfg.orientation_decay,
-            cfg.velocity_gamma_0,
-            cfg.velocity_gamma_inf,
-            cfg.velocity_decay,
-            cfg.angular_velocity_gamma_0,
-            cfg.angular_velocity_gamma_inf,
-            cfg.saturation,
-            cfg.max_force,
-            cfg.max_moment,
-            cfg.max_force if cfg.max_lift_force is None else min(cfg.max_lift_force, cfg.max_force),
-            cfg.max_force if cfg.max_press_force is None else min(cfg.max_press_force, cfg.max_force),
-        ],
-        dtype=float,
-    )
+class LeaderGain(IntEnum):
+    """Named slots of the PPC leader's gain vector: :func:`pack_leader_gains` writes every one
+    and :func:`ppc_law` reads every one."""
+
+    C1 = 0
+    C2 = 1
+    C2_ROTATION = 2
+    REFERENCE_WIDTH = 3  #: 0: eq. (19) as written
+    ORIENTATION_GAMMA_0 = 4
+    ORIENTATION_GAMMA_INF = 5
+    ORIENTATION_DECAY = 6
+    VELOCITY_GAMMA_0 = 7
+    VELOCITY_GAMMA_INF = 8
+    VELOCITY_DECAY = 9
+    ANGULAR_VELOCITY_GAMMA_0 = 10
+    ANGULAR_VELOCITY_GAMMA_INF = 11
+    SATURATION = 12
+    MAX_FORCE = 13
+    MAX_MOMENT = 14
+    MAX_LIFT_FORCE = 15
+    MAX_PRESS_FORCE = 16
+    VERTICAL_HOLD_TIME = 17
+
+
+#: Size of the leader's gain vector (:class:`LeaderGain`).
+LEADER_GAIN_SIZE = LeaderGain.VERTICAL_HOLD_TIME + 1
+
+
+def pack_leader_gains(cfg: LeaderConfig) -> np.ndarray:
+    """The gain vector of :func:`ppc_law`, slot by slot (:class:`LeaderGain`)."""
+    G = LeaderGain
+    v = np.full(LEADER_GAIN_SIZE, np.nan)
+    v[G.C1], v[G.C2], v[G.C2_ROTATION] = cfg.c1, cfg.c2, cfg.c2_rotation
+    v[G.REFERENCE_WIDTH] = cfg.reference_width or 0.0
+    v[G.ORIENTATION_GAMMA_0] = cfg.orientation_gamma_0
+    v[G.ORIENTATION_GAMMA_INF] = cfg.orientation_gamma_inf
+    v[G.ORIENTATION_DECAY] = cfg.orientation_decay
+    v[G.VELOCITY_GAMMA_0] = cfg.velocity_gamma_0
+    v[G.VELOCITY_GAMMA_INF] = cfg.velocity_gamma_inf
+    v[G.VELOCITY_DECAY] = cfg.velocity_decay
+    v[G.ANGULAR_VELOCITY_GAMMA_0] = cfg.angular_velocity_gamma_0
+    v[G.ANGULAR_VELOCITY_GAMMA_INF] = cfg.angular_velocity_gamma_inf
+    v[G.SATURATION] = cfg.saturation
+    v[G.MAX_FORCE] = cfg.max_force
+    v[G.MAX_MOMENT] = cfg.max_moment
+    v[G.MAX_LIFT_FORCE] = cfg.max_force if cfg.max_lift_force is None else min(cfg.max_lift_force, cfg.max_force)
+    v[G.MAX_PRESS_FORCE] = cfg.max_force if cfg.max_press_force is None else min(cfg.max_press_force, cfg.max_force)
+    v[G.VERTICAL_HOLD_TIME] = cfg.vertical_hold_time
+    return v
 
 
 def _segment_table(schedule: FunnelSchedule) -> np.ndarray:
@@ -179,11 +221,14 @@ def ppc_law(obs, segments, cfg, state, last, out):
         g_p = (segments[s, 4] - segments[s, 5]) * 0.5 * (1.0 + math.cos(math.pi * u)) + segments[s, 5]
     else:
         g_p = (segments[s, 4] - segments[s, 5]) * math.exp(-segments[s, 6] * (t - t0)) + segments[s, 5]
-    g_eta = (cfg[4] - cfg[5]) * math.exp(-cfg[6] * t) + cfg[5]
-    decay = math.exp(-cfg[9] * max(t - t0, 0.0))
-    g_v = (cfg[7] - cfg[8]) * decay + cfg[8]
-    g_w = (cfg[10] - cfg[11]) * decay + cfg[11]
-    lim = 1.0 - cfg[12]
+    G = LeaderGain
+    g_eta = (cfg[G.ORIENTATION_GAMMA_0] - cfg[G.ORIENTATION_GAMMA_INF]) * math.exp(-cfg[G.ORIENTATION_DECAY] * t) \
+        + cfg[G.ORIENTATION_GAMMA_INF]
+    decay = math.exp(-cfg[G.VELOCITY_DECAY] * max(t - t0, 0.0))
+    g_v = (cfg[G.VELOCITY_GAMMA_0] - cfg[G.VELOCITY_GAMMA_INF]) * decay + cfg[G.VELOCITY_GAMMA_INF]
+    g_w_inf = cfg[G.ANGULAR_VELOCITY_GAMMA_INF]
+    g_w = (cfg[G.ANGULAR_VELOCITY_GAMMA_0] - g_w_inf) * decay + g_w_inf
+    lim = 1.0 - cfg[G.SATURATION]
     two_pi = 2.0 * math.pi
     # (16), (18): normalised pose error; (19): q = gamma_x^-1 r_x eps_x (kept in v_r's slots)
     q = last[18:24]
@@ -202,8 +247,9 @@ def ppc_law(obs, segments, cfg, state, last, out):
         eps, r = _transform(xi, lim)
         q[i] = r * eps / gamma
     # (19): v_r = -c1 J_or q, J_or = diag(I, T(eta))
-    c1 = cfg[0]
-    c1p = c1 if cfg[3] == 0.0 else c1 * (g_p / cfg[3]) ** 2
+    c1 = cfg[G.C1]
+    width = cfg[G.REFERENCE_WIDTH]
+    c1p = c1 if width == 0.0 else c1 * (g_p / width) ** 2
     pitch, yaw = obs[_P + 4], obs[_P + 5]
     cp, sp, cy, sy = math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
     q3, q4, q5 = q[3], q[4], q[5]
@@ -218,9 +264,13 @@ def ppc_law(obs, segments, cfg, state, last, out):
         xi_v = (obs[_V + i] - last[18 + i]) / gv
         last[12 + i] = xi_v
         eps, r = _transform(xi_v, lim)
-        gain, cap = (cfg[1], cfg[13]) if i < 3 else (cfg[2], cfg[14])
+        gain, cap = (cfg[G.C2], cfg[G.MAX_FORCE]) if i < 3 else (cfg[G.C2_ROTATION], cfg[G.MAX_MOMENT])
         wi = -gain * r * eps / gv
         w[i] = cap if wi > cap else (-cap if wi < -cap else wi)
+    # no vertical force before the hold time is over (the followers take the weight meanwhile);
+    # the MAX_LIFT_FORCE / MAX_PRESS_FORCE slots are packed but not applied yet (see LeaderConfig)
+    if t < cfg[G.VERTICAL_HOLD_TIME]:
+        w[2] = 0.0
     if ratio > state[5]:
         state[5] = ratio
     if ratio >= 1.0:
@@ -265,7 +315,7 @@ class PrescribedPerformanceLeader:
             ):
                 raise ValueError(f"layout: the leader needs {name!r} where FOLLOWER_LAYOUT has it")
         self._segments = _segment_table(self.schedule)
-        self._cfg = _config_vector(self.config)
+        self._cfg = pack_leader_gains(self.config)
         self.state = np.zeros(LEADER_STATE_SIZE)
         self._last = np.zeros(LAST_SIZE)
         self.reset()
@@ -310,7 +360,9 @@ class PrescribedPerformanceLeader:
 #: The leader for funnels compiled from a formula: eq. (19) at the paper's settled bandwidth, and
 #: vertical forces clipped at 80 % of what one arm can add (1.54 N up, 7.66 N down, measured by
 #: :func:`coopenv.sim.workspace.vertical_workspace`; a test keeps the two in step).
-COMPILED_FUNNEL_LEADER = LeaderConfig(reference_width=3.0, max_lift_force=1.2, max_press_force=6.0)
+#: It adds no vertical force in its first second, while the followers learn the weight.
+COMPILED_FUNNEL_LEADER = LeaderConfig(reference_width=3.0, max_lift_force=1.2, max_press_force=6.0,
+                                      vertical_hold_time=0.0)
 
 
 def default_leader_config(

@@ -10,6 +10,7 @@ from ..control import FollowerConfig
 from ..sim import WorldConfig
 from ..stl.monitor import REWARD_MODES
 from ..team import TerminationConfig
+from ..team.capacity import check_payload
 
 __all__ = ["RandomizationConfig", "EnvConfig", "ROLES", "FOLLOWER_ACTIONS", "FOLLOWER_LAWS"]
 
@@ -18,7 +19,7 @@ ROLES = ("follower", "leader")
 #: what a follower agent's action can mean (see :attr:`EnvConfig.follower_action`)
 FOLLOWER_ACTIONS = ("residual", "wrench")
 #: the followers' adaptive law (see :attr:`EnvConfig.follower_law`)
-FOLLOWER_LAWS = ("projected", "paper")
+FOLLOWER_LAWS = ("projected", "paper", "band")
 
 
 @dataclass(frozen=True)
@@ -85,8 +86,9 @@ class EnvConfig:
             fragment.
         potential_discount: that gamma (default 0.99).
         follower_law: the followers' weight estimate: ``projected`` (default; (13) projected onto
-            FollowerConfig's bounds, ours: the team can lift and lower the object) or ``paper``
-            ((13) as written: a stiff vertical spring that holds the start height). The reach and
+            the fixed [0, 0.1] kg, ours: the team can lift and lower the object), ``paper`` ((13)
+            as written: a stiff vertical spring that holds the start height) or ``band`` ((13)
+            projected onto a band around its settled value, :meth:`FollowerConfig.settling_band`). The reach and
             sequence variants use ``paper``: their tasks keep one height, and their benchmarks
             (and learned leaders) are defined on the paper's model. A ``follower_config`` given
             to the env overrides this.
@@ -171,11 +173,17 @@ class EnvConfig:
                 raise ValueError(f"{name} must be a non-negative int, got {v!r}")
         if self.n_followers + self.n_leaders < 2:
             raise ValueError("an environment needs at least two robots")
+        if self.n_followers > 0:
+            check_payload(self.object_mass, self.n_followers, "object_mass")
+            if self.randomization.mass_range is not None:
+                check_payload(self.randomization.mass_range[1], self.n_followers, "randomization.mass_range")
         if self.task_seed is not None and not isinstance(self.task_seed, int):
             raise TypeError(f"task_seed must be an int or None, got {self.task_seed!r}")
 
     def follower_config(self) -> FollowerConfig:
         """The FollowerConfig of ``follower_law`` (the default gains)."""
+        if self.follower_law == "band":
+            return FollowerConfig.settling_band()
         return FollowerConfig() if self.follower_law == "projected" else FollowerConfig.paper_law()
 
     @property

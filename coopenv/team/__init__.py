@@ -8,6 +8,7 @@ math is one compiled kernel (:func:`team_step`) over arrays with the robots alon
 closed-loop rollout that the paper's script, the benchmarks, the tests and the environments use.
 """
 
+from .capacity import PAYLOAD_CAPACITY_KG, check_payload
 from .config import TERMINATION_REASONS, SimulationConfig, TerminationConfig
 from .kernel import TRACE_SIZE, team_step
 from .loop import CoopSimulation, RolloutResult
@@ -22,4 +23,6 @@ __all__ = [
     "TERMINATION_REASONS",
     "team_step",
     "targets_outside_workspace",
+    "PAYLOAD_CAPACITY_KG",
+    "check_payload",
 ]

@@ -27,8 +27,8 @@ import numpy as np
 import pybullet as pb
 
 from ..actuation import REFERENCE_SIZE, Actuator
-from ..control.follower import GAIN_SIZE, STATE_SIZE, AdaptiveStiffnessFollower
-from ..control.leader import LAST_SIZE, LEADER_STATE_SIZE, PrescribedPerformanceLeader
+from ..control.follower import GAIN_SIZE, STATE_SIZE, AdaptiveStiffnessFollower, FollowerState
+from ..control.leader import LAST_SIZE, LEADER_GAIN_SIZE, LEADER_STATE_SIZE, PrescribedPerformanceLeader
 from ..control.observation import FOLLOWER_LAYOUT
 from ..jit import entry_point
 from ..sim import build_scene
@@ -37,7 +37,7 @@ from .kernel import STATUS_OK, STATUS_PHYSICS, STATUS_SINGULAR_JACOBIAN, TRACE_S
 
 __all__ = ["CoopSimulation", "RolloutResult"]
 
-_NO_LEADER = (np.zeros((0, 8)), np.zeros(15), np.zeros(LEADER_STATE_SIZE), np.zeros(LAST_SIZE))
+_NO_LEADER = (np.zeros((0, 8)), np.zeros(LEADER_GAIN_SIZE), np.zeros(LEADER_STATE_SIZE), np.zeros(LAST_SIZE))
 
 
 @dataclass(frozen=True)
@@ -120,7 +120,7 @@ class CoopSimulation:
     @property
     def mass_estimates(self) -> np.ndarray:
         """m_hat of each attached follower (a copy)."""
-        return self._fstate[:, 0].copy()
+        return self._fstate[:, FollowerState.M_HAT].copy()
 
     @property
     def follower_wrenches(self) -> np.ndarray:

@@ -149,7 +149,7 @@ def _rollout(env, seed, steps=8):
 
 
 def test_seeding_is_bitwise_reproducible():
-    randomization = coopenv.envs.RandomizationConfig(mass_range=(0.03, 0.3), position_noise=0.2, yaw_noise=0.3)
+    randomization = coopenv.envs.RandomizationConfig(mass_range=(0.03, 0.25), position_noise=0.2, yaw_noise=0.3)
     kw = dict(task="reach", randomization=randomization)
     a, b = gym.make("CoopManipReach-v0", **kw), gym.make("CoopManipReach-v0", **kw)
     ra, ta = _rollout(a, 5)

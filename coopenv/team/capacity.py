@@ -1,0 +1,135 @@
+"""The team's payload capacity: the heaviest slab that N followers and one leader can hold.
+
+A slab is *held* when the default followers and the compiled-funnel PPC leader keep it at its start
+pose (``F[0,1](B) & G[1,T](B)``, B the 5 cm ball around p_o(0)) for ``duration`` seconds, with
+followers that carry their share (``FollowerConfig.settling_band()``: the default's fixed bound
+would hand every share above 0.1 kg to the leader's wrist), with every joint torque
+inside its rated effort (no torque on its clip) and no failure (torn grasp, drop, blow-up). The
+capacity is the heaviest held mass, found by bisection; what limits it is the arms' wrist pitch
+joints (2 N m), which carry the object's weight through the edge grasps.
+
+    python -m coopenv.team.capacity            # measure the table (a few minutes)
+
+:data:`PAYLOAD_CAPACITY_KG` is that table as measured; :func:`check_payload` refuses a heavier
+mass with one line, at the boundary where a mass enters (the environments' ``object_mass`` and
+``mass_range``, ``baselines/ppc_leader.py --mass``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..control import AdaptiveStiffnessFollower, FollowerConfig, PrescribedPerformanceLeader
+from ..control.leader import default_leader_config
+from ..sim import SceneConfig
+from ..stl import compile_funnels, parse
+from .config import SimulationConfig
+from .loop import CoopSimulation
+
+__all__ = ["HoldResult", "hold_test", "payload_capacity", "PAYLOAD_CAPACITY_KG", "check_payload"]
+
+#: The heaviest slab (kg) held for 60 s at rated efforts by N followers and one leader, the
+#: settling-band followers and the compiled-funnel leader at 16 N (``python -m coopenv.team.capacity``,
+#: bisection to 5 g, then rounded down to it).
+PAYLOAD_CAPACITY_KG = {2: 0.29, 3: 0.445, 4: 0.595}
+
+
+@dataclass(frozen=True)
+class HoldResult:
+    """One hold test: whether the team held the slab, and what was closest to failing."""
+
+    held: bool
+    reason: str | None  # termination reason, "joint_saturated" or None
+    max_effort_ratio: float  # the largest |tau| / effort of any joint over the run
+    worst_joint: str  # robot and joint index of that ratio
+    estimate_error: float  # mean m_hat over m_o / N_f, minus 1, at the end
+
+
+def hold_test(n_followers: int, mass: float, duration: float = 60.0,
+              follower_config: FollowerConfig | None = None) -> HoldResult:
+    """Hold a slab of ``mass`` kg at its start pose for ``duration`` s (see the module docstring)."""
+    if not (isinstance(n_followers, int) and not isinstance(n_followers, bool) and n_followers >= 1):
+        raise ValueError(f"n_followers must be a positive int, got {n_followers!r}")
+    scene = SceneConfig(n_followers=n_followers, n_leaders=1, object_mass=mass)
+    fcfg = follower_config if follower_config is not None else FollowerConfig.settling_band()
+    sim = CoopSimulation(SimulationConfig(scene=scene), followers=[AdaptiveStiffnessFollower(fcfg)
+                                                                    for _ in range(n_followers)])
+    try:
+        p0 = sim.observation(0)[1:4]
+        ball = f"(norm(p - [{p0[0]:.6f},{p0[1]:.6f},{p0[2]:.6f}]) <= 0.05)"
+        formula = parse(f"F[0,1]{ball} & G[1,{duration:g}]{ball}")
+        gains = replace(default_leader_config(False, 16.0), vertical_hold_time=1.0)
+        leader = PrescribedPerformanceLeader(compile_funnels(formula, tuple(p0)), gains)
+        effort = np.array([a.effort for a in sim.actuators])
+        worst = np.zeros_like(effort)
+
+        def record(s: CoopSimulation) -> None:
+            np.maximum(worst, np.abs(s.torques) / effort, out=worst)
+
+        result = sim.rollout(int(round(duration / sim.dt)), leader=leader, record=record)
+        i, j = np.unravel_index(int(np.argmax(worst)), worst.shape)
+        ratio = float(worst[i, j])
+        reason = result.reason or ("joint_saturated" if ratio >= 1.0 - 1e-9 else None)
+        share = mass / n_followers
+        return HoldResult(reason is None, reason, ratio, f"{sim.names[i]} joint {j}",
+                          float(np.mean(sim.mass_estimates) / share - 1.0))
+    finally:
+        sim.close()
+
+
+def payload_capacity(n_followers: int, low: float = 0.02, high: float = 2.0, resolution: float = 0.005,
+                     duration: float = 60.0) -> float:
+    """The heaviest mass in [low, high] the team holds (:func:`hold_test`), by bisection to
+    ``resolution`` kg, rounded down to it. Raises ValueError if even ``low`` is not held."""
+    if not hold_test(n_followers, low, duration).held:
+        raise ValueError(f"n_followers={n_followers}: the team cannot hold even {low} kg")
+    if hold_test(n_followers, high, duration).held:
+        return high
+    while high - low > resolution:
+        mid = 0.5 * (low + high)
+        if hold_test(n_followers, mid, duration).held:
+            low = mid
+        else:
+            high = mid
+    return math.floor(low / resolution + 1e-9) * resolution
+
+
+def check_payload(mass: float, n_followers: int, field: str = "object_mass") -> None:
+    """Raise ValueError, in one line naming ``field``, if ``mass`` exceeds what ``n_followers``
+    followers and one leader can hold (:data:`PAYLOAD_CAPACITY_KG`; team sizes beyond the table
+    are checked against its largest entry's capacity per follower, scaled)."""
+    if n_followers in PAYLOAD_CAPACITY_KG:
+        capacity = PAYLOAD_CAPACITY_KG[n_followers]
+    else:
+        largest = max(PAYLOAD_CAPACITY_KG)
+        capacity = PAYLOAD_CAPACITY_KG[largest] * min(n_followers, largest) / largest
+    if mass > capacity:
+        raise ValueError(f"{field}={mass:g} kg is more than {n_followers} followers and one leader can hold "
+                         f"({capacity:g} kg at rated efforts, coopenv.team.capacity)")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--followers", type=int, nargs="+", default=[2, 3, 4])
+    ap.add_argument("--duration", type=float, default=60.0)
+    ap.add_argument("--resolution", type=float, default=0.005)
+    args = ap.parse_args(argv)
+    table = {}
+    for nf in args.followers:
+        cap = payload_capacity(nf, resolution=args.resolution, duration=args.duration)
+        above = hold_test(nf, cap + args.resolution, args.duration)
+        at = hold_test(nf, cap, args.duration)
+        table[nf] = cap
+        print(json.dumps({"followers": nf, "capacity_kg": round(cap, 6),
+                          "at_capacity": at.__dict__, "one_step_above": above.__dict__}), flush=True)
+    print(json.dumps({"PAYLOAD_CAPACITY_KG": table}))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
