@@ -2,10 +2,10 @@
 
     python docs/vertical_compliance.py [--jobs 2]
 
-For the paper's law (13) at Gamma = 10, the fixed projection ([0, 0.1] kg, the default followers) and
-the settling band (opt-in), it runs
+For the paper's law (13) at Gamma = 10, the fixed projection of earlier releases ([0, 0.1] kg) and
+the settling band (the default followers), it runs
 
-* the paper's Section VI simulation (350 s, paper funnels) with 2 and 3 followers and payloads
+* the paper's Section VI simulation (350 s, paper funnels) with 2, 3 and 4 followers and payloads
   from 0.02 kg up to the team's capacity (:data:`coopenv.team.PAYLOAD_CAPACITY_KG`): the weight
   estimate's error against m_o / N_f at the end, funnel violations, how the run ended;
 * a commanded lift and a commanded lowering of 10 cm (PPC on compiled funnels, 2 followers, the
@@ -33,10 +33,10 @@ from coopenv.team import PAYLOAD_CAPACITY_KG, TRACE_SIZE, CoopSimulation, Simula
 ROOT = Path(__file__).resolve().parents[1]
 LAWS = {
     "paper's law (13), Gamma 10": FollowerConfig.paper_law(),
-    "fixed projection [0, 0.1] kg (default)": FollowerConfig(),
-    "settling band": FollowerConfig.settling_band(),
+    "fixed projection [0, 0.1] kg": FollowerConfig.fixed_projection(),
+    "settling band (default)": FollowerConfig(),
 }
-TEAMS = (2, 3)
+TEAMS = (2, 3, 4)
 
 
 def payloads(n_followers: int) -> list[float]:
@@ -87,7 +87,12 @@ def _job(args):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description="estimate accuracy against vertical reach, per follower law")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    ap.add_argument("--replot", action="store_true", help="redraw the figure from the saved JSON")
     args = ap.parse_args(argv)
+    if args.replot:
+        saved = json.loads((ROOT / "docs" / "vertical_compliance.json").read_text())
+        plot(saved, ROOT / "docs" / "vertical_compliance.png")
+        return 0
     jobs = [("paper", law, nf, m) for law in LAWS for nf in TEAMS for m in payloads(nf)]
     jobs += [("height", law, dz) for law in LAWS for dz in (0.1, -0.1)]
     if args.jobs > 1:
@@ -111,7 +116,7 @@ def plot(out: dict, path: Path) -> None:
 
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(9.6, 4.0), dpi=100, gridspec_kw={"width_ratios": [3, 2]})
     for i, law in enumerate(LAWS):
-        for nf, style in zip(TEAMS, ("-", "--")):
+        for nf, style in zip(TEAMS, ("-", "--", ":")):
             rows = [r for r in out["paper_run"] if r["law"] == law and r["followers"] == nf]
             ax.plot([r["mass"] for r in rows], [abs(r["estimate_error_percent"]) for r in rows], style,
                     marker="o", color=f"C{i}", label=f"{law}, {nf} followers")
@@ -120,12 +125,13 @@ def plot(out: dict, path: Path) -> None:
                hatch=None, edgecolor="k")
     ax.axhline(10.0, color="grey", lw=0.8, ls=":")
     ax.set_yscale("symlog", linthresh=10.0)
+    ax.set_ylim(0, 2e4)
     ax.set_xlabel("payload (kg)")
     ax.set_ylabel("|estimate error| at 350 s (% of m_o / N_f)")
     ax.set_title("The paper's run: weight estimate", fontsize=9)
-    ax.legend(fontsize=6)
+    ax.legend(fontsize=6, ncol=1, loc="upper right")
     bx.axhline(10.0, color="grey", lw=0.8, ls="--")
-    bx.set_xticks(range(len(LAWS)), [name.split(",")[0].split(" (")[0] for name in LAWS], fontsize=7)
+    bx.set_xticks(range(len(LAWS)), ["paper's law", "fixed projection", "settling band"], fontsize=7)
     bx.set_ylabel("height change at 30 s (cm; left lift, right lowering)")
     bx.set_ylim(0, 11)
     bx.set_title("10 cm commanded", fontsize=9)

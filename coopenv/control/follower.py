@@ -45,22 +45,25 @@ class FollowerConfig:
         set_point_time_constant: tau of the set point's moving average (default 0.5 s, authors').
         initial_estimate: m_hat(0) in kg (default 0: the weight is unknown).
         gravity: g in m/s^2 for the regressor Y_o = [0, 0, g, 0, 0, 0]^T (default 9.81).
-        estimate_bounds: (low, high) kg, or None: a fixed interval the estimate is clipped to after
-            everything else. Default (0, 0.1): a mass is not negative, and 0.1 kg per follower is
-            4x the default slab's share while keeping what the followers push up at the bound
-            within what the leader can press down through its wrist. It cannot estimate a share
-            above the bound (the leader then carries the rest).
-        band_fraction: delta of the settling band (default 0: off; :meth:`settling_band` 0.03).
+        estimate_bounds: (low, high) kg, or None (default): a fixed interval the estimate is
+            clipped to after everything else. :meth:`fixed_projection` is the default of earlier
+            releases ((13) onto [0, 0.1] kg, no band), which cannot estimate a share above it.
+        band_fraction: delta of the settling band (default 0.03; 0 turns the band off).
             After the learning window the estimate follows (13) only inside
             [max(c - Delta, 0), c + Delta], Delta = delta c + band_floor, around the settled
             estimate c (see :class:`AdaptiveStiffnessFollower`). A lift or lowering by the leader
             then moves the estimate by at most Delta (plus c's slow drift) instead of Gamma g dz.
         band_floor: Delta_min in kg (default 2e-5, 0.4 % of the lightest share measured, 5 g).
-        learning_time: T_learn, the window (s) after the first observation in which (13) runs
-            unbanded (kept >= 0) and c follows m_hat (default 0.3: the paper's law settles within
-            ~0.25 s at Gamma = 10; the compiled-funnel leader adds no vertical force for its first
-            second, :attr:`~coopenv.control.LeaderConfig.vertical_hold_time`, so the followers
-            take the weight alone meanwhile).
+        learning_time, quiet_speed, quiet_time: the learning window, in which (13) runs unbanded
+            (kept >= 0) and c follows m_hat, lasts at least ``learning_time`` (default 0.3 s: the
+            paper's law settles within ~0.25 s at Gamma = 10) and until the object's speed
+            |pdot_o| has stayed below ``quiet_speed`` (default 2 mm/s) for ``quiet_time``
+            (default 0.2 s): the weight is learned on an object at rest, not on one a push or a
+            leader is moving (the paper's and the compiled-funnel leaders wait 0.6 s for it,
+            :attr:`~coopenv.control.LeaderConfig.start_delay`). The window closes once, and by
+            ``max_learning_time`` (default 2 s) at the latest: a leader that moves the object from
+            the start (a learned one, a person) finds the followers compliant after 2 s, with the
+            part of its own force they took for weight in their estimate.
         settle_time_constant: T_c (s) of the settled estimate's moving average of m_hat (default
             120: a 20 s lift moves c by at most delta 20 / 120 = 0.5 % of the share).
     """
@@ -71,11 +74,14 @@ class FollowerConfig:
     set_point_time_constant: float = 0.5
     initial_estimate: float = 0.0
     gravity: float = 9.81
-    estimate_bounds: tuple[float, float] | None = (0.0, 0.1)
-    band_fraction: float = 0.0
+    estimate_bounds: tuple[float, float] | None = None
+    band_fraction: float = 0.03
     band_floor: float = 2e-5
     learning_time: float = 0.3
     settle_time_constant: float = 120.0
+    quiet_speed: float = 2e-3
+    quiet_time: float = 0.2
+    max_learning_time: float = 2.0
 
     @classmethod
     def paper_law(cls, **kwargs) -> FollowerConfig:
@@ -84,28 +90,20 @@ class FollowerConfig:
 
     @classmethod
     def fixed_projection(cls, high: float = 0.1, **kwargs) -> FollowerConfig:
-        """(13) projected onto the fixed interval [0, high] kg and no band: the default (it cannot
-        estimate a share above ``high``)."""
+        """(13) projected onto the fixed interval [0, high] kg and no band: the default of earlier
+        releases, kept for comparison (it cannot estimate a share above ``high``)."""
         return cls(estimate_bounds=(0.0, high), band_fraction=0.0, **kwargs)
-
-    @classmethod
-    def settling_band(cls, band_fraction: float = 0.03, **kwargs) -> FollowerConfig:
-        """(13) projected onto a band around its settled value, no fixed bounds (see
-        :class:`AdaptiveStiffnessFollower`): the estimate converges to m_o / N_f for any payload
-        and the leader can still lift and lower the object. Opt-in: a learning window disturbed
-        by a push leaves it outside the band, and it then recovers only at delta / T_c per second."""
-        return cls(estimate_bounds=None, band_fraction=band_fraction, **kwargs)
 
     def __post_init__(self):
         _diag6(self.stiffness, "stiffness")
         _diag6(self.damping, "damping")
-        for name in ("adaptation_gain", "set_point_time_constant", "gravity", "settle_time_constant"):
+        for name in ("adaptation_gain", "set_point_time_constant", "gravity", "settle_time_constant", "quiet_speed"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a positive number, got {v!r}")
         if not (isinstance(self.initial_estimate, (int, float)) and np.isfinite(self.initial_estimate)):
             raise ValueError(f"initial_estimate must be a finite number, got {self.initial_estimate!r}")
-        for name in ("band_fraction", "band_floor", "learning_time"):
+        for name in ("band_fraction", "band_floor", "learning_time", "quiet_time", "max_learning_time"):
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be a non-negative number, got {v!r}")
@@ -129,6 +127,8 @@ class FollowerState(IntEnum):
     SET_POINT = 3  #: x_od, 6 slots: the moving-average set point
     SETTLED = 9  #: c, the settled estimate the band is centred on (kg)
     T_START = 10  #: the time of the first observation (s)
+    LEARNING = 11  #: 1 while the learning window is open
+    LAST_MOTION = 12  #: the last time the object's speed |pdot_o| reached QUIET_SPEED (s)
 
 
 class FollowerGain(IntEnum):
@@ -146,12 +146,15 @@ class FollowerGain(IntEnum):
     BAND_FLOOR = 18  #: Delta_min of the band (kg)
     LEARNING_TIME = 19  #: T_learn (s)
     SETTLE_TIME = 20  #: T_c (s)
+    QUIET_SPEED = 21  #: speed |pdot_o| below which the object counts as at rest (m/s)
+    QUIET_TIME = 22  #: how long it must be quiet to close the learning window (s)
+    MAX_LEARNING_TIME = 23  #: the learning window closes by this time whatever the motion (s)
 
 
 #: Size of a follower's adaptive state (:class:`FollowerState`).
-STATE_SIZE = FollowerState.T_START + 1
+STATE_SIZE = FollowerState.LAST_MOTION + 1
 #: Size of a follower's gain vector (:class:`FollowerGain`).
-GAIN_SIZE = FollowerGain.SETTLE_TIME + 1
+GAIN_SIZE = FollowerGain.MAX_LEARNING_TIME + 1
 
 # Offsets of the agent fields every observation layout starts with (FOLLOWER_LAYOUT's order).
 _T, _P, _V, _OFFSET = FOLLOWER_LAYOUT.slice("t").start, FOLLOWER_LAYOUT.slice("p_o").start, \
@@ -180,6 +183,8 @@ def follower_law(obs, gains, state, out):
             state[sp + i] = obs[_P + i]
         state[FollowerState.STARTED] = 1.0
         state[FollowerState.T_START] = t
+        state[FollowerState.LEARNING] = 1.0
+        state[FollowerState.LAST_MOTION] = t
         state[FollowerState.SETTLED] = state[FollowerState.M_HAT]
         dt = 0.0
     else:
@@ -191,7 +196,17 @@ def follower_law(obs, gains, state, out):
     delta = gains[FollowerGain.BAND_FRACTION]
     if delta > 0.0:
         c = state[FollowerState.SETTLED]
-        if t - state[FollowerState.T_START] < gains[FollowerGain.LEARNING_TIME]:
+        speed2 = obs[_V] * obs[_V] + obs[_V + 1] * obs[_V + 1] + obs[_V + 2] * obs[_V + 2]
+        if speed2 >= gains[FollowerGain.QUIET_SPEED] * gains[FollowerGain.QUIET_SPEED]:
+            state[FollowerState.LAST_MOTION] = t
+        elapsed = t - state[FollowerState.T_START]
+        if state[FollowerState.LEARNING] != 0.0 and (
+            (elapsed >= gains[FollowerGain.LEARNING_TIME]
+             and t - state[FollowerState.LAST_MOTION] >= gains[FollowerGain.QUIET_TIME])
+            or elapsed >= gains[FollowerGain.MAX_LEARNING_TIME]
+        ):
+            state[FollowerState.LEARNING] = 0.0
+        if state[FollowerState.LEARNING] != 0.0:
             m_hat = max(m_hat + step, 0.0)
             c = m_hat
         else:
@@ -248,16 +263,16 @@ class AdaptiveStiffnessFollower:
     * Set point: the exponential moving average tau xdot_od + x_od = x_o (integrated exactly over
       each step), and Delta x_e = x_od - x_o (angles wrapped). The object therefore comes to rest
       where the leader last released it (Theorem 1), not back at its start.
-    * The settling band (ours, opt-in: ``FollowerConfig.settling_band()``; the default projects
-      onto the fixed [0, 0.1] kg, ``FollowerConfig.paper_law()`` is (13) as written).
+    * The settling band (ours, on by default; ``FollowerConfig.paper_law()`` is (13) as written,
+      ``FollowerConfig.fixed_projection()`` the fixed [0, 0.1] kg of earlier releases).
       Integrating (13) gives m_hat = m_hat(0) - Gamma g (z_o - z_o(0)): the paper's followers
       are a vertical spring of N_f Gamma g^2 (1925 N/m for two followers at Gamma = 10), so a
       leader that lifts the object 10 cm takes the estimate 9.8 kg away from the weight. No
       linear law on the object's motion avoids this: its steady state must depend on the height,
       or it would not adapt at all. So the estimate learns in two time scales:
 
-      - learning (the first ``learning_time`` s): (13) as written, kept >= 0 (a mass), and the
-        settled estimate c = m_hat;
+      - learning (at least ``learning_time`` and until the object has been at rest for
+        ``quiet_time``): (13) as written, kept >= 0 (a mass), and the settled estimate c = m_hat;
       - settled: gamma_hat_dot = Proj_B(-Gamma Y_o^T v_o) with B = [max(c - Delta, 0), c + Delta],
         Delta = delta c + Delta_min, and c_dot = (m_hat - c) / T_c. Inside B this is (13)
         exactly (the stiff spring that rejects fast disturbances); once m_hat reaches an edge, a
@@ -278,7 +293,7 @@ class AdaptiveStiffnessFollower:
       window ended on a wrong estimate), the object drifts toward it, m_hat sits at the edge nearer
       gamma_i and c follows it at a rate >= delta min(c, gamma_i) / T_c, so B_i contains gamma_i
       after a finite time, and the argument applies from then on. The estimate is bounded by
-      construction.
+      construction. In the learning window the law is (13), and Theorem 1 applies as written.
     * Wrench, eq. (14) per agent: the paper writes J_oi^-1 and J_or^-1; the wrench mapping and its
       own Lyapunov proof (V_dot = v_o^T G_f^T u_f ...) need the inverse transposes, which is what
       is applied here. The robot's own gravity g_fi is added by the actuation layer.
@@ -319,6 +334,9 @@ class AdaptiveStiffnessFollower:
         gains[G.BAND_FLOOR] = cfg.band_floor
         gains[G.LEARNING_TIME] = cfg.learning_time
         gains[G.SETTLE_TIME] = cfg.settle_time_constant
+        gains[G.QUIET_SPEED] = cfg.quiet_speed
+        gains[G.QUIET_TIME] = cfg.quiet_time
+        gains[G.MAX_LEARNING_TIME] = cfg.max_learning_time
         return gains
 
     def reset(self) -> None:

@@ -62,10 +62,11 @@ class LeaderConfig:
             shakes the arm. The measured capacity of one arm
             (:func:`coopenv.sim.workspace.vertical_workspace`) is 1.54 N up and 7.66 N down at
             every reachable height.
-        vertical_hold_time: the leader adds no vertical force before this time (s; default 0,
-            :data:`COMPILED_FUNNEL_LEADER` 1): the followers learn the weight alone meanwhile
-            (:attr:`~coopenv.control.FollowerConfig.learning_time`); a leader that lifts from the
-            first instant would be read by them as a lighter object.
+        start_delay: the leader applies no wrench before this time (s; default 0.6, ours; 0 is
+            the paper's leader as written): the followers learn the weight of an object at rest
+            meanwhile
+            (:attr:`~coopenv.control.FollowerConfig.learning_time`); a leader that moves it from
+            the first instant is read by them as part of the weight.
     """
 
     c1: float = 1.0
@@ -85,17 +86,17 @@ class LeaderConfig:
     max_moment: float = 6.0
     max_lift_force: float | None = None
     max_press_force: float | None = None
-    vertical_hold_time: float = 0.0
+    start_delay: float = 0.6
 
     def __post_init__(self):
-        if isinstance(self.vertical_hold_time, bool) or not (
-            isinstance(self.vertical_hold_time, (int, float)) and math.isfinite(self.vertical_hold_time)
-            and self.vertical_hold_time >= 0
+        if isinstance(self.start_delay, bool) or not (
+            isinstance(self.start_delay, (int, float)) and math.isfinite(self.start_delay)
+            and self.start_delay >= 0
         ):
-            raise ValueError(f"vertical_hold_time must be a non-negative number, got {self.vertical_hold_time!r}")
+            raise ValueError(f"start_delay must be a non-negative number, got {self.start_delay!r}")
         for name in self.__dataclass_fields__:
             v = getattr(self, name)
-            if name == "vertical_hold_time" or (
+            if name == "start_delay" or (
                 name in ("reference_width", "max_lift_force", "max_press_force") and v is None
             ):
                 continue
@@ -155,11 +156,11 @@ class LeaderGain(IntEnum):
     MAX_MOMENT = 14
     MAX_LIFT_FORCE = 15
     MAX_PRESS_FORCE = 16
-    VERTICAL_HOLD_TIME = 17
+    START_DELAY = 17
 
 
 #: Size of the leader's gain vector (:class:`LeaderGain`).
-LEADER_GAIN_SIZE = LeaderGain.VERTICAL_HOLD_TIME + 1
+LEADER_GAIN_SIZE = LeaderGain.START_DELAY + 1
 
 
 def pack_leader_gains(cfg: LeaderConfig) -> np.ndarray:
@@ -181,7 +182,7 @@ def pack_leader_gains(cfg: LeaderConfig) -> np.ndarray:
     v[G.MAX_MOMENT] = cfg.max_moment
     v[G.MAX_LIFT_FORCE] = cfg.max_force if cfg.max_lift_force is None else min(cfg.max_lift_force, cfg.max_force)
     v[G.MAX_PRESS_FORCE] = cfg.max_force if cfg.max_press_force is None else min(cfg.max_press_force, cfg.max_force)
-    v[G.VERTICAL_HOLD_TIME] = cfg.vertical_hold_time
+    v[G.START_DELAY] = cfg.start_delay
     return v
 
 
@@ -267,10 +268,12 @@ def ppc_law(obs, segments, cfg, state, last, out):
         gain, cap = (cfg[G.C2], cfg[G.MAX_FORCE]) if i < 3 else (cfg[G.C2_ROTATION], cfg[G.MAX_MOMENT])
         wi = -gain * r * eps / gv
         w[i] = cap if wi > cap else (-cap if wi < -cap else wi)
-    # no vertical force before the hold time is over (the followers take the weight meanwhile);
-    # the MAX_LIFT_FORCE / MAX_PRESS_FORCE slots are packed but not applied yet (see LeaderConfig)
-    if t < cfg[G.VERTICAL_HOLD_TIME]:
-        w[2] = 0.0
+    # the vertical force's own limits: what the leader's wrist can add up and down
+    up, down = cfg[G.MAX_LIFT_FORCE], cfg[G.MAX_PRESS_FORCE]
+    w[2] = up if w[2] > up else (-down if w[2] < -down else w[2])
+    if t < cfg[G.START_DELAY]:  # no wrench yet: the followers learn the weight meanwhile
+        for i in range(6):
+            w[i] = 0.0
     if ratio > state[5]:
         state[5] = ratio
     if ratio >= 1.0:
@@ -360,10 +363,7 @@ class PrescribedPerformanceLeader:
 #: The leader for funnels compiled from a formula: eq. (19) at the paper's settled bandwidth, and
 #: vertical forces clipped at 80 % of what one arm can add (1.54 N up, 7.66 N down, measured by
 #: :func:`coopenv.sim.workspace.vertical_workspace`; a test keeps the two in step).
-#: It adds no vertical force in its first second, while the followers learn the weight.
-COMPILED_FUNNEL_LEADER = LeaderConfig(reference_width=3.0, max_lift_force=1.2, max_press_force=6.0,
-                                      vertical_hold_time=0.0)
-
+COMPILED_FUNNEL_LEADER = LeaderConfig(reference_width=3.0, max_lift_force=1.2, max_press_force=6.0)
 
 def default_leader_config(
     paper_funnels: bool, force_limit: float | None = None, moment_limit: float | None = None

@@ -19,7 +19,7 @@ ROLES = ("follower", "leader")
 #: what a follower agent's action can mean (see :attr:`EnvConfig.follower_action`)
 FOLLOWER_ACTIONS = ("residual", "wrench")
 #: the followers' adaptive law (see :attr:`EnvConfig.follower_law`)
-FOLLOWER_LAWS = ("projected", "paper", "band")
+FOLLOWER_LAWS = ("band", "projected", "paper")
 
 
 @dataclass(frozen=True)
@@ -85,10 +85,11 @@ class EnvConfig:
             it is the learner's discount (:mod:`coopenv.stl.shaping`). Needs a task in the paper's
             fragment.
         potential_discount: that gamma (default 0.99).
-        follower_law: the followers' weight estimate: ``projected`` (default; (13) projected onto
-            the fixed [0, 0.1] kg, ours: the team can lift and lower the object), ``paper`` ((13)
-            as written: a stiff vertical spring that holds the start height) or ``band`` ((13)
-            projected onto a band around its settled value, :meth:`FollowerConfig.settling_band`). The reach and
+        follower_law: the followers' weight estimate: ``band`` (default, ours: (13) projected onto
+            a band around its settled value, :class:`~coopenv.control.FollowerConfig`: the
+            estimate converges to m_o / N_f and the leader can lift and lower the object),
+            ``projected`` ((13) projected onto the fixed [0, 0.1] kg of earlier releases) or
+            ``paper`` ((13) as written: a stiff vertical spring that holds the start height). The reach and
             sequence variants use ``paper``: their tasks keep one height, and their benchmarks
             (and learned leaders) are defined on the paper's model. A ``follower_config`` given
             to the env overrides this.
@@ -124,7 +125,7 @@ class EnvConfig:
     failure_penalty: float = 1.0
     target_potential: float = 0.0
     potential_discount: float = 0.99
-    follower_law: str = "projected"
+    follower_law: str = "band"
     follower_action: str = "residual"
     residual_force_limit: float = 4.0
     residual_moment_limit: float = 0.5
@@ -183,8 +184,8 @@ class EnvConfig:
     def follower_config(self) -> FollowerConfig:
         """The FollowerConfig of ``follower_law`` (the default gains)."""
         if self.follower_law == "band":
-            return FollowerConfig.settling_band()
-        return FollowerConfig() if self.follower_law == "projected" else FollowerConfig.paper_law()
+            return FollowerConfig()
+        return FollowerConfig.fixed_projection() if self.follower_law == "projected" else FollowerConfig.paper_law()
 
     @property
     def control_dt(self) -> float:

@@ -2,8 +2,7 @@
 
 A slab is *held* when the default followers and the compiled-funnel PPC leader keep it at its start
 pose (``F[0,1](B) & G[1,T](B)``, B the 5 cm ball around p_o(0)) for ``duration`` seconds, with
-followers that carry their share (``FollowerConfig.settling_band()``: the default's fixed bound
-would hand every share above 0.1 kg to the leader's wrist), with every joint torque
+the default followers (the settling band, which carry their share), with every joint torque
 inside its rated effort (no torque on its clip) and no failure (torn grasp, drop, blow-up). The
 capacity is the heaviest held mass, found by bisection; what limits it is the arms' wrist pitch
 joints (2 N m), which carry the object's weight through the edge grasps.
@@ -20,7 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -34,9 +33,9 @@ from .loop import CoopSimulation
 __all__ = ["HoldResult", "hold_test", "payload_capacity", "PAYLOAD_CAPACITY_KG", "check_payload"]
 
 #: The heaviest slab (kg) held for 60 s at rated efforts by N followers and one leader, the
-#: settling-band followers and the compiled-funnel leader at 16 N (``python -m coopenv.team.capacity``,
+#: default followers and the compiled-funnel leader at 16 N (``python -m coopenv.team.capacity``,
 #: bisection to 5 g, then rounded down to it).
-PAYLOAD_CAPACITY_KG = {2: 0.29, 3: 0.445, 4: 0.595}
+PAYLOAD_CAPACITY_KG = {2: 0.29, 3: 0.445, 4: 0.59}
 
 
 @dataclass(frozen=True)
@@ -56,14 +55,14 @@ def hold_test(n_followers: int, mass: float, duration: float = 60.0,
     if not (isinstance(n_followers, int) and not isinstance(n_followers, bool) and n_followers >= 1):
         raise ValueError(f"n_followers must be a positive int, got {n_followers!r}")
     scene = SceneConfig(n_followers=n_followers, n_leaders=1, object_mass=mass)
-    fcfg = follower_config if follower_config is not None else FollowerConfig.settling_band()
+    fcfg = follower_config if follower_config is not None else FollowerConfig()
     sim = CoopSimulation(SimulationConfig(scene=scene), followers=[AdaptiveStiffnessFollower(fcfg)
                                                                     for _ in range(n_followers)])
     try:
         p0 = sim.observation(0)[1:4]
         ball = f"(norm(p - [{p0[0]:.6f},{p0[1]:.6f},{p0[2]:.6f}]) <= 0.05)"
         formula = parse(f"F[0,1]{ball} & G[1,{duration:g}]{ball}")
-        gains = replace(default_leader_config(False, 16.0), vertical_hold_time=1.0)
+        gains = default_leader_config(False, 16.0)
         leader = PrescribedPerformanceLeader(compile_funnels(formula, tuple(p0)), gains)
         effort = np.array([a.effort for a in sim.actuators])
         worst = np.zeros_like(effort)

@@ -96,12 +96,12 @@ def test_three_followers_share_the_weight():
 
 
 def test_default_followers_keep_their_estimates_bounded_under_a_share_beyond_the_bound():
-    """The same 0.5 kg slab with the default followers: its share (0.25 kg) lies outside their
-    [0, 0.1] kg bounds, where the projection's argument no longer applies. The estimates stay
+    """The same 0.5 kg slab with the fixed-projection followers: its share (0.25 kg) lies outside
+    their [0, 0.1] kg bounds, where the projection's argument no longer applies. The estimates stay
     inside the bounds whatever happens, and the paper's leader holds the remainder: the slab
     stays up with no funnel violation."""
     sim = CoopSimulation(SimulationConfig(scene=SceneConfig(object_mass=0.5)))
-    followers = [AdaptiveStiffnessFollower() for _ in range(2)]
+    followers = [AdaptiveStiffnessFollower(FollowerConfig.fixed_projection()) for _ in range(2)]
     leader = PrescribedPerformanceLeader(paper_funnel_schedule())
     estimates = []
     sim.attach_followers(followers)

@@ -14,7 +14,7 @@ from coopenv.control import (
     LeaderConfig,
     PrescribedPerformanceLeader,
 )
-from coopenv.control.follower import GAIN_SIZE, FollowerGain
+from coopenv.control.follower import GAIN_SIZE, FollowerGain, FollowerState
 from coopenv.control.leader import LEADER_GAIN_SIZE, LeaderGain, pack_leader_gains
 from coopenv.spatial import object_to_agent_jacobian, rpy_to_matrix
 from coopenv.stl import FunnelSchedule, FunnelSegment
@@ -29,7 +29,7 @@ def obs(t, vz=0.0, p=(0.0, 0.0, 0.4), eta=(0.0, 0.0, 0.0), v=None, offset=(0.22,
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.floats(-0.05, 0.05), min_size=5, max_size=80), st.floats(0.01, 0.3))
 def test_settled_estimate_keeps_m_hat_in_its_band_and_learning_is_13_kept_nonnegative(speeds, share):
-    cfg = FollowerConfig.settling_band(learning_time=0.3)
+    cfg = FollowerConfig(learning_time=0.3)
     f = AdaptiveStiffnessFollower(cfg)
     dt = 0.01
     f.act(obs(0.0))
@@ -42,6 +42,11 @@ def test_settled_estimate_keeps_m_hat_in_its_band_and_learning_is_13_kept_nonneg
         expected = max(expected - cfg.adaptation_gain * cfg.gravity * vz * dt, 0.0)
         assert f.m_hat == pytest.approx(expected)
         assert f.settled_estimate == pytest.approx(f.m_hat)
+    assert f.state[FollowerState.LEARNING] == 1.0  # still moving: the window stays open
+    for _ in range(25):  # at rest for 0.25 s: it closes
+        t += dt
+        f.act(obs(t, 0.0))
+    assert f.state[FollowerState.LEARNING] == 0.0
     for vz in speeds:
         t += dt
         c_before = f.settled_estimate
@@ -56,7 +61,7 @@ def test_settled_estimate_keeps_m_hat_in_its_band_and_learning_is_13_kept_nonneg
 
 
 def test_a_long_one_sided_motion_moves_the_banded_estimate_little_and_the_paper_estimate_a_lot():
-    banded = AdaptiveStiffnessFollower(FollowerConfig.settling_band(learning_time=0.0))  # settled from the start
+    banded = AdaptiveStiffnessFollower(FollowerConfig(learning_time=0.0, quiet_time=0.0))  # settled at once
     paper = AdaptiveStiffnessFollower(FollowerConfig.paper_law())
     for f in (banded, paper):
         f.state[0] = 0.1  # a settled share of 0.1 kg
@@ -74,33 +79,40 @@ def test_a_long_one_sided_motion_moves_the_banded_estimate_little_and_the_paper_
 
 def test_band_fields_are_validated():
     for bad in (dict(band_fraction=-0.1), dict(band_floor=math.nan), dict(learning_time=True),
-                dict(settle_time_constant=0.0), dict(initial_estimate=-0.1)):
+                dict(settle_time_constant=0.0), dict(initial_estimate=-0.1), dict(quiet_speed=0.0),
+                dict(quiet_time=-1.0), dict(max_learning_time=math.inf)):
         with pytest.raises(ValueError, match=next(iter(bad))):
             FollowerConfig(**bad)
 
 
 def test_every_gain_slot_is_packed_and_every_config_field_reaches_the_law():
-    gains = AdaptiveStiffnessFollower.pack_gains(FollowerConfig.settling_band())
+    gains = AdaptiveStiffnessFollower.pack_gains(FollowerConfig())
     assert gains.shape == (GAIN_SIZE,) and not np.any(np.isnan(gains))
-    assert len(FollowerGain) == 11 and max(FollowerGain) < GAIN_SIZE
+    assert len(FollowerGain) == 14 and max(FollowerGain) < GAIN_SIZE
     assert not np.any(np.isnan(pack_leader_gains(LeaderConfig()))) and len(pack_leader_gains(LeaderConfig())) == \
         LEADER_GAIN_SIZE == max(LeaderGain) + 1
 
     def run(cfg):
         f = AdaptiveStiffnessFollower(cfg)
-        out = [f.act(obs(0.0, p=(0.0, 0.0, 0.4)))]
-        for k in range(1, 200):
+        out, p = [], np.array([0.0, 0.0, 0.4])
+        for k in range(300):
             t = 0.01 * k
-            p = (0.01 * math.sin(t), 0.0, 0.4 - 0.002 * t)
-            out.append(f.act(obs(t, -0.002 + 0.01 * math.cos(3 * t), p=p, eta=(0.01 * t, 0.02, 0.03 * t),
-                                 v=(0.01 * math.cos(t), 0.0, -0.002, 0.01, 0.0, 0.03))))
+            if t < 1.0:  # a slow drift (4 mm/s), then at rest, then rising and swaying
+                v = np.array([0.004, 0.0, -0.001, 0.0, 0.0, 0.0])
+            elif t < 1.5:
+                v = np.zeros(6)
+            else:
+                v = np.array([0.01 * math.cos(t), 0.0, 0.003 + 0.01 * math.cos(3 * t), 0.01, 0.0, 0.03])
+            p = p + 0.01 * v[:3]
+            out.append(f.act(obs(t, p=tuple(p), eta=(0.01 * t, 0.02, 0.03 * t), v=tuple(v))))
         return np.array(out), f.m_hat
 
-    base_cfg = dict(initial_estimate=0.01, band_fraction=0.03, estimate_bounds=None)
+    base_cfg = dict(initial_estimate=0.01)
     base, m_base = run(FollowerConfig(**base_cfg))
     changes = dict(stiffness=2.0, damping=2.0, adaptation_gain=5.0, set_point_time_constant=0.2, gravity=9.0,
                    initial_estimate=0.02, estimate_bounds=(0.0, 0.012), band_fraction=0.2, band_floor=1e-3,
-                   learning_time=1.0, settle_time_constant=0.5)
+                   learning_time=2.0, settle_time_constant=0.5, quiet_speed=0.01, quiet_time=0.6,
+                   max_learning_time=0.8)
     fields = set(FollowerConfig.__dataclass_fields__)
     assert fields == set(changes), "a FollowerConfig field this test does not vary"
     for name, value in changes.items():
@@ -121,7 +133,7 @@ def _leader(cfg):
 )
 def test_every_limit_field_bounds_the_ppc_output(dp, v, eta, max_force, max_moment, lift, press, hold, t):
     cfg = LeaderConfig(max_force=max_force, max_moment=max_moment, max_lift_force=lift, max_press_force=press,
-                       vertical_hold_time=hold)
+                       start_delay=hold)
     leader = _leader(cfg)
     offset = np.array([-0.22, 0.0, 0.0])
     o = obs(t, p=np.add((0.0, 0.0, 0.4), dp), eta=eta, v=v, offset=tuple(offset))
@@ -131,5 +143,7 @@ def test_every_limit_field_bounds_the_ppc_output(dp, v, eta, max_force, max_mome
     w = J.T @ u
     assert np.all(np.abs(w[:3]) <= max_force + 1e-9)
     assert np.all(np.abs(w[3:]) <= max_moment + 1e-9)
+    up, down = (min(lift, max_force), min(press, max_force))
+    assert -down - 1e-9 <= w[2] <= up + 1e-9
     if t < hold:
-        assert w[2] == pytest.approx(0.0, abs=1e-9)
+        np.testing.assert_allclose(u, 0.0, atol=1e-12)

@@ -85,7 +85,7 @@ def _one_segment(target=(1.0, 0.0, 0.4), g0=2.0, ginf=0.5, decay=0.5):
 
 
 def test_leader_pushes_towards_the_target_and_stays_finite_outside_its_funnel():
-    lead = PrescribedPerformanceLeader(_one_segment(), LeaderConfig())
+    lead = PrescribedPerformanceLeader(_one_segment(), LeaderConfig(start_delay=0.0))  # (22) from t = 0
     u = lead.act(obs(0.0, p=(0, 0, 0.4), offset=(0, 0.22, 0)))
     assert u[0] > 0 and abs(u[1]) < 1e-9 and lead.violations == 0
     # far outside the funnel: finite, saturated, counted
@@ -97,8 +97,9 @@ def test_leader_pushes_towards_the_target_and_stays_finite_outside_its_funnel():
 def test_leader_takes_the_schedule_as_a_value():
     a = _one_segment(target=(1.0, 0.0, 0.4))
     b = _one_segment(target=(-1.0, 0.0, 0.4))
-    ua = PrescribedPerformanceLeader(a).act(obs(0.0))
-    ub = PrescribedPerformanceLeader(b).act(obs(0.0))
+    now = LeaderConfig(start_delay=0.0)  # (22) from t = 0
+    ua = PrescribedPerformanceLeader(a, now).act(obs(0.0))
+    ub = PrescribedPerformanceLeader(b, now).act(obs(0.0))
     assert ua[0] > 0 > ub[0]
     with pytest.raises(TypeError, match="FunnelSchedule"):
         PrescribedPerformanceLeader(schedule=[(0, (1, 0, 0))])
@@ -128,7 +129,7 @@ def test_baselines_take_follower_and_leader_observations_by_default():
 def test_projected_estimate_stays_in_its_bounds_and_the_paper_law_does_not(vz, gain):
     """(13) with projection: the estimate never leaves [low, high]; inside them it is (13) itself.
     The paper's law integrates -Gamma g v_z without bound."""
-    projected = AdaptiveStiffnessFollower(FollowerConfig(adaptation_gain=gain, estimate_bounds=(0.0, 0.1)))
+    projected = AdaptiveStiffnessFollower(FollowerConfig.fixed_projection(adaptation_gain=gain))
     paper = AdaptiveStiffnessFollower(FollowerConfig.paper_law(adaptation_gain=gain))
     projected.act(obs(0.0))
     paper.act(obs(0.0))
@@ -149,6 +150,6 @@ def test_estimate_bounds_are_checked():
     with pytest.raises(ValueError, match="estimate_bounds"):
         FollowerConfig(estimate_bounds=(0.0, float("inf")))
     with pytest.raises(ValueError, match="initial_estimate"):
-        FollowerConfig(initial_estimate=0.5)  # outside the default (0, 0.1)
+        FollowerConfig.fixed_projection(initial_estimate=0.5)  # outside (0, 0.1)
     assert FollowerConfig.paper_law().estimate_bounds is None
     assert FollowerConfig.paper_law(initial_estimate=0.5).initial_estimate == 0.5

@@ -21,7 +21,7 @@ def _run(penv, seed, policies=None):
 def test_zero_residuals_are_the_papers_followers_bit_for_bit():
     """Residual actions (the default): the law runs inside at every physics step, so the paper's
     baselines through the ParallelEnv are CoopManipEnv's followers with its PPC leader, exactly."""
-    penv = coopenv.parallel_env(task="reach", leader_force_limit=16.0, leader_moment_limit=2.0)
+    penv = coopenv.parallel_env(task="reach", leader_force_limit=16.0, leader_moment_limit=2.0, follower_law="paper")
     info, p = _run(penv, 10000)
     penv.close()
     env = gym.make("CoopManipReach-v0")
@@ -77,14 +77,15 @@ def test_bad_roles_and_actions_are_refused():
 
 def test_follower_law_per_variant_and_its_validation():
     """Reach and sequence keep the paper's law (their benchmarks' model); lift and the paper task
-    use the projected one; a follower_config given to the env wins."""
+    use the settling band (the default); a follower_config given to the env wins."""
     from coopenv.control import FollowerConfig
 
-    assert gym.make("CoopManipReach-v0").unwrapped.follower_config.estimate_bounds is None
-    assert gym.make("CoopManipSequence-v0").unwrapped.follower_config.estimate_bounds is None
-    assert gym.make("CoopManipLift-v0").unwrapped.follower_config.estimate_bounds == (0.0, 0.1)
-    assert gym.make("CoopManip-v0").unwrapped.follower_config.estimate_bounds == (0.0, 0.1)
-    assert coopenv.parallel_env(follower_law="paper").follower_config.estimate_bounds is None
+    assert gym.make("CoopManipReach-v0").unwrapped.follower_config == FollowerConfig.paper_law()
+    assert gym.make("CoopManipSequence-v0").unwrapped.follower_config == FollowerConfig.paper_law()
+    assert gym.make("CoopManipLift-v0").unwrapped.follower_config == FollowerConfig()
+    assert gym.make("CoopManip-v0").unwrapped.follower_config == FollowerConfig()
+    assert coopenv.parallel_env(follower_law="paper").follower_config == FollowerConfig.paper_law()
+    assert coopenv.parallel_env(follower_law="projected").follower_config == FollowerConfig.fixed_projection()
     mine = FollowerConfig(adaptation_gain=2.0)
     assert gym.make("CoopManipReach-v0", follower_config=mine).unwrapped.follower_config is mine
     with pytest.raises(ValueError, match="follower_law"):

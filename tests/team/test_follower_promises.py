@@ -1,7 +1,5 @@
-"""The settling-band followers' two promises in the closed loop: they estimate the weight and they let
+"""The default followers' two promises in the closed loop: they estimate the weight and they let
 the leader move the object, and after the leader lets go the object comes to rest (Theorem 1)."""
-
-from dataclasses import replace
 
 import numpy as np
 import pybullet as pb
@@ -22,7 +20,7 @@ from coopenv.team.capacity import hold_test
 
 def _team(n_followers, mass):
     scene = SceneConfig(n_followers=n_followers, object_mass=mass)
-    cfg = FollowerConfig.settling_band()
+    cfg = FollowerConfig()
     return CoopSimulation(SimulationConfig(scene=scene), followers=[AdaptiveStiffnessFollower(cfg)
                                                                     for _ in range(n_followers)])
 
@@ -90,7 +88,7 @@ def test_three_followers_let_the_leader_lift_a_heavier_slab_8_cm_and_keep_its_es
     z = 0.48
     ball = f"(norm(p - [0,0,{z}]) <= 0.03)"
     formula = parse(f"F[0,20]{ball} & G[20,25]{ball}")
-    gains = replace(default_leader_config(False, 16.0), vertical_hold_time=1.0)
+    gains = default_leader_config(False, 16.0)
     leader = PrescribedPerformanceLeader(compile_funnels(formula, (0.0, 0.0, 0.4)), gains)
     n = 25 * 240
     trace = np.empty((n + 1, TRACE_SIZE))
