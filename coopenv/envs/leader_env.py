@@ -67,8 +67,12 @@ class CoopManipEnv(gym.Env):
 
     The task's STL robustness through the online monitor (:mod:`coopenv.stl.monitor`): ``dense``
     (default) gives Phi_k - Phi_{k-1} with Phi_k the robustness if the sample of step k were held,
-    so an episode's return is Phi_end - Phi_0; ``sparse`` gives Phi_end at the last step. A step
-    that ends the episode by a failure subtracts ``failure_penalty`` (default 1).
+    so an episode's return is Phi_end - Phi_0; ``sparse`` gives Phi_end at the last step;
+    ``windowed`` (formulas of the paper's fragment) rewards each F / G window's best so far as it
+    closes, so the return is still the final robustness less a start value. ``target_potential``
+    adds potential-based shaping toward the active funnel target that keeps the robustness's
+    maximiser (:mod:`coopenv.stl.shaping`). A step that ends the episode by a failure subtracts
+    ``failure_penalty`` (default 1).
 
     ## Starting state
 
@@ -91,7 +95,9 @@ class CoopManipEnv(gym.Env):
     ``termination``, ``world``, ``actuation``, ``failure_penalty``), or ``config=EnvConfig(...)``;
     ``render_mode`` (``"rgb_array"`` or ``"human"``); ``follower_config`` (the followers' gains;
     default the ``follower_law``'s).
-    Variants: ``CoopManipReach-v0``, ``CoopManipSequence-v0``, ``CoopManipReachSparse-v0``.
+    Variants: ``CoopManipReach-v0``, ``CoopManipSequence-v0`` (both with the paper's follower law),
+    ``CoopManipLift-v0``, ``CoopManipReachSparse-v0``; the task families ``paper``, ``reach``,
+    ``sequence`` and ``lift`` (:func:`coopenv.stl.make_task`) or any STL formula as ``task``.
 
     ## Version history
 

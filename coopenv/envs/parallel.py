@@ -87,8 +87,10 @@ class CoopManipParallelEnv(ParallelEnv):
 
     ## Rewards
 
-    Every agent gets the team reward: the STL robustness, ``dense`` or ``sparse``, less
-    ``failure_penalty`` on a step that ends the episode by a failure (see :class:`CoopManipEnv`).
+    Every agent gets the team reward: the STL robustness, ``dense``, ``sparse`` or ``windowed``
+    (with the optional ``target_potential`` shaping), less ``failure_penalty`` on a step that ends
+    the episode by a failure (see :class:`CoopManipEnv`). The task: a family (``paper``,
+    ``reach``, ``sequence``, ``lift``) or any STL formula.
 
     ## Starting state, episode end
 
