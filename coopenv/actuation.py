@@ -36,6 +36,7 @@ import numpy as np
 
 from .jit import kernel
 from .sim.robot import Robot, RobotState
+from .validation import check_non_negative, check_number, check_positive
 
 __all__ = ["ActuationConfig", "Actuator", "actuation_torques", "base_term", "compensated_drag", "team_torques",
            "REFERENCE_SIZE"]
@@ -68,15 +69,10 @@ class ActuationConfig:
     arm_damping_compensation: float = 0.5
 
     def __post_init__(self) -> None:
-        beta = self.arm_damping_compensation
-        if not (isinstance(beta, (int, float)) and not isinstance(beta, bool) and 0.0 <= beta < 1.0):
-            raise ValueError(f"arm_damping_compensation must be in [0, 1), got {beta!r}")
+        check_number("arm_damping_compensation", self.arm_damping_compensation, low=0.0, high=1.0, high_open=True)
         for name in ("base_stiffness", "base_damping", "base_yaw_stiffness", "base_yaw_damping", "pinv_damping"):
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
-                raise ValueError(f"{name} must be a non-negative finite number, got {v!r}")
-        if not (isinstance(self.effort_scale, (int, float)) and self.effort_scale > 0):
-            raise ValueError(f"effort_scale must be positive, got {self.effort_scale!r}")
+            check_non_negative(name, getattr(self, name))
+        check_positive("effort_scale", self.effort_scale)
 
     def gain_vector(self) -> np.ndarray:
         """[K_b, D_b, K_b,yaw, D_b,yaw, pinv_damping], the ``gains`` of :func:`actuation_torques`."""

@@ -12,6 +12,7 @@ RANKS = {
     "cli": 0,
     "registration": 0,
     "jit": 0,
+    "validation": 0,
     "spatial": 1,
     "sim": 2,
     "actuation": 3,

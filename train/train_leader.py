@@ -15,6 +15,7 @@ import json
 import signal
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from coopenv.cli import nonnegative_int, positive_float, positive_int
@@ -129,193 +130,222 @@ def _latest_checkpoint(out: Path):
     return model, (norm if norm.is_file() else None), steps
 
 
-def train(args) -> dict:
-    import torch
-    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+@dataclass
+class Plan:
+    """What a run trains, read from its config: the main env, an optional warm-up stage, the
+    observation wrapper and normalisation, the policy and the algorithm's hyperparameters."""
 
-    torch.set_num_threads(1)
-    WallClockBudget, StopOnSignal, CheckpointClock = _callback_classes()
-    cfg = load_config(args.algo, args.task, args.config)
-    env_id = cfg.pop("env_id")
-    env_kwargs = cfg.pop("env_kwargs", None) or {}
-    warmup = cfg.pop("warmup", None)
-    wrapper = cfg.pop("wrapper", None)
-    norm_kwargs = cfg.pop("normalize", None)
-    policy = cfg.pop("policy", "MlpPolicy")
-    out = Path(args.out or f"runs/{args.algo}_{args.task}_s{args.seed}")
-    out.mkdir(parents=True, exist_ok=True)
-    previous = json.loads((out / "run.json").read_text()) if args.resume else {}
+    env_id: str
+    env_kwargs: dict
+    warmup: dict | None
+    wrapper: str | None
+    normalize: dict | None
+    policy: str
+    hyperparameters: dict
+    after: dict  # warmup.after: the hyperparameters that change once the main env takes over
 
-    if warmup is not None and args.resume:
-        raise ValueError("--resume: a run with a warm-up stage resumes on its main env only; drop 'warmup'")
-    after = dict((warmup or {}).get("after") or {})  # hyperparameters of the stage after the warm-up
-    for key, value in after.items():
-        if key != "learning_rate":
-            raise ValueError(f"warmup.after: only learning_rate can change after the warm-up, got {key!r}")
-        if not (isinstance(value, (int, float)) and value > 0):
-            raise ValueError(f"warmup.after.learning_rate must be a positive number, got {value!r}")
+    @classmethod
+    def from_config(cls, cfg: dict) -> Plan:
+        cfg = dict(cfg)
+        warmup = cfg.pop("warmup", None)
+        after = dict((warmup or {}).get("after") or {})
+        for key, value in after.items():
+            if key != "learning_rate":
+                raise ValueError(f"warmup.after: only learning_rate can change after the warm-up, got {key!r}")
+            if not (isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0):
+                raise ValueError(f"warmup.after.learning_rate must be a positive number, got {value!r}")
+        return cls(env_id=cfg.pop("env_id"), env_kwargs=cfg.pop("env_kwargs", None) or {}, warmup=warmup,
+                   wrapper=cfg.pop("wrapper", None), normalize=cfg.pop("normalize", None),
+                   policy=cfg.pop("policy", "MlpPolicy"), hyperparameters=cfg, after=after)
 
-    def make_venv(stage_env_id: str, stage_kwargs: dict):
-        fns = [make_env_fn(stage_env_id, stage_kwargs, wrapper) for _ in range(args.n_envs)]
-        v = SubprocVecEnv(fns, start_method="fork") if args.n_envs > 1 else DummyVecEnv(fns)
-        v.seed(args.seed + (previous.get("timesteps", 0) if args.resume else 0))
-        return v
 
-    main_env = (env_id, env_kwargs)
-    if warmup is not None:  # the first stage of the curriculum; the main env takes over after it
-        env_id, env_kwargs = warmup["env_id"], warmup.get("env_kwargs") or {}
-    venv = make_venv(env_id, env_kwargs)
-    resume_from = None
-    if args.resume:
-        model_path, norm_path, resume_steps = _latest_checkpoint(out)
-        resume_from = {"model": str(model_path), "timesteps": resume_steps}
-        if norm_kwargs:
-            if norm_path is None:
-                raise FileNotFoundError(f"--resume: {model_path} has no saved VecNormalize statistics")
-            venv = VecNormalize.load(str(norm_path), venv)
-            venv.training = True
-    elif norm_kwargs:
-        venv = VecNormalize(venv, gamma=cfg.get("gamma", 0.99), **norm_kwargs)
-    flag: dict = {}
-    callbacks = [
-        StopOnSignal(flag),
-        CheckpointCallback(
-            max(args.checkpoint_freq // args.n_envs, 1),
-            str(out / "checkpoints"),
-            name_prefix="model",
-            save_vecnormalize=bool(norm_kwargs),
-        ),
-        CheckpointClock(
-            max(args.checkpoint_freq // args.n_envs, 1), out / "checkpoints" / "clock.csv",
-            previous.get("wall_seconds", 0.0),
-        ),
-    ]
-    if args.max_minutes is not None:
-        callbacks.append(WallClockBudget(args.max_minutes * 60.0))
-    eval_env = None
-    if args.eval_freq > 0:
-        eval_env = DummyVecEnv([make_env_fn(env_id, env_kwargs, wrapper)])
-        eval_env.seed(args.seed + 1000)  # separate seeds (held-out evaluation uses task seeds >= 10000)
-        if norm_kwargs:
-            eval_env = VecNormalize(
-                eval_env,
-                training=False,
-                norm_reward=False,
-                **{k: v for k, v in norm_kwargs.items() if k not in ("norm_reward",)},
-            )
-        callbacks.append(
-            EvalCallback(
-                eval_env,
-                n_eval_episodes=args.eval_episodes,
-                eval_freq=max(args.eval_freq // args.n_envs, 1),
-                log_path=str(out / "eval"),
-                best_model_save_path=str(out / "eval"),
-                deterministic=True,
-                verbose=0,
-            )
-        )
-    algo = algo_class(args.algo)
-    if resume_from is not None:
-        model = algo.load(resume_from["model"], env=venv, device="cpu")
-        buffer = Path(resume_from["model"]).with_name("replay_buffer.pkl")
-        if hasattr(model, "load_replay_buffer") and buffer.is_file():
-            model.load_replay_buffer(str(buffer))
-    else:
-        model = algo(
-            policy,
-            venv,
-            seed=args.seed,
-            verbose=0,
-            device="cpu",
-            tensorboard_log=str(out / "tb") if args.tensorboard else None,
-            **cfg,
-        )
-    if eval_env is not None and norm_kwargs:
-        callbacks[-1].eval_env.obs_rms = venv.obs_rms  # evaluate with the training statistics
+class Run:
+    """One training run in its stages: :meth:`build` (envs, model, callbacks), :meth:`warm_up`
+    (the curriculum's first stage, when the config has one), :meth:`train_main` and :meth:`save`."""
 
-    def run_record(wall: float, interrupted) -> dict:
-        total_wall = wall + previous.get("wall_seconds", 0.0)
+    def __init__(self, args, plan: Plan):
+        self.args, self.plan = args, plan
+        self.out = Path(args.out or f"runs/{args.algo}_{args.task}_s{args.seed}")
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.previous = json.loads((self.out / "run.json").read_text()) if args.resume else {}
+        if plan.warmup is not None and args.resume:
+            raise ValueError("--resume: a run with a warm-up stage resumes on its main env only; drop 'warmup'")
+        self.flag: dict = {}
+        self.resume_from = None
+        self.eval_env = None
+        self.t0 = time.perf_counter()
+
+    # ------------------------------------------------------------------ build
+    def make_venv(self, env_id: str, env_kwargs: dict, *, stats=None):
+        """The training envs of one stage, normalised (with ``stats``' running statistics when
+        given: the policy's inputs keep their scale across stages)."""
+        from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+
+        args = self.args
+        fns = [make_env_fn(env_id, env_kwargs, self.plan.wrapper) for _ in range(args.n_envs)]
+        venv = SubprocVecEnv(fns, start_method="fork") if args.n_envs > 1 else DummyVecEnv(fns)
+        venv.seed(args.seed + (self.previous.get("timesteps", 0) if args.resume else 0))
+        if self.plan.normalize and not args.resume:
+            venv = VecNormalize(venv, gamma=self.plan.hyperparameters.get("gamma", 0.99), **self.plan.normalize)
+            if stats is not None:
+                venv.obs_rms, venv.ret_rms = stats.obs_rms, stats.ret_rms
+        return venv
+
+    def make_eval_callback(self):
+        """Periodic evaluation on the main env (also during a warm-up: the best model is chosen
+        on the task the run is for), on separate seeds, with the training statistics."""
+        from stable_baselines3.common.callbacks import EvalCallback
+        from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+        args, plan = self.args, self.plan
+        env = DummyVecEnv([make_env_fn(plan.env_id, plan.env_kwargs, plan.wrapper)])
+        env.seed(args.seed + 1000)  # separate seeds (held-out evaluation uses task seeds >= 10000)
+        if plan.normalize:
+            env = VecNormalize(env, training=False, norm_reward=False,
+                               **{k: v for k, v in plan.normalize.items() if k != "norm_reward"})
+        self.eval_env = env
+        self.eval_env_id = plan.env_id
+        return EvalCallback(env, n_eval_episodes=args.eval_episodes, eval_freq=max(args.eval_freq // args.n_envs, 1),
+                            log_path=str(self.out / "eval"), best_model_save_path=str(self.out / "eval"),
+                            deterministic=True, verbose=0)
+
+    def build(self) -> None:
+        from stable_baselines3.common.callbacks import CheckpointCallback
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        args, plan = self.args, self.plan
+        WallClockBudget, StopOnSignal, CheckpointClock = _callback_classes()
+        self.WallClockBudget, self.CheckpointClock = WallClockBudget, CheckpointClock
+        stage = plan.warmup or {"env_id": plan.env_id, "env_kwargs": plan.env_kwargs}
+        self.venv = self.make_venv(stage["env_id"], stage.get("env_kwargs") or {})
+        if args.resume:
+            model_path, norm_path, resume_steps = _latest_checkpoint(self.out)
+            self.resume_from = {"model": str(model_path), "timesteps": resume_steps}
+            if plan.normalize:
+                if norm_path is None:
+                    raise FileNotFoundError(f"--resume: {model_path} has no saved VecNormalize statistics")
+                self.venv = VecNormalize.load(str(norm_path), self.venv)
+                self.venv.training = True
+        every = max(args.checkpoint_freq // args.n_envs, 1)
+        self.callbacks = [
+            StopOnSignal(self.flag),
+            CheckpointCallback(every, str(self.out / "checkpoints"), name_prefix="model",
+                               save_vecnormalize=bool(plan.normalize)),
+            CheckpointClock(every, self.out / "checkpoints" / "clock.csv", self.previous.get("wall_seconds", 0.0)),
+        ]
+        if args.eval_freq > 0:
+            self.callbacks.append(self.make_eval_callback())
+        algo = algo_class(args.algo)
+        if self.resume_from is not None:
+            self.model = algo.load(self.resume_from["model"], env=self.venv, device="cpu")
+            buffer = Path(self.resume_from["model"]).with_name("replay_buffer.pkl")
+            if hasattr(self.model, "load_replay_buffer") and buffer.is_file():
+                self.model.load_replay_buffer(str(buffer))
+        else:
+            self.model = algo(plan.policy, self.venv, seed=args.seed, verbose=0, device="cpu",
+                              tensorboard_log=str(self.out / "tb") if args.tensorboard else None,
+                              **plan.hyperparameters)
+        self._share_statistics()
+        if not args.resume:  # the settings, while it runs (a resume reads them from here)
+            (self.out / "run.json").write_text(json.dumps({**self.record(0.0, None), "running": True}, indent=2))
+
+    def _share_statistics(self) -> None:
+        """The evaluation env normalises with the training env's running statistics."""
+        if self.eval_env is not None and self.plan.normalize:
+            self.eval_env.obs_rms = self.venv.obs_rms
+
+    # ------------------------------------------------------------------ stages
+    def warm_up(self) -> None:
+        """The curriculum's first stage (``warmup.fraction`` of the steps and of the wall-clock
+        budget) on the warm-up env; then the main env takes over with the same model and
+        normalisation, at ``warmup.after``'s learning rate."""
+        from stable_baselines3.common.utils import get_schedule_fn
+
+        args, plan = self.args, self.plan
+        share = float(plan.warmup["fraction"])
+        stage = [c for c in self.callbacks if not isinstance(c, self.WallClockBudget)]
+        if args.max_minutes is not None:
+            stage.append(self.WallClockBudget(share * args.max_minutes * 60.0))
+        self.model.learn(total_timesteps=int(share * args.timesteps), callback=stage,
+                         progress_bar=not args.no_progress, reset_num_timesteps=True)
+        (self.out / "warmup.json").write_text(json.dumps(
+            {"env_id": plan.warmup["env_id"], "env_kwargs": plan.warmup.get("env_kwargs") or {},
+             "timesteps": int(self.model.num_timesteps), "wall_seconds": time.perf_counter() - self.t0,
+             "evaluation_env_id": getattr(self, "eval_env_id", None)}, indent=2))
+        stats = self.venv if plan.normalize else None
+        self.venv.close()
+        self.venv = self.make_venv(plan.env_id, plan.env_kwargs, stats=stats)
+        self.model.set_env(self.venv)
+        self._share_statistics()
+        if "learning_rate" in plan.after:  # fine-tune on the main env at its own step size
+            self.model.learning_rate = float(plan.after["learning_rate"])
+            self.model.lr_schedule = get_schedule_fn(self.model.learning_rate)
+        for c in self.callbacks:  # the clock goes on counting from the start of the run
+            if isinstance(c, self.CheckpointClock):
+                c.offset += time.perf_counter() - self.t0
+
+    def train_main(self) -> None:
+        args = self.args
+        callbacks = [c for c in self.callbacks if not isinstance(c, self.WallClockBudget)]
+        if args.max_minutes is not None:
+            callbacks.append(self.WallClockBudget(args.max_minutes * 60.0 - (time.perf_counter() - self.t0)))
+        remaining = max(args.timesteps - self.model.num_timesteps, 0)
+        if remaining and self.flag.get("signal") is None:
+            self.model.learn(total_timesteps=remaining, callback=callbacks, progress_bar=not args.no_progress,
+                             reset_num_timesteps=self.resume_from is None and self.plan.warmup is None)
+
+    def record(self, wall: float, interrupted) -> dict:
+        args, plan = self.args, self.plan
+        total_wall = wall + self.previous.get("wall_seconds", 0.0)
+        steps = int(self.model.num_timesteps)
         return {
-            "algo": args.algo,
-            "task": args.task,
-            "env_id": main_env[0],
-            "env_kwargs": main_env[1],
-            "wrapper": wrapper,
-            "warmup": warmup,
-            "config_file": args.config,
-            "timesteps": int(model.num_timesteps),
-            "timesteps_asked": args.timesteps,
-            "n_envs": args.n_envs,
-            "seed": args.seed,
-            "wall_seconds": total_wall,
-            "steps_per_second": model.num_timesteps / total_wall if total_wall > 0 else 0.0,
-            "hyperparameters": cfg,
-            "normalize": norm_kwargs,
+            "algo": args.algo, "task": args.task, "env_id": plan.env_id, "env_kwargs": plan.env_kwargs,
+            "wrapper": plan.wrapper, "warmup": plan.warmup, "config_file": args.config,
+            "timesteps": steps, "timesteps_asked": args.timesteps, "n_envs": args.n_envs, "seed": args.seed,
+            "wall_seconds": total_wall, "steps_per_second": steps / total_wall if total_wall > 0 else 0.0,
+            "hyperparameters": plan.hyperparameters, "normalize": plan.normalize,
+            "evaluation_env_id": getattr(self, "eval_env_id", None),
             "interrupted_by": interrupted,
-            "resumed_from": previous.get("resumed_from", []) + ([resume_from] if resume_from else []),
+            "resumed_from": self.previous.get("resumed_from", []) + ([self.resume_from] if self.resume_from else []),
             "command": " ".join(["python", "train/train_leader.py", *sys.argv[1:]]),
         }
 
-    if not args.resume:  # the settings, while it runs (a resume reads them from here)
-        (out / "run.json").write_text(json.dumps({**run_record(0.0, None), "running": True}, indent=2))
+    def save(self) -> dict:
+        wall = time.perf_counter() - self.t0
+        self.model.save(self.out / "model.zip")
+        if hasattr(self.model, "save_replay_buffer") and self.flag.get("signal"):
+            self.model.save_replay_buffer(str(self.out / "replay_buffer.pkl"))  # an interrupted off-policy run resumes
+        if self.plan.normalize:
+            self.venv.save(str(self.out / "vecnormalize.pkl"))
+        run = self.record(wall, self.flag.get("signal"))
+        (self.out / "run.json").write_text(json.dumps(run, indent=2))
+        self.venv.close()
+        if self.eval_env is not None:
+            self.eval_env.close()
+        return run
+
+
+def train(args) -> dict:
+    """Build, warm up (if the config has a warm-up stage), train on the main env, save."""
+    import torch
+
+    torch.set_num_threads(1)
+    run = Run(args, Plan.from_config(load_config(args.algo, args.task, args.config)))
+    run.build()
+    run.t0 = time.perf_counter()  # the run's clock starts with its training
 
     def on_signal(signum, _frame):
-        flag["signal"] = signal.Signals(signum).name
+        run.flag["signal"] = signal.Signals(signum).name
 
     handlers = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
-    t0 = time.perf_counter()
     try:
-        if warmup is not None:
-            share = float(warmup["fraction"])
-            stage = [c for c in callbacks if not isinstance(c, WallClockBudget)]
-            if args.max_minutes is not None:
-                stage.append(WallClockBudget(share * args.max_minutes * 60.0))
-            model.learn(total_timesteps=int(share * args.timesteps), callback=stage,
-                        progress_bar=not args.no_progress, reset_num_timesteps=True)
-            stats = venv if norm_kwargs else None
-            (out / "warmup.json").write_text(json.dumps(
-                {"env_id": env_id, "env_kwargs": env_kwargs, "timesteps": int(model.num_timesteps),
-                 "wall_seconds": time.perf_counter() - t0}, indent=2))
-            venv.close()
-            env_id, env_kwargs = main_env
-            venv = make_venv(env_id, env_kwargs)
-            if norm_kwargs:  # the normalisation carries over: the policy's inputs keep their scale
-                venv = VecNormalize(venv, gamma=cfg.get("gamma", 0.99), **norm_kwargs)
-                venv.obs_rms, venv.ret_rms = stats.obs_rms, stats.ret_rms
-            model.set_env(venv)
-            if "learning_rate" in after:  # fine-tune on the main env at its own step size
-                model.learning_rate = float(after["learning_rate"])
-                model._setup_lr_schedule()
-            for c in callbacks:  # the clock goes on counting from the start of the run
-                if isinstance(c, CheckpointClock):
-                    c.offset += time.perf_counter() - t0
-            if args.max_minutes is not None:
-                callbacks = [c for c in callbacks if not isinstance(c, WallClockBudget)]
-                callbacks.append(WallClockBudget(args.max_minutes * 60.0 - (time.perf_counter() - t0)))
-        remaining = max(args.timesteps - model.num_timesteps, 0)
-        if remaining and flag.get("signal") is None:
-            model.learn(
-                total_timesteps=remaining,
-                callback=callbacks,
-                progress_bar=not args.no_progress,
-                reset_num_timesteps=resume_from is None and warmup is None,
-            )
+        if run.plan.warmup is not None:
+            run.warm_up()
+        run.train_main()
     finally:
         for sig, old in handlers.items():
             signal.signal(sig, old)
-    wall = time.perf_counter() - t0
-    model.save(out / "model.zip")
-    if hasattr(model, "save_replay_buffer") and flag.get("signal"):
-        model.save_replay_buffer(str(out / "replay_buffer.pkl"))  # an interrupted off-policy run resumes with it
-    if norm_kwargs:
-        venv.save(str(out / "vecnormalize.pkl"))
-    run = run_record(wall, flag.get("signal"))
-    (out / "run.json").write_text(json.dumps(run, indent=2))
-    venv.close()
-    if eval_env is not None:
-        eval_env.close()
-    return run
+    return run.save()
 
 
 def main(argv=None) -> int:

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..jit import kernel
 from ..spatial import agent_wrench_into
+from ..validation import check_non_negative, check_number, check_positive, is_number
 from .observation import FOLLOWER_LAYOUT, ObservationLayout, check_agent_observation
 
 __all__ = ["FollowerConfig", "AdaptiveStiffnessFollower", "follower_law", "FollowerState", "FollowerGain", "STATE_SIZE",
@@ -98,21 +99,15 @@ class FollowerConfig:
         _diag6(self.stiffness, "stiffness")
         _diag6(self.damping, "damping")
         for name in ("adaptation_gain", "set_point_time_constant", "gravity", "settle_time_constant", "quiet_speed"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a positive number, got {v!r}")
-        if not (isinstance(self.initial_estimate, (int, float)) and np.isfinite(self.initial_estimate)):
-            raise ValueError(f"initial_estimate must be a finite number, got {self.initial_estimate!r}")
+            check_positive(name, getattr(self, name))
+        check_number("initial_estimate", self.initial_estimate)
         for name in ("band_fraction", "band_floor", "learning_time", "quiet_time", "max_learning_time"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name} must be a non-negative number, got {v!r}")
+            check_non_negative(name, getattr(self, name))
         if self.band_fraction > 0 and self.initial_estimate < 0:
             raise ValueError(f"initial_estimate must be >= 0 with a band (a mass), got {self.initial_estimate!r}")
         b = self.estimate_bounds
         if b is not None:
-            if not (isinstance(b, (tuple, list)) and len(b) == 2 and all(isinstance(x, (int, float)) for x in b)
-                    and math.isfinite(b[0]) and math.isfinite(b[1]) and b[0] < b[1]):
+            if not (isinstance(b, (tuple, list)) and len(b) == 2 and all(is_number(x) for x in b) and b[0] < b[1]):
                 raise ValueError(f"estimate_bounds must be None or (low, high) with low < high, got {b!r}")
             if not b[0] <= self.initial_estimate <= b[1]:
                 raise ValueError(f"initial_estimate {self.initial_estimate!r} lies outside estimate_bounds {b!r}")

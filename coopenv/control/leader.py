@@ -11,6 +11,7 @@ import numpy as np
 from ..jit import kernel
 from ..spatial import agent_wrench_into
 from ..stl.funnels import FunnelSchedule, paper_funnel_schedule
+from ..validation import check_non_negative, check_positive
 from .observation import FOLLOWER_LAYOUT, ObservationLayout, check_agent_observation
 
 __all__ = [
@@ -89,19 +90,11 @@ class LeaderConfig:
     start_delay: float = 0.6
 
     def __post_init__(self):
-        if isinstance(self.start_delay, bool) or not (
-            isinstance(self.start_delay, (int, float)) and math.isfinite(self.start_delay)
-            and self.start_delay >= 0
-        ):
-            raise ValueError(f"start_delay must be a non-negative number, got {self.start_delay!r}")
+        check_non_negative("start_delay", self.start_delay)
         for name in self.__dataclass_fields__:
-            v = getattr(self, name)
-            if name == "start_delay" or (
-                name in ("reference_width", "max_lift_force", "max_press_force") and v is None
-            ):
-                continue
-            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a positive number, got {v!r}")
+            if name != "start_delay":
+                optional = name in ("reference_width", "max_lift_force", "max_press_force")
+                check_positive(name, getattr(self, name), allow_none=optional)
         if (
             self.orientation_gamma_0 < self.orientation_gamma_inf
             or self.velocity_gamma_0 < self.velocity_gamma_inf
@@ -348,6 +341,12 @@ class PrescribedPerformanceLeader:
         reference velocity v_r (6 each)."""
         L = self._last
         return {"e": L[0:6].copy(), "gamma": L[6:12].copy(), "xi_v": L[12:18].copy(), "v_r": L[18:24].copy()}
+
+    def kernel_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(segments, gains, state, last): the arrays :func:`ppc_law` reads and writes, for a
+        caller that runs the law compiled inside its own kernel (the team loop). The state and
+        record arrays are this leader's own, so its properties stay current."""
+        return self._segments, self._cfg, self.state, self._last
 
     def act(self, obs) -> np.ndarray:
         return self.act_unchecked(check_agent_observation(obs, "PrescribedPerformanceLeader", self.layout))

@@ -20,27 +20,46 @@ __all__ = [
     "TASK_FIELDS",
     "FOLLOWER_LAYOUT",
     "LEADER_LAYOUT",
+    "FIELD_MEANINGS",
+    "observation_table",
 ]
 
 #: (name, size) of every agent's observation.
 AGENT_FIELDS = (
-    ("t", 1),  # time since the episode began, s
-    ("p_o", 3),  # object position
-    ("eta_o", 3),  # object roll-pitch-yaw
-    ("v_o", 6),  # object twist [pdot, omega]
-    ("ee_pos", 3),  # own end-effector position
-    ("ee_eta", 3),  # own end-effector roll-pitch-yaw
-    ("ee_twist", 6),  # own end-effector twist
-    ("grasp_offset", 3),  # p_i/o: grasp point relative to the object's centre, object frame
+    ("t", 1),
+    ("p_o", 3),
+    ("eta_o", 3),
+    ("v_o", 6),
+    ("ee_pos", 3),
+    ("ee_eta", 3),
+    ("ee_twist", 6),
+    ("grasp_offset", 3),
 )
 #: Task features appended for leaders.
 TASK_FIELDS = (
-    ("target", 3),  # the active funnel target
-    ("time_to_deadline", 1),  # s until the active segment ends
-    ("gamma", 1),  # the active position funnel half-width gamma(t)
-    ("robustness_interval", 2),  # online monitor [lower, upper], clipped to +-ROBUSTNESS_CLIP
-    ("robustness_hold", 1),  # online monitor's held-completion robustness, clipped likewise
+    ("target", 3),
+    ("time_to_deadline", 1),
+    ("gamma", 1),
+    ("robustness_interval", 2),
+    ("robustness_hold", 1),
 )
+#: What each field means (world frame, SI units); the environments' observation tables are built
+#: from this and the layouts (:func:`observation_table`).
+FIELD_MEANINGS = {
+    "t": "time since the episode began (s)",
+    "p_o": "object position",
+    "eta_o": "object roll, pitch, yaw",
+    "v_o": "object twist [pdot, omega]",
+    "ee_pos": "own end-effector position",
+    "ee_eta": "own end-effector roll, pitch, yaw",
+    "ee_twist": "own end-effector twist",
+    "grasp_offset": "own grasp point relative to the object's centre (object frame)",
+    "target": "leaders only: the active funnel target",
+    "time_to_deadline": "leaders only: s until the active segment ends",
+    "gamma": "leaders only: the active funnel's half-width (0 without funnels)",
+    "robustness_interval": "leaders only: the online monitor's [lower, upper], clipped to +-10",
+    "robustness_hold": "leaders only: robustness if the last sample were held, clipped",
+}
 ROBUSTNESS_CLIP = 10.0
 
 
@@ -103,3 +122,15 @@ def check_agent_observation(obs, who: str, layout: ObservationLayout | None) -> 
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{who}: observation holds NaN or inf")
     return arr
+
+
+def observation_table(indent: str = "    ") -> str:
+    """The Markdown table of :data:`LEADER_LAYOUT` (its first rows are :data:`FOLLOWER_LAYOUT`):
+    index, field, size and meaning of every entry, as the environments' docstrings show it."""
+    rows = ["| index | field | size | meaning (world frame, SI units) |", "|---|---|---|---|"]
+    start = 0
+    for name, size in AGENT_FIELDS + TASK_FIELDS:
+        index = f"{start}" if size == 1 else f"{start}-{start + size - 1}"
+        rows.append(f"| {index} | ``{name}`` | {size} | {FIELD_MEANINGS[name]} |")
+        start += size
+    return "\n".join(indent + r for r in rows)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 from ..actuation import ActuationConfig
@@ -11,6 +10,7 @@ from ..sim import WorldConfig
 from ..stl.monitor import REWARD_MODES
 from ..team import TerminationConfig
 from ..team.capacity import check_payload
+from ..validation import check_int, check_non_negative, check_number, check_positive, is_number
 
 __all__ = ["RandomizationConfig", "EnvConfig", "ROLES", "FOLLOWER_ACTIONS", "FOLLOWER_LAWS"]
 
@@ -41,12 +41,10 @@ class RandomizationConfig:
     def __post_init__(self):
         if self.mass_range is not None:
             lo, hi = self.mass_range
-            if not (0 < lo <= hi and math.isfinite(hi)):
+            if not (is_number(lo) and is_number(hi) and 0 < lo <= hi):
                 raise ValueError(f"mass_range must be (low, high) with 0 < low <= high, got {self.mass_range!r}")
         for name in ("position_noise", "yaw_noise", "grasp_radius_noise"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name} must be a non-negative number, got {v!r}")
+            check_non_negative(name, getattr(self, name))
         if self.grasp_radius_noise >= 0.2:
             raise ValueError(f"grasp_radius_noise must be below 0.2 m, got {self.grasp_radius_noise!r}")
 
@@ -133,10 +131,8 @@ class EnvConfig:
     baseline_roles: tuple[str, ...] = ()
 
     def __post_init__(self):
-        if not (isinstance(self.target_potential, (int, float)) and self.target_potential >= 0):
-            raise ValueError(f"target_potential must be a non-negative number, got {self.target_potential!r}")
-        if not (isinstance(self.potential_discount, (int, float)) and 0 < self.potential_discount <= 1):
-            raise ValueError(f"potential_discount must be in (0, 1], got {self.potential_discount!r}")
+        check_non_negative("target_potential", self.target_potential)
+        check_number("potential_discount", self.potential_discount, low=0.0, high=1.0, low_open=True)
         if self.follower_law not in FOLLOWER_LAWS:
             raise ValueError(f"follower_law must be one of {FOLLOWER_LAWS}, got {self.follower_law!r}")
         if self.follower_action not in FOLLOWER_ACTIONS:
@@ -145,18 +141,12 @@ class EnvConfig:
         if isinstance(roles, str) or not all(r in ROLES for r in roles):
             raise ValueError(f"baseline_roles must be a tuple of roles from {ROLES}, got {roles!r}")
         object.__setattr__(self, "baseline_roles", tuple(dict.fromkeys(roles)))
-        if not (
-            isinstance(self.failure_penalty, (int, float))
-            and math.isfinite(self.failure_penalty)
-            and self.failure_penalty >= 0
-        ):
-            raise ValueError(f"failure_penalty must be a non-negative number, got {self.failure_penalty!r}")
+        check_non_negative("failure_penalty", self.failure_penalty)
         if not isinstance(self.task, str):
             raise TypeError(f"task must be a str (family name or formula), got {type(self.task).__name__}")
         if self.reward_mode not in REWARD_MODES:
             raise ValueError(f"reward_mode must be one of {REWARD_MODES}, got {self.reward_mode!r}")
-        if not (isinstance(self.control_substeps, int) and self.control_substeps >= 1):
-            raise ValueError(f"control_substeps must be a positive int, got {self.control_substeps!r}")
+        check_int("control_substeps", self.control_substeps, low=1)
         for name in (
             "follower_force_limit",
             "follower_moment_limit",
@@ -166,20 +156,16 @@ class EnvConfig:
             "residual_force_limit",
             "residual_moment_limit",
         ):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a positive number, got {v!r}")
+            check_positive(name, getattr(self, name))
         for name in ("n_followers", "n_leaders"):
-            v = getattr(self, name)
-            if not (isinstance(v, int) and v >= 0):
-                raise ValueError(f"{name} must be a non-negative int, got {v!r}")
+            check_int(name, getattr(self, name), low=0)
         if self.n_followers + self.n_leaders < 2:
             raise ValueError("an environment needs at least two robots")
         if self.n_followers > 0:
             check_payload(self.object_mass, self.n_followers, "object_mass")
             if self.randomization.mass_range is not None:
                 check_payload(self.randomization.mass_range[1], self.n_followers, "randomization.mass_range")
-        if self.task_seed is not None and not isinstance(self.task_seed, int):
+        if self.task_seed is not None and (not isinstance(self.task_seed, int) or isinstance(self.task_seed, bool)):
             raise TypeError(f"task_seed must be an int or None, got {self.task_seed!r}")
 
     def follower_config(self) -> FollowerConfig:

@@ -12,8 +12,6 @@ monitor's robustness interval). Reward: the task's STL robustness, ``dense`` or 
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
@@ -23,11 +21,13 @@ from ..control.observation import LEADER_LAYOUT
 from .common import BaselineAgent, action_to_wrench, make_follower, make_leader
 from .config import EnvConfig
 from .episode import Episode
+from .scaffold import EpisodeOwner, resolve_config, with_observation_table
 
 __all__ = ["CoopManipEnv", "baseline_leader"]
 
 
-class CoopManipEnv(gym.Env):
+@with_observation_table
+class CoopManipEnv(EpisodeOwner, gym.Env):
     """## Description
 
     The paper's cooperative manipulation with a learned leader: N_f youBots carry a slab with the
@@ -47,21 +47,7 @@ class CoopManipEnv(gym.Env):
 
     ``Box(-inf, inf, (36,), float64)``, :data:`coopenv.control.LEADER_LAYOUT`:
 
-    | index | field | size | meaning (world frame, SI units) |
-    |---|---|---|---|
-    | 0 | ``t`` | 1 | time since the episode began (s) |
-    | 1-3 | ``p_o`` | 3 | object position |
-    | 4-6 | ``eta_o`` | 3 | object roll, pitch, yaw |
-    | 7-12 | ``v_o`` | 6 | object twist [pdot, omega] |
-    | 13-15 | ``ee_pos`` | 3 | own end-effector position |
-    | 16-18 | ``ee_eta`` | 3 | own end-effector roll, pitch, yaw |
-    | 19-24 | ``ee_twist`` | 6 | own end-effector twist |
-    | 25-27 | ``grasp_offset`` | 3 | own grasp point relative to the object's centre (object frame) |
-    | 28-30 | ``target`` | 3 | leaders only: the active funnel target |
-    | 31 | ``time_to_deadline`` | 1 | leaders only: s until the active segment ends |
-    | 32 | ``gamma`` | 1 | leaders only: the active funnel's half-width (0 without funnels) |
-    | 33-34 | ``robustness_interval`` | 2 | leaders only: the online monitor's [lower, upper], clipped to +-10 |
-    | 35 | ``robustness_hold`` | 1 | leaders only: robustness if the last sample were held, clipped |
+    OBSERVATION_TABLE
 
     ## Rewards
 
@@ -114,21 +100,14 @@ class CoopManipEnv(gym.Env):
         follower_config: FollowerConfig | None = None,
         **kwargs,
     ):
-        if config is not None and kwargs:
-            raise TypeError("give either config or keyword arguments, not both")
-        config = config if config is not None else EnvConfig(**kwargs)
+        config, self.metadata = resolve_config(config, kwargs, render_mode, self.metadata)
         if config.n_leaders != 1:
             raise ValueError(f"CoopManip-v0 has one learned leader, got n_leaders={config.n_leaders}")
         if "leader" in config.baseline_roles:
             raise ValueError("baseline_roles: CoopManip-v0's leader is the learner; use the ParallelEnv for that")
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
-        if render_mode == "human" and not config.world.gui:
-            config = replace(config, world=replace(config.world, gui=True))
         self.config = config
         self.render_mode = render_mode
         self.follower_config = follower_config or config.follower_config()
-        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / config.control_dt))}
         self.observation_space = spaces.Box(-np.inf, np.inf, (LEADER_LAYOUT.size,), np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, (6,), np.float64)
         self._episode: Episode | None = None
@@ -168,9 +147,7 @@ class CoopManipEnv(gym.Env):
         return None
 
     def close(self):
-        if self._episode is not None:
-            self._episode.close()
-            self._episode = None
+        self._close_episode()
 
     @property
     def followers(self) -> list:

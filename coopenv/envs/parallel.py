@@ -40,11 +40,13 @@ from ..control.observation import FOLLOWER_LAYOUT, LEADER_LAYOUT
 from .common import BaselineAgent, action_to_wrench, make_follower, make_leader
 from .config import EnvConfig
 from .episode import Episode
+from .scaffold import EpisodeOwner, resolve_config, with_observation_table
 
 __all__ = ["CoopManipParallelEnv", "parallel_env", "env", "baseline_policies"]
 
 
-class CoopManipParallelEnv(ParallelEnv):
+@with_observation_table
+class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
     """## Description
 
     Every robot of the paper's team is an agent: followers and leaders alike send their
@@ -67,21 +69,7 @@ class CoopManipParallelEnv(ParallelEnv):
     ``Box(-inf, inf, (28,))`` for followers (the first 28 rows below, FOLLOWER_LAYOUT) and
     ``Box(-inf, inf, (36,))`` for leaders (LEADER_LAYOUT):
 
-    | index | field | size | meaning (world frame, SI units) |
-    |---|---|---|---|
-    | 0 | ``t`` | 1 | time since the episode began (s) |
-    | 1-3 | ``p_o`` | 3 | object position |
-    | 4-6 | ``eta_o`` | 3 | object roll, pitch, yaw |
-    | 7-12 | ``v_o`` | 6 | object twist [pdot, omega] |
-    | 13-15 | ``ee_pos`` | 3 | own end-effector position |
-    | 16-18 | ``ee_eta`` | 3 | own end-effector roll, pitch, yaw |
-    | 19-24 | ``ee_twist`` | 6 | own end-effector twist |
-    | 25-27 | ``grasp_offset`` | 3 | own grasp point relative to the object's centre (object frame) |
-    | 28-30 | ``target`` | 3 | leaders only: the active funnel target |
-    | 31 | ``time_to_deadline`` | 1 | leaders only: s until the active segment ends |
-    | 32 | ``gamma`` | 1 | leaders only: the active funnel's half-width (0 without funnels) |
-    | 33-34 | ``robustness_interval`` | 2 | leaders only: the online monitor's [lower, upper], clipped to +-10 |
-    | 35 | ``robustness_hold`` | 1 | leaders only: robustness if the last sample were held, clipped |
+    OBSERVATION_TABLE
 
     ``state()`` (``state_space``) is a global state for centralised critics.
 
@@ -124,17 +112,10 @@ class CoopManipParallelEnv(ParallelEnv):
         follower_config: FollowerConfig | None = None,
         **kwargs,
     ):
-        if config is not None and kwargs:
-            raise TypeError("give either config or keyword arguments, not both")
-        config = config if config is not None else EnvConfig(**kwargs)
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
-        if render_mode == "human" and not config.world.gui:
-            config = _with_gui(config)
+        config, self.metadata = resolve_config(config, kwargs, render_mode, self.metadata)
         self.config = config
         self.follower_config = follower_config or config.follower_config()
         self.render_mode = render_mode
-        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / config.control_dt))}
         robots = [f"follower_{i}" for i in range(config.n_followers)] + [f"leader_{i}" for i in range(config.n_leaders)]
         if "leader" in config.baseline_roles and config.n_leaders != 1:
             raise ValueError(f"baseline_roles: the PPC baseline drives one leader, got n_leaders={config.n_leaders}")
@@ -253,9 +234,7 @@ class CoopManipParallelEnv(ParallelEnv):
         return None  # the GUI shows itself
 
     def close(self):
-        if self._episode is not None:
-            self._episode.close()
-            self._episode = None
+        self._close_episode()
         self.agents = []
 
     # ---------------------------------------------------------------------- extras
@@ -282,10 +261,6 @@ class CoopManipParallelEnv(ParallelEnv):
         return self._episode
 
 
-def _with_gui(config: EnvConfig) -> EnvConfig:
-    from dataclasses import replace
-
-    return replace(config, world=replace(config.world, gui=True))
 
 
 def parallel_env(render_mode: str | None = None, **kwargs) -> CoopManipParallelEnv:

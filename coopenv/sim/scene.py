@@ -15,6 +15,7 @@ import pybullet as pb
 from scipy.spatial.transform import Rotation
 
 from ..spatial import rpy_to_matrix, rpy_to_quat
+from ..validation import check_int, check_positive
 from .assets import OBJECT_URDF, ROBOT_URDF, urdf_path
 from .grasp import Grasp
 from .kinematics import team_kinematics
@@ -63,24 +64,19 @@ class SceneConfig:
 
     def __post_init__(self) -> None:
         for name in ("n_followers", "n_leaders"):
-            v = getattr(self, name)
-            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
-                raise ValueError(f"{name} must be a non-negative int, got {v!r}")
+            check_int(name, getattr(self, name), low=0)
         if self.n_robots < 2:
             raise ValueError(
                 f"a cooperative scene needs at least two robots, got n_followers={self.n_followers}, "
                 f"n_leaders={self.n_leaders}"
             )
-        m = self.object_mass
-        if not isinstance(m, (int, float)) or not math.isfinite(m) or m <= 0:
-            raise ValueError(f"object_mass must be a positive finite number of kg, got {m!r}")
+        check_positive("object_mass", self.object_mass)
         pose = np.asarray(self.object_pose, dtype=float)
         if pose.shape != (6,) or not np.all(np.isfinite(pose)):
             raise ValueError(f"object_pose must be 6 finite numbers [p, eta], got {self.object_pose!r}")
         if abs(math.cos(pose[4])) < 0.1:
             raise ValueError(f"object_pose: pitch {pose[4]!r} is too close to the Euler singularity")
-        if not (isinstance(self.grasp_radius, (int, float)) and self.grasp_radius > 0):
-            raise ValueError(f"grasp_radius must be positive, got {self.grasp_radius!r}")
+        check_positive("grasp_radius", self.grasp_radius)
         if self.robot_angles is not None and len(self.robot_angles) != self.n_robots:
             raise ValueError(
                 f"robot_angles must give one angle per robot ({self.n_robots}), got {len(self.robot_angles)}"

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 import pybullet as pb
 import pybullet_data
 
+from ..validation import check_int, check_non_negative, check_number
+
 __all__ = ["WorldConfig", "World", "COLLISION_GROUP_ROBOT", "COLLISION_GROUP_OBJECT", "COLLISION_GROUP_FLOOR"]
 
 #: Collision groups: robots touch other robots, the object touches the floor only. The grasping
@@ -40,12 +42,9 @@ class WorldConfig:
     floor: bool = True
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.time_step, (int, float)) and 0.0 < self.time_step <= 0.05):
-            raise ValueError(f"time_step must be in (0, 0.05] s, got {self.time_step!r}")
-        if not (isinstance(self.gravity, (int, float)) and self.gravity >= 0.0):
-            raise ValueError(f"gravity must be a non-negative number, got {self.gravity!r}")
-        if not (isinstance(self.solver_iterations, int) and self.solver_iterations >= 1):
-            raise ValueError(f"solver_iterations must be a positive int, got {self.solver_iterations!r}")
+        check_number("time_step", self.time_step, low=0.0, high=0.05, low_open=True)
+        check_non_negative("gravity", self.gravity)
+        check_int("solver_iterations", self.solver_iterations, low=1)
 
 
 class World:

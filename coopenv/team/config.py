@@ -7,11 +7,11 @@ from dataclasses import dataclass, field
 
 from ..actuation import ActuationConfig
 from ..sim import SceneConfig, WorldConfig
+from ..validation import check_number, check_positive
+from .kernel import TERMINATION_REASONS
 
 __all__ = ["TerminationConfig", "SimulationConfig", "TERMINATION_REASONS"]
 
-#: Why an episode ended early (``info["termination_reason"]`` in the environments).
-TERMINATION_REASONS = ("object_dropped", "grasp_broken", "orientation_singular", "physics_failed", "jacobian_singular")
 
 
 @dataclass(frozen=True)
@@ -48,13 +48,8 @@ class TerminationConfig:
 
     def __post_init__(self):
         for name in ("fall_speed", "min_height", "drop_height", "grasp_tolerance", "max_joint_speed"):
-            v = getattr(self, name)
-            if name == "drop_height" and v is None:
-                continue
-            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a positive number, got {v!r}")
-        if not (0 < self.max_pitch < math.pi / 2):
-            raise ValueError(f"max_pitch must be in (0, pi/2), got {self.max_pitch!r}")
+            check_positive(name, getattr(self, name), allow_none=name == "drop_height")
+        check_number("max_pitch", self.max_pitch, low=0.0, high=math.pi / 2, low_open=True, high_open=True)
 
 
 @dataclass(frozen=True)

@@ -28,20 +28,24 @@ from ..sim.kinematics import chain_kinematics
 from ..spatial import matrix_to_rpy_into, quat_to_matrix_rpy
 
 __all__ = ["team_step", "STATUS_OK", "STATUS_PHYSICS", "STATUS_DROPPED", "STATUS_ORIENTATION", "STATUS_GRASP",
-           "STATUS_SINGULAR_JACOBIAN", "TRACE_SIZE", "STATUS_REASONS"]
+           "STATUS_SINGULAR_JACOBIAN", "TRACE_SIZE", "STATUS_REASONS", "TERMINATION_REASONS"]
 
 STATUS_OK, STATUS_PHYSICS, STATUS_DROPPED, STATUS_ORIENTATION, STATUS_GRASP = 0, 1, 2, 3, 4
 #: STATUS_SINGULAR_JACOBIAN + i: robot i's J J^T is not positive definite.
 STATUS_SINGULAR_JACOBIAN = 16
-#: The termination reason of each failure status.
-STATUS_REASONS = {STATUS_PHYSICS: "physics_failed", STATUS_DROPPED: "object_dropped",
-                  STATUS_ORIENTATION: "orientation_singular", STATUS_GRASP: "grasp_broken"}
+#: The termination reason of each failure status (STATUS_SINGULAR_JACOBIAN + i: JACOBIAN_REASON).
+STATUS_REASONS = {STATUS_DROPPED: "object_dropped", STATUS_GRASP: "grasp_broken",
+                  STATUS_ORIENTATION: "orientation_singular", STATUS_PHYSICS: "physics_failed"}
+JACOBIAN_REASON = "jacobian_singular"
+#: Why an episode ended early (``info["termination_reason"]`` in the environments): every value
+#: :func:`status_reason` can return.
+TERMINATION_REASONS = (*STATUS_REASONS.values(), JACOBIAN_REASON)
 
 
 def status_reason(status: int) -> str | None:
     """The termination reason of a status code (None for STATUS_OK)."""
     if status >= STATUS_SINGULAR_JACOBIAN:
-        return "jacobian_singular"
+        return JACOBIAN_REASON
     return STATUS_REASONS.get(status)
 #: Columns of a trace row: t, p_o (3), eta_o (3), v_o (6), the first 13 entries of every observation.
 TRACE_SIZE = 13

@@ -233,27 +233,26 @@ class CoopSimulation:
         Returns the steps taken and the termination reason (None when all steps were taken and
         the final state is healthy).
         """
-        if not (isinstance(steps, (int, np.integer)) and steps >= 0):
+        trace = self._check_rollout(steps, record_every, check_every, trace)
+        compiled, act = self._bind_leader(leader)
+        self._set_wrenches(wrenches, len(self._followers) + (leader is not None))
+        if self._status == STATUS_PHYSICS:
+            return RolloutResult(0, status_reason(STATUS_PHYSICS))
+        if self.steps < trace.shape[0]:
+            trace[self.steps] = self._obs[0, :TRACE_SIZE]
+        return self._run(steps, compiled, act, before_step, record, record_every, check_every, trace)
+
+    def _check_rollout(self, steps, record_every, check_every, trace) -> np.ndarray:
+        """Validate :meth:`rollout`'s arguments; returns the trace array to write (an empty one
+        when none is given)."""
+        if not (isinstance(steps, (int, np.integer)) and not isinstance(steps, bool) and steps >= 0):
             raise ValueError(f"steps must be a non-negative int, got {steps!r}")
         for name, v in (("record_every", record_every), ("check_every", check_every)):
-            if not (isinstance(v, (int, np.integer)) and v >= 1):
+            if not (isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= 1):
                 raise ValueError(f"{name} must be a positive int, got {v!r}")
-        nf = len(self._followers)
-        compiled = _NO_LEADER
-        act = None
-        if isinstance(leader, PrescribedPerformanceLeader):
-            compiled = (leader._segments, leader._cfg, leader.state, leader._last)
-        elif leader is not None:
-            act = getattr(leader, "act_unchecked", None) or getattr(leader, "act", None) or leader
-            if not callable(act):
-                raise TypeError(f"leader must be a policy (act or a call), got {type(leader).__name__}")
-        driven = nf + (leader is not None)
-        if driven > self._W.shape[0]:
-            raise ValueError("leader: every robot is already driven by an attached follower")
-        self._set_wrenches(wrenches, driven)
         if trace is None:
-            trace = self._no_trace
-        elif not (
+            return self._no_trace
+        if not (
             isinstance(trace, np.ndarray)
             and trace.dtype == np.float64
             and trace.ndim == 2
@@ -262,11 +261,27 @@ class CoopSimulation:
             and trace.flags.writeable
         ):
             raise ValueError(f"trace must be a writeable C-contiguous float64 array of shape (T, {TRACE_SIZE})")
-        if self._status == STATUS_PHYSICS:
-            return RolloutResult(0, status_reason(STATUS_PHYSICS))
-        if self.steps < trace.shape[0]:
-            trace[self.steps] = self._obs[0, :TRACE_SIZE]
+        return trace
 
+    def _bind_leader(self, leader):
+        """(the compiled leader's arrays, a Python policy): a PrescribedPerformanceLeader runs
+        compiled inside the kernel (its :meth:`~PrescribedPerformanceLeader.kernel_arrays`); any
+        other policy is called from Python (``act_unchecked``, ``act`` or the object itself)."""
+        if leader is None:
+            return _NO_LEADER, None
+        if len(self._followers) + 1 > self._W.shape[0]:
+            raise ValueError("leader: every robot is already driven by an attached follower")
+        if isinstance(leader, PrescribedPerformanceLeader):
+            return leader.kernel_arrays(), None
+        act = getattr(leader, "act_unchecked", None) or getattr(leader, "act", None) or leader
+        if not callable(act):
+            raise TypeError(f"leader must be a policy (act or a call), got {type(leader).__name__}")
+        return _NO_LEADER, act
+
+    def _run(self, steps, compiled, act, before_step, record, record_every, check_every, trace) -> RolloutResult:
+        """The hot loop of :meth:`rollout` over validated arguments: the wrenches the robots hold
+        are already in the team's wrench array (:meth:`_set_wrenches`)."""
+        nf = len(self._followers)
         # the hot loop: locals only, pybullet's client id passed positionally
         cid, payload = self._cid, self._payload_id
         reads = [(body, joints, i) for i, (body, joints) in enumerate(self._bodies)]

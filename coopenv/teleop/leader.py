@@ -23,6 +23,7 @@ import numpy as np
 
 from ..control.observation import FOLLOWER_LAYOUT, check_agent_observation
 from ..spatial import agent_wrench_into
+from ..validation import check_positive
 from .devices import Device
 
 __all__ = ["TeleopConfig", "TeleopLeader"]
@@ -60,9 +61,7 @@ class TeleopConfig:
 
     def __post_init__(self):
         for name in self.__dataclass_fields__:
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a positive number, got {v!r}")
+            check_positive(name, getattr(self, name))
 
 
 @dataclass

@@ -157,11 +157,14 @@ def test_a_warmup_stage_trains_on_its_env_first_and_hands_over_its_normalisation
     cfg.write_text("\n".join(kept) + "\nn_steps: 256\nbatch_size: 64\n")
     out = tmp_path / "run"
     cmd = [sys.executable, str(ROOT / "train" / "train_leader.py"), "--algo", "ppo", "--task", "sequence",
-           "--config", str(cfg), "--timesteps", "1024", "--n-envs", "1", "--out", str(out), "--eval-freq", "0",
-           "--no-progress"]
+           "--config", str(cfg), "--timesteps", "1024", "--n-envs", "1", "--out", str(out), "--eval-freq", "512",
+           "--eval-episodes", "1", "--no-progress"]
     subprocess.run(cmd, check=True, cwd=ROOT, timeout=600)
     warm = json.loads((out / "warmup.json").read_text())
     run = json.loads((out / "run.json").read_text())
+    # periodic evaluation (and the best model it keeps) is on the main env, during the warm-up too
+    assert warm["evaluation_env_id"] == run["evaluation_env_id"] == "CoopManipSequence-v0"
+    assert (out / "eval" / "evaluations.npz").is_file()
     assert warm["env_id"] == "CoopManipReach-v0" and 0 < warm["timesteps"] < run["timesteps"]
     assert run["env_id"] == "CoopManipSequence-v0" and run["warmup"]["fraction"] == 0.6
     assert run["timesteps"] >= 1024
