@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pybullet as pb
 
+from ..validation import check_positive
 from .payload import Payload
 from .robot import Robot
 
@@ -21,8 +22,7 @@ class Grasp:
     """
 
     def __init__(self, robot: Robot, payload: Payload, offset_position, offset_quaternion, max_force: float = 1.0e4):
-        if not (np.isfinite(max_force) and max_force > 0):
-            raise ValueError(f"max_force must be positive, got {max_force!r}")
+        check_positive("max_force", max_force)
         self.robot = robot
         self.payload = payload
         self.offset_position = np.asarray(offset_position, dtype=float).copy()

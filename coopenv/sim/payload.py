@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from enum import IntEnum
 from pathlib import Path
 
 import numpy as np
@@ -13,15 +14,27 @@ from .world import COLLISION_GROUP_FLOOR, COLLISION_GROUP_OBJECT, World
 __all__ = ["Payload", "PayloadState", "PACKED_SIZE"]
 
 
-#: Layout of :attr:`PayloadState.packed`: position, quaternion (x, y, z, w), twist, eta, R (row-major).
+class Packed(IntEnum):
+    """Where each part of :attr:`PayloadState.packed` starts: position (3), quaternion (x, y, z, w),
+    twist (6: linear, then angular), eta (3), R (9, row-major). The compiled team kernels index by
+    these names."""
+
+    P = 0
+    QUAT = 3
+    V = 7
+    ETA = 13
+    R = 16
+
+
+#: Layout of :attr:`PayloadState.packed` as slices (from :class:`Packed`).
 PACKED_P, PACKED_QUAT, PACKED_V, PACKED_ETA, PACKED_R = (
-    slice(0, 3),
-    slice(3, 7),
-    slice(7, 13),
-    slice(13, 16),
-    slice(16, 25),
+    slice(Packed.P, Packed.QUAT),
+    slice(Packed.QUAT, Packed.V),
+    slice(Packed.V, Packed.ETA),
+    slice(Packed.ETA, Packed.R),
+    slice(Packed.R, Packed.R + 9),
 )
-PACKED_SIZE = 25
+PACKED_SIZE = Packed.R + 9
 
 
 class PayloadState:

@@ -26,6 +26,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..validation import check_non_negative, check_number
 from .robot import Robot
 from .scene import SceneConfig, build_scene, solve_configuration
 from .world import WorldConfig
@@ -125,10 +126,8 @@ def vertical_workspace(
     own headless world (about 0.5 s for three robots).
     """
     config = config if config is not None else SceneConfig()
-    if not (isinstance(step, (int, float)) and 0 < step <= 0.1):
-        raise ValueError(f"step must be in (0, 0.1] m, got {step!r}")
-    if not (isinstance(joint_margin, (int, float)) and joint_margin >= 0):
-        raise ValueError(f"joint_margin must be a non-negative number, got {joint_margin!r}")
+    check_number("step", step, low=0.0, high=0.1, low_open=True)
+    check_non_negative("joint_margin", joint_margin)
     scene = build_scene(config, replace(WorldConfig(), gui=False))
     try:
         robots = scene.robots

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..validation import check_non_negative, check_positive
 from .formula import Always, And, Eventually, Formula, NormBall
 
 __all__ = [
@@ -68,10 +69,8 @@ class FunnelSegment:
             raise ValueError(
                 f"funnel needs gamma_0 >= gamma_inf > 0, got gamma_0={self.gamma_0!r}, gamma_inf={self.gamma_inf!r}"
             )
-        if not (math.isfinite(self.decay) and self.decay >= 0):
-            raise ValueError(f"decay must be a non-negative number, got {self.decay!r}")
-        if self.settle is not None and not (math.isfinite(self.settle) and self.settle > 0):
-            raise ValueError(f"settle must be a positive number of seconds or None, got {self.settle!r}")
+        check_non_negative("decay", self.decay)
+        check_positive("settle", self.settle, allow_none=True)
 
     def _profile(self, t):
         """(shape value in [0, 1], its time derivative) at t."""
@@ -208,8 +207,7 @@ def compile_funnels(
     """
     if shape not in ("planned", "exponential"):
         raise ValueError(f"shape must be 'planned' or 'exponential', got {shape!r}")
-    if not (isinstance(margin, (int, float)) and margin > 0):
-        raise ValueError(f"margin must be a positive number, got {margin!r}")
+    check_positive("margin", margin)
     if not 0 < gamma_inf_fraction < 1:
         raise ValueError(f"gamma_inf_fraction must be in (0, 1), got {gamma_inf_fraction!r}")
     if not 0 < settle_fraction <= 1:

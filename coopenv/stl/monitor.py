@@ -43,6 +43,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ..validation import check_positive
 from .formula import (
     _TIME_TOL,
     Always,
@@ -254,8 +255,7 @@ class OnlineMonitor:
     def __init__(self, formula: Formula, dt: float, force_general: bool = False):
         if not isinstance(formula, Formula):
             raise TypeError(f"formula must be a Formula, got {type(formula).__name__}")
-        if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
+        check_positive("dt", dt)
         self.formula = formula
         self.dt = float(dt)
         #: index of the sample at which the horizon has passed

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..validation import check_positive
 from .funnels import FunnelSchedule
 
 __all__ = ["TargetPotential"]
@@ -39,8 +40,7 @@ class TargetPotential:
     gamma: float
 
     def __post_init__(self):
-        if not (math.isfinite(self.weight) and self.weight > 0):
-            raise ValueError(f"target_potential must be a positive number, got {self.weight!r}")
+        check_positive("target_potential", self.weight)
         if not (0.0 < self.gamma <= 1.0):
             raise ValueError(f"potential_discount must be in (0, 1], got {self.gamma!r}")
         self._last = math.nan

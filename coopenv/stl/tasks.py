@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..validation import check_int
 from .formula import Formula
 from .funnels import FunnelSchedule, compile_funnels
 from .parser import STLParseError, parse
@@ -96,8 +97,7 @@ def reach_task(seed: int, start=DEFAULT_START, radius: float = 0.1, hold: float 
 
 
 def sequence_task(seed: int, k: int = 3, start=DEFAULT_START, radius: float = 0.15, hold: float = 5.0) -> Task:
-    if not isinstance(k, int) or k < 1:
-        raise ValueError(f"k (waypoints) must be a positive int, got {k!r}")
+    check_int("k (waypoints)", k, low=1)
     rng = np.random.default_rng(seed)
     parts, t, pos = [], 0.0, np.asarray(start, dtype=float)
     for _ in range(k):

@@ -27,6 +27,7 @@ from ..control import AdaptiveStiffnessFollower, FollowerConfig, PrescribedPerfo
 from ..control.leader import default_leader_config
 from ..sim import SceneConfig
 from ..stl import compile_funnels, parse
+from ..validation import check_int, check_positive
 from .config import SimulationConfig
 from .loop import CoopSimulation
 
@@ -52,8 +53,9 @@ class HoldResult:
 def hold_test(n_followers: int, mass: float, duration: float = 60.0,
               follower_config: FollowerConfig | None = None) -> HoldResult:
     """Hold a slab of ``mass`` kg at its start pose for ``duration`` s (see the module docstring)."""
-    if not (isinstance(n_followers, int) and not isinstance(n_followers, bool) and n_followers >= 1):
-        raise ValueError(f"n_followers must be a positive int, got {n_followers!r}")
+    check_int("n_followers", n_followers, low=1)
+    check_positive("mass", mass)
+    check_positive("duration", duration)
     scene = SceneConfig(n_followers=n_followers, n_leaders=1, object_mass=mass)
     fcfg = follower_config if follower_config is not None else FollowerConfig()
     sim = CoopSimulation(SimulationConfig(scene=scene), followers=[AdaptiveStiffnessFollower(fcfg)

@@ -1,7 +1,8 @@
 """The team's closed loop: :class:`CoopSimulation` and its one rollout.
 
-Per physics step the loop does, in this order: one compiled :func:`~coopenv.team.kernel.team_step`
-(sense the state after the last step, run the followers' law, the compiled leader, the actuation);
+Per physics step the loop does, in this order: the compiled :func:`~coopenv.team.kernel.team_sense`
+(sense the state after the last step, the followers' law, the failure checks) and
+:func:`~coopenv.team.kernel.team_actuate` (the compiled leader, the actuation);
 one ``setJointMotorControlArray`` per robot; ``stepSimulation``; one ``getJointStates`` per robot
 and two reads of the object. Nothing else touches pybullet, and nothing is allocated per step
 beyond the torque lists pybullet takes.
@@ -32,8 +33,25 @@ from ..control.leader import LAST_SIZE, LEADER_GAIN_SIZE, LEADER_STATE_SIZE, Pre
 from ..control.observation import FOLLOWER_LAYOUT
 from ..jit import entry_point
 from ..sim import build_scene
+from ..sim.payload import Packed
 from .config import SimulationConfig, TerminationConfig
-from .kernel import STATUS_OK, STATUS_PHYSICS, STATUS_SINGULAR_JACOBIAN, TRACE_SIZE, status_reason, team_step
+from .kernel import (
+    LIMITS_SIZE,
+    STATUS_OK,
+    STATUS_PHYSICS,
+    STATUS_SINGULAR_JACOBIAN,
+    TRACE_SIZE,
+    Actuation,
+    Followers,
+    Kinematics,
+    Leader,
+    Limit,
+    ObjectState,
+    Robots,
+    status_reason,
+    team_actuate,
+    team_sense,
+)
 
 __all__ = ["CoopSimulation", "RolloutResult"]
 
@@ -93,7 +111,7 @@ class CoopSimulation:
         self._bind_kernel()
         if followers is not None:
             self.attach_followers(followers)
-        self._status = self._kernel(True, False, self._no_trace, -1)
+        self._status = self._sense(self._no_trace, -1)
 
     # ---------------------------------------------------------------------- properties
     @property
@@ -128,13 +146,16 @@ class CoopSimulation:
         return self._W[: len(self._followers)].copy()
 
     def set_termination(self, termination: TerminationConfig) -> None:
-        band = math.inf if termination.drop_height is None else termination.drop_height
-        limits = [self.z0, band, termination.max_pitch, termination.grasp_tolerance, termination.max_joint_speed,
-                  termination.fall_speed, termination.min_height]
-        if hasattr(self, "_limits"):
-            self._limits[:] = limits
-        else:
-            self._limits = np.array(limits, dtype=float)
+        if not hasattr(self, "_limits"):
+            self._limits = np.zeros(LIMITS_SIZE)
+        L = self._limits
+        L[Limit.START_HEIGHT] = self.z0
+        L[Limit.DROP_BAND] = math.inf if termination.drop_height is None else termination.drop_height
+        L[Limit.MAX_PITCH] = termination.max_pitch
+        L[Limit.GRASP_TOLERANCE] = termination.grasp_tolerance
+        L[Limit.MAX_JOINT_SPEED] = termination.max_joint_speed
+        L[Limit.FALL_SPEED] = termination.fall_speed
+        L[Limit.MIN_HEIGHT] = termination.min_height
 
     def attach_followers(self, followers) -> None:
         """Run these followers' law inside the loop on robots 0 .. len - 1, at every physics step.
@@ -156,24 +177,30 @@ class CoopSimulation:
         self._W[: len(followers)] = 0.0
         self._bind_kernel()
         if len(followers):  # their first wrench, at the current state
-            self._status = self._kernel(True, False, self._no_trace, -1)
+            self._status = self._sense(self._no_trace, -1)
 
     # ---------------------------------------------------------------------- stepping
     def _bind_kernel(self) -> None:
-        """Fix the team's own arrays of :func:`team_step` and take its compiled entry point."""
-        m = self.scene.model
-        st = self.scene.team
-        self._static = (
-            m.origins, m.kinds, m.q_index, m.table, float(self.config.world.gravity),
-            st.q, st.qd, st.ee_pos, st.ee_rot, st.jacobian, st.gravity, st.ee_twist, self._work,
-            self._obj, self._offsets, self._obs, self._fstate, self._fgains, self._fresidual,
-            self._W, self._references, self._gains, self._effort, self._drag, self._clip, self._n_base, self._TAU,
-            self._limits,
-        )
-        self._entry = entry_point(team_step, False, False, 0.0, self._no_trace, -1, *_NO_LEADER, *self._static)
+        """Group the team's arrays into the kernels' structures (views: nothing is copied) and
+        take the kernels' compiled entry points."""
+        m, st = self.scene.model, self.scene.team
+        self._robots = Robots(st.q, st.qd, st.ee_pos, st.ee_rot, st.jacobian, st.gravity, st.ee_twist, self._W,
+                              self._TAU, self._obs, self._offsets)
+        self._kinematics = Kinematics(m.origins, m.kinds, m.q_index, m.table, float(self.config.world.gravity),
+                                      self._work)
+        self._actuation = Actuation(self._references, self._gains, self._effort, self._drag, self._clip,
+                                    int(self._n_base))
+        self._object = ObjectState(self._obj, self._limits)
+        self._followers_struct = Followers(self._fstate, self._fgains, self._fresidual)
+        self._no_leader = Leader(*_NO_LEADER)
+        self._sense_entry = entry_point(team_sense, 0.0, self._no_trace, -1, self._robots, self._kinematics,
+                                        self._object, self._followers_struct)
+        self._actuate_entry = entry_point(team_actuate, self._no_leader, self._robots, self._actuation, 0)
 
-    def _kernel(self, sense: bool, actuate: bool, trace, trace_row: int, leader=_NO_LEADER) -> int:
-        return self._entry(sense, actuate, self.steps * self.dt, trace, trace_row, *leader, *self._static)
+    def _sense(self, trace, trace_row: int) -> int:
+        """The sense kernel at the current state."""
+        return self._sense_entry(self.steps * self.dt, trace, trace_row, self._robots, self._kinematics,
+                                 self._object, self._followers_struct)
 
     def set_follower_residuals(self, residuals) -> None:
         """Wrenches (world frame, one row per attached follower) added to the followers' law at
@@ -268,15 +295,15 @@ class CoopSimulation:
         compiled inside the kernel (its :meth:`~PrescribedPerformanceLeader.kernel_arrays`); any
         other policy is called from Python (``act_unchecked``, ``act`` or the object itself)."""
         if leader is None:
-            return _NO_LEADER, None
+            return self._no_leader, None
         if len(self._followers) + 1 > self._W.shape[0]:
             raise ValueError("leader: every robot is already driven by an attached follower")
         if isinstance(leader, PrescribedPerformanceLeader):
-            return leader.kernel_arrays(), None
+            return Leader(*leader.kernel_arrays()), None
         act = getattr(leader, "act_unchecked", None) or getattr(leader, "act", None) or leader
         if not callable(act):
             raise TypeError(f"leader must be a policy (act or a call), got {type(leader).__name__}")
-        return _NO_LEADER, act
+        return self._no_leader, act
 
     def _run(self, steps, compiled, act, before_step, record, record_every, check_every, trace) -> RolloutResult:
         """The hot loop of :meth:`rollout` over validated arguments: the wrenches the robots hold
@@ -290,21 +317,22 @@ class CoopSimulation:
         Q, QD, obj, TAU, W, obs = team.q, team.qd, self._obj, self._TAU, self._W, self._obs
         torque, get_states, set_motors = pb.TORQUE_CONTROL, pb.getJointStates, pb.setJointMotorControlArray
         get_pose, get_velocity, step_sim = pb.getBasePositionAndOrientation, pb.getBaseVelocity, pb.stepSimulation
-        entry, static, dt = self._entry, self._static, self.dt
-        no_trace = self._no_trace
+        sense, actuate, dt = self._sense_entry, self._actuate_entry, self.dt
+        robots, kinematics, obj_state, followers = self._robots, self._kinematics, self._object, self._followers_struct
+        actuation, no_leader = self._actuation, self._no_leader
         taken = 0
         status = STATUS_OK
         n0 = self.steps
         try:
             for k in range(steps):
                 n = n0 + k
-                if act is None:
-                    status = entry(k > 0, True, n * dt, trace, n, *compiled, *static)
-                else:
-                    status = entry(k > 0, False, n * dt, trace, n, *_NO_LEADER, *static)
-                    if status != STATUS_PHYSICS:
+                status = sense(n * dt, trace, n, robots, kinematics, obj_state, followers) if k > 0 else STATUS_OK
+                if status != STATUS_PHYSICS:
+                    if act is None:
+                        status = max(status, actuate(compiled, robots, actuation, nf))
+                    else:
                         W[nf] = act(obs[nf])
-                        status = max(status, entry(False, True, n * dt, no_trace, -1, *_NO_LEADER, *static))
+                        status = max(status, actuate(no_leader, robots, actuation, nf))
                 if record is not None and n % record_every == 0:
                     record(self)
                 if status >= STATUS_SINGULAR_JACOBIAN or (
@@ -324,10 +352,10 @@ class CoopSimulation:
                     QD[i] = [s[1] for s in js]
                 pos, quat = get_pose(payload, cid)
                 lin, ang = get_velocity(payload, cid)
-                obj[0:13] = pos + quat + lin + ang
+                obj[Packed.P:Packed.ETA] = pos + quat + lin + ang  # p, quat, v: contiguous
             else:
                 if steps > 0:
-                    status = self._kernel(True, False, trace, self.steps)
+                    status = self._sense(trace, self.steps)
                     if record is not None and self.steps % record_every == 0:
                         record(self)
         finally:
