@@ -267,7 +267,8 @@ class AdaptiveStiffnessFollower:
       or it would not adapt at all. So the estimate learns in two time scales:
 
       - learning (at least ``learning_time`` and until the object has been at rest for
-        ``quiet_time``): (13) as written, kept >= 0 (a mass), and the settled estimate c = m_hat;
+        ``quiet_time``, ``max_learning_time`` at most): (13) as written, kept >= 0 (a mass), and
+        the settled estimate c = m_hat;
       - settled: gamma_hat_dot = Proj_B(-Gamma Y_o^T v_o) with B = [max(c - Delta, 0), c + Delta],
         Delta = delta c + Delta_min, and c_dot = (m_hat - c) / T_c. Inside B this is (13)
         exactly (the stiff spring that rejects fast disturbances); once m_hat reaches an edge, a
