@@ -173,6 +173,7 @@ class Run:
         self.flag: dict = {}
         self.resume_from = None
         self.eval_env = None
+        self.eval_env_id: str | None = None  # the env periodic evaluation runs on (None: none)
         self.t0 = time.perf_counter()
 
     # ------------------------------------------------------------------ build
@@ -271,7 +272,7 @@ class Run:
         (self.out / "warmup.json").write_text(json.dumps(
             {"env_id": plan.warmup["env_id"], "env_kwargs": plan.warmup.get("env_kwargs") or {},
              "timesteps": int(self.model.num_timesteps), "wall_seconds": time.perf_counter() - self.t0,
-             "evaluation_env_id": getattr(self, "eval_env_id", None)}, indent=2))
+             "evaluation_env_id": self.eval_env_id}, indent=2))
         stats = self.venv if plan.normalize else None
         self.venv.close()
         self.venv = self.make_venv(plan.env_id, plan.env_kwargs, stats=stats)
@@ -304,7 +305,7 @@ class Run:
             "timesteps": steps, "timesteps_asked": args.timesteps, "n_envs": args.n_envs, "seed": args.seed,
             "wall_seconds": total_wall, "steps_per_second": steps / total_wall if total_wall > 0 else 0.0,
             "hyperparameters": plan.hyperparameters, "normalize": plan.normalize,
-            "evaluation_env_id": getattr(self, "eval_env_id", None),
+            "evaluation_env_id": self.eval_env_id,
             "interrupted_by": interrupted,
             "resumed_from": self.previous.get("resumed_from", []) + ([self.resume_from] if self.resume_from else []),
             "command": " ".join(["python", "train/train_leader.py", *sys.argv[1:]]),

@@ -191,16 +191,15 @@ def follower_law(obs, gains, state, out):
     delta = gains[FollowerGain.BAND_FRACTION]
     if delta > 0.0:
         c = state[FollowerState.SETTLED]
-        speed2 = obs[_V] * obs[_V] + obs[_V + 1] * obs[_V + 1] + obs[_V + 2] * obs[_V + 2]
-        if speed2 >= gains[FollowerGain.QUIET_SPEED] * gains[FollowerGain.QUIET_SPEED]:
-            state[FollowerState.LAST_MOTION] = t
-        elapsed = t - state[FollowerState.T_START]
-        if state[FollowerState.LEARNING] != 0.0 and (
-            (elapsed >= gains[FollowerGain.LEARNING_TIME]
-             and t - state[FollowerState.LAST_MOTION] >= gains[FollowerGain.QUIET_TIME])
-            or elapsed >= gains[FollowerGain.MAX_LEARNING_TIME]
-        ):
-            state[FollowerState.LEARNING] = 0.0
+        if state[FollowerState.LEARNING] != 0.0:  # does the window close now?
+            speed2 = obs[_V] * obs[_V] + obs[_V + 1] * obs[_V + 1] + obs[_V + 2] * obs[_V + 2]
+            if speed2 >= gains[FollowerGain.QUIET_SPEED] * gains[FollowerGain.QUIET_SPEED]:
+                state[FollowerState.LAST_MOTION] = t
+            elapsed = t - state[FollowerState.T_START]
+            if (elapsed >= gains[FollowerGain.LEARNING_TIME]
+                    and t - state[FollowerState.LAST_MOTION] >= gains[FollowerGain.QUIET_TIME]) \
+                    or elapsed >= gains[FollowerGain.MAX_LEARNING_TIME]:
+                state[FollowerState.LEARNING] = 0.0
         if state[FollowerState.LEARNING] != 0.0:
             m_hat = max(m_hat + step, 0.0)
             c = m_hat

@@ -319,7 +319,7 @@ class CoopSimulation:
         get_pose, get_velocity, step_sim = pb.getBasePositionAndOrientation, pb.getBaseVelocity, pb.stepSimulation
         sense, actuate, dt = self._sense_entry, self._actuate_entry, self.dt
         robots, kinematics, obj_state, followers = self._robots, self._kinematics, self._object, self._followers_struct
-        actuation, no_leader = self._actuation, self._no_leader
+        actuation = self._actuation
         taken = 0
         status = STATUS_OK
         n0 = self.steps
@@ -328,11 +328,9 @@ class CoopSimulation:
                 n = n0 + k
                 status = sense(n * dt, trace, n, robots, kinematics, obj_state, followers) if k > 0 else STATUS_OK
                 if status != STATUS_PHYSICS:
-                    if act is None:
-                        status = max(status, actuate(compiled, robots, actuation, nf))
-                    else:
+                    if act is not None:  # a Python policy (compiled is then the empty leader)
                         W[nf] = act(obs[nf])
-                        status = max(status, actuate(no_leader, robots, actuation, nf))
+                    status = max(status, actuate(compiled, robots, actuation, nf))
                 if record is not None and n % record_every == 0:
                     record(self)
                 if status >= STATUS_SINGULAR_JACOBIAN or (
