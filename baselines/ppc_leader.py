@@ -29,7 +29,7 @@ from coopenv.control import (
     PrescribedPerformanceLeader,
     default_leader_config,
 )
-from coopenv.sim import SceneConfig, WorldConfig
+from coopenv.sim import PHYSICS_RATES, SceneConfig, WorldConfig
 from coopenv.stl import OnlineMonitor, make_task, paper_funnel_schedule
 from coopenv.team import TRACE_SIZE, CoopSimulation, SimulationConfig, check_payload, targets_outside_workspace
 from coopenv.teleop.overlay import TaskOverlay
@@ -65,6 +65,10 @@ def parse_args(argv=None):
         "--effort-scale", type=positive_float, default=1.0, help="multiplies the URDF effort limits (default 1)"
     )
     ap.add_argument(
+        "--physics-hz", type=int, choices=PHYSICS_RATES, default=240,
+        help="physics (and control) rate: 240 (default) or the fast mode 120 (fidelity: docs/speed.md)",
+    )
+    ap.add_argument(
         "--record-hz", type=positive_float, default=20.0, help="trace.npz sample rate (default 20 Hz, at least 10)"
     )
     args = ap.parse_args(argv)
@@ -86,7 +90,7 @@ def setup(args):
         scene=SceneConfig(
             n_followers=args.followers, n_leaders=1, object_mass=args.mass, object_pose=(*task.start, 0.0, 0.0, 0.0)
         ),
-        world=WorldConfig(gui=args.gui),
+        world=WorldConfig(gui=args.gui, time_step=1.0 / args.physics_hz),
         actuation=ActuationConfig(effort_scale=args.effort_scale),
     )
     check_payload(args.mass, args.followers, "--mass")
@@ -118,6 +122,7 @@ def run(args) -> dict:
         "target": np.zeros((m, 3)),
         "u_leader": np.zeros((m, 6)),
         "m_hat": np.zeros((m, nf)),
+        "grasp_error": np.zeros(m),  # the largest grasp position error over the robots (m)
     }
     bar = tqdm(total=n, desc="ppc_leader", unit="step", unit_scale=True, mininterval=1.0, disable=None)
 
@@ -130,6 +135,7 @@ def run(args) -> dict:
         last = leader.last
         rec["e"][j], rec["gamma"][j] = last["e"][:3], last["gamma"][0]
         rec["target"][j] = schedule.target(s.time)
+        rec["grasp_error"][j] = max(g.position_error() for g in s.scene.grasps)
         bar.update(s.steps - bar.n)
         if overlay is not None:  # the live view: task, deadline, robustness so far, paced to real time
             p = s.scene.payload.state
@@ -179,6 +185,7 @@ def run(args) -> dict:
         "n_followers": nf,
         "n_leaders": 1,
         "max_height_error": float(np.max(np.abs(trace[:, 2] - task.start[2]))),
+        "max_grasp_error": float(np.max(rec["grasp_error"])),
         "terminated": reason,
         "sim_seconds": sim_seconds,
         "wall_seconds": wall,

@@ -6,7 +6,8 @@
     python -m coopenv.bench --solver-table   # solver iterations vs step cost and grasp accuracy
 
 Each figure is the best of a few repeats on one core (the minimum is the least disturbed by other
-load). Keys marked optional (the rtamt oracle) run only when named with ``--only``.
+load). Keys marked optional (the rtamt oracle; training throughput, which needs stable-baselines3
+and the repository's train/ folder) run only when named with ``--only``.
 """
 
 from __future__ import annotations
@@ -89,13 +90,14 @@ def actuation_step_us() -> float:
         scene.close()
 
 
-def _paper_team():
+def _paper_team(physics_hz: int = 240):
     from .control import AdaptiveStiffnessFollower, PrescribedPerformanceLeader
+    from .sim import WorldConfig
     from .stl import paper_funnel_schedule
     from .team import CoopSimulation, SimulationConfig
 
     followers = [AdaptiveStiffnessFollower() for _ in range(2)]
-    sim = CoopSimulation(SimulationConfig(), followers=followers)
+    sim = CoopSimulation(SimulationConfig(world=WorldConfig(time_step=1.0 / physics_hz)), followers=followers)
     return sim, PrescribedPerformanceLeader(paper_funnel_schedule())
 
 
@@ -122,9 +124,8 @@ def closed_loop_step_us() -> dict:
     return {"closed_loop_step_us": step, "closed_loop_raw_step_us": base, "closed_loop_overhead": step / base}
 
 
-@bench("paper_real_time_factor", "x", "the full 350 s paper run, simulated / wall seconds")
-def paper_real_time_factor(duration: float = 350.0) -> float:
-    sim, leader = _paper_team()
+def _paper_run_rate(duration: float, physics_hz: int) -> float:
+    sim, leader = _paper_team(physics_hz)
     n = int(round(duration / sim.dt))
     try:
         t = time.perf_counter()
@@ -133,8 +134,18 @@ def paper_real_time_factor(duration: float = 350.0) -> float:
     finally:
         sim.close()
     if result.reason is not None:
-        raise RuntimeError(f"the paper run failed: {result.reason} after {result.steps} steps")
+        raise RuntimeError(f"the paper run at {physics_hz} Hz failed: {result.reason} after {result.steps} steps")
     return duration / wall
+
+
+@bench("paper_real_time_factor", "x", "the full 350 s paper run, simulated / wall seconds (240 Hz; 120 Hz: _fast)")
+def paper_real_time_factor(duration: float = 350.0) -> dict:
+    """Also the fast physics mode (120 Hz) in the same run: paper_real_time_factor_fast and
+    fast_physics_speedup = its ratio to the 240 Hz run."""
+    default = _paper_run_rate(duration, 240)
+    fast = _paper_run_rate(duration, 120)
+    return {"paper_real_time_factor": default, "paper_real_time_factor_fast": fast,
+            "fast_physics_speedup": fast / default}
 
 
 # ------------------------------------------------------------------------------ environments
@@ -170,6 +181,22 @@ def parallel_env_steps_per_s(steps: int = 600) -> float:
     rate = steps / (time.perf_counter() - t)
     env.close()
     return rate
+
+
+@bench("sb3_training_efficiency", "x", "PPO env steps/s (reach config, 2 workers) / 2 x single-env steps/s; "
+       "needs train/ and SB3", default=False)
+def sb3_training_efficiency() -> dict:
+    """train/throughput.py: both samplers (the worker pool, and SB3's SubprocVecEnv as _subproc)."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    if not (root / "train" / "throughput.py").is_file():
+        raise RuntimeError("sb3_training_efficiency needs the repository's train/ folder (a source checkout)")
+    if str(root) not in sys.path:
+        sys.path.insert(0, str(root))
+    from train.throughput import training_efficiency
+
+    return training_efficiency()
 
 
 # ------------------------------------------------------------------------------ STL

@@ -24,6 +24,7 @@ import numpy as np
 from coopenv.cli import nonnegative_int, positive_int
 from coopenv.control.observation import LEADER_LAYOUT
 from coopenv.envs import baseline_leader
+from coopenv.sim import PHYSICS_RATES
 from coopenv.stl import fragment_tasks
 
 if __package__:  # python -m train.evaluate
@@ -43,6 +44,8 @@ def parse_args(argv=None):
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--trajectory-seed", type=nonnegative_int, default=None, help="seed of the trajectory plot")
     ap.add_argument("--jobs", type=positive_int, default=1, help="episodes run in parallel processes (default 1)")
+    ap.add_argument("--physics-hz", type=int, choices=PHYSICS_RATES, default=None,
+                    help="run every leader at this physics rate (default: the models' own, else 240)")
     args = ap.parse_args(argv)
     if args.task not in TASK_ENV_IDS:
         ap.error(f"--task: expected one of {sorted(TASK_ENV_IDS)}, got {args.task!r}")
@@ -191,6 +194,8 @@ def main(argv=None) -> int:
         env_id, env_kwargs = metas[0]["env_id"], metas[0].get("env_kwargs") or {}
         if metas[0]["task"] != args.task:
             raise SystemExit(f"--task {args.task!r}, but the models were trained on {metas[0]['task']!r}")
+    if args.physics_hz is not None:  # e.g. a leader trained in the fast mode, evaluated at 240 Hz
+        env_kwargs = {**env_kwargs, "physics_hz": args.physics_hz}
     out = Path(args.out or f"runs/eval_{args.task}")
     out.mkdir(parents=True, exist_ok=True)
     seeds = list(range(args.seed_start, args.seed_start + args.episodes))

@@ -1,11 +1,14 @@
 """Train a learned leader on CoopManip-v0 or a variant with Stable-Baselines3 (PPO or SAC).
 
-    python train/train_leader.py --algo ppo --task reach --timesteps 300000 --n-envs 2 --out runs/ppo_reach
+    python train/train_leader.py --algo ppo --task reach --n-envs 2 --out runs/ppo_reach
 
-Hyperparameters come from train/configs/{algo}_{task}.yml. The output folder gets model.zip,
-vecnormalize.pkl (the observation normalisation, needed to run the model), run.json (settings,
-throughput, wall time), checkpoints/, eval/ (periodic evaluation on separate seeds) and, with
---tensorboard, TensorBoard logs.
+Hyperparameters come from train/configs/{algo}_{task}.yml, and so does the step budget
+(``n_timesteps``; ``--timesteps`` overrides it): a run is defined by its env steps, so it trains
+the same leader on a fast machine and a slow one. ``--max-minutes`` is a safety cap; a run it
+stops early says how many steps it missed. The output folder gets model.zip, vecnormalize.pkl
+(the observation normalisation, needed to run the model), run.json (settings, steps, wall time
+and this machine's raw physics step, to scale the wall time by), checkpoints/, eval/ (periodic
+evaluation on separate seeds) and, with --tensorboard, TensorBoard logs.
 """
 
 from __future__ import annotations
@@ -19,11 +22,17 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from coopenv.cli import nonnegative_int, positive_float, positive_int
+from coopenv.sim import PHYSICS_RATES
 
 if __package__:  # python -m train.train_leader
     from .common import TASK_ENV_IDS, algo_class, load_config, make_env_fn
+    from .sampling import SegmentPPO, WorkerPool
 else:  # python train/train_leader.py: this folder is on sys.path
     from common import TASK_ENV_IDS, algo_class, load_config, make_env_fn
+    from sampling import SegmentPPO, WorkerPool
+
+
+DEFAULT_TIMESTEPS = 300_000  # when neither the config (n_timesteps) nor --timesteps gives a budget
 
 
 def parse_args(argv=None):
@@ -33,14 +42,18 @@ def parse_args(argv=None):
         "--task", default="reach", help=f"task family with a config: {sorted(TASK_ENV_IDS)} (default reach)"
     )
     ap.add_argument("--config", default=None, help="a hyperparameter YAML instead of train/configs/{algo}_{task}.yml")
-    ap.add_argument("--timesteps", type=positive_int, default=300_000, help="total env steps (default 300000)")
+    ap.add_argument("--timesteps", type=positive_int, default=None,
+                    help=f"total env steps (default: the config's n_timesteps, else {DEFAULT_TIMESTEPS})")
     ap.add_argument("--n-envs", type=positive_int, default=2, help="parallel environments (SubprocVecEnv when > 1)")
     ap.add_argument("--seed", type=nonnegative_int, default=0)
     ap.add_argument("--out", default=None, help="output folder (default runs/{algo}_{task}_s{seed})")
     ap.add_argument("--eval-freq", type=nonnegative_int, default=20_000, help="evaluate every N steps (0: never)")
     ap.add_argument("--eval-episodes", type=positive_int, default=5)
     ap.add_argument("--checkpoint-freq", type=positive_int, default=50_000)
-    ap.add_argument("--max-minutes", type=positive_float, default=None, help="stop (and save) after this wall time")
+    ap.add_argument("--max-minutes", type=positive_float, default=None,
+                    help="a safety cap: stop (and save) after this wall time, reporting the steps it left out")
+    ap.add_argument("--physics-hz", type=int, choices=PHYSICS_RATES, default=None,
+                    help="train at this physics rate (both stages; default: the config's env, 240 Hz)")
     ap.add_argument("--tensorboard", action="store_true", help="write TensorBoard logs under --out/tb")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     ap.add_argument(
@@ -57,6 +70,7 @@ def parse_args(argv=None):
         saved = json.loads(run_file.read_text())
         for key in ("algo", "task", "seed", "n_envs"):
             setattr(args, key, saved[key])
+        args.physics_hz = (saved.get("env_kwargs") or {}).get("physics_hz")
         args.config = saved.get("config_file")
         args.out = args.resume
     try:
@@ -70,17 +84,17 @@ def _callback_classes():
     from stable_baselines3.common.callbacks import BaseCallback
 
     class WallClockBudget(BaseCallback):
-        """Stops training once the wall-clock budget is spent."""
+        """Stops training once ``seconds`` have passed since ``t0`` (the run's start, across its
+        stages); ``fired`` says it did."""
 
-        def __init__(self, seconds: float):
+        def __init__(self, seconds: float, t0: float):
             super().__init__()
-            self.seconds = seconds
-
-        def _on_training_start(self) -> None:
-            self.t0 = time.perf_counter()
+            self.seconds, self.t0, self.fired = seconds, t0, False
 
         def _on_step(self) -> bool:
-            return time.perf_counter() - self.t0 < self.seconds
+            if time.perf_counter() - self.t0 >= self.seconds:
+                self.fired = True
+            return not self.fired
 
     class StopOnSignal(BaseCallback):
         """Stops training at the next step after SIGINT or SIGTERM, so that it is saved."""
@@ -132,14 +146,17 @@ def _latest_checkpoint(out: Path):
 
 @dataclass
 class Plan:
-    """What a run trains, read from its config: the main env, an optional warm-up stage, the
-    observation wrapper and normalisation, the policy and the algorithm's hyperparameters."""
+    """What a run trains, read from its config: the main env, its step budget, an optional
+    warm-up stage (its own step count), the observation wrapper and normalisation, how rollouts
+    are sampled, the policy and the algorithm's hyperparameters."""
 
     env_id: str
     env_kwargs: dict
+    timesteps: int | None  # n_timesteps: the run's env steps, warm-up included
     warmup: dict | None
     wrapper: str | None
     normalize: dict | None
+    sampling: dict | None  # train/sampling.py's WorkerPool: envs_per_worker, overlap (PPO)
     policy: str
     hyperparameters: dict
     after: dict  # warmup.after: the hyperparameters that change once the main env takes over
@@ -147,16 +164,39 @@ class Plan:
     @classmethod
     def from_config(cls, cfg: dict) -> Plan:
         cfg = dict(cfg)
+        timesteps = cfg.pop("n_timesteps", None)
+        if timesteps is not None and not _is_positive_int(timesteps):
+            raise ValueError(f"n_timesteps must be a positive int (env steps), got {timesteps!r}")
         warmup = cfg.pop("warmup", None)
+        if warmup is not None:
+            if "fraction" in warmup:
+                raise ValueError("warmup.fraction: a warm-up is given in env steps now; use warmup.timesteps")
+            if not _is_positive_int(warmup.get("timesteps")):
+                raise ValueError("warmup.timesteps must be a positive int (env steps), got "
+                                 f"{warmup.get('timesteps')!r}")
+        sampling = cfg.pop("sampling", None)
+        if sampling is not None:
+            unknown = set(sampling) - {"envs_per_worker", "overlap"}
+            if unknown:
+                raise ValueError(f"sampling: unknown keys {sorted(unknown)} (envs_per_worker, overlap)")
+            if not _is_positive_int(sampling.get("envs_per_worker", 1)):
+                raise ValueError("sampling.envs_per_worker must be a positive int, got "
+                                 f"{sampling['envs_per_worker']!r}")
+            if not isinstance(sampling.get("overlap", False), bool):
+                raise ValueError(f"sampling.overlap must be true or false, got {sampling['overlap']!r}")
         after = dict((warmup or {}).get("after") or {})
         for key, value in after.items():
             if key != "learning_rate":
                 raise ValueError(f"warmup.after: only learning_rate can change after the warm-up, got {key!r}")
             if not (isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0):
                 raise ValueError(f"warmup.after.learning_rate must be a positive number, got {value!r}")
-        return cls(env_id=cfg.pop("env_id"), env_kwargs=cfg.pop("env_kwargs", None) or {}, warmup=warmup,
-                   wrapper=cfg.pop("wrapper", None), normalize=cfg.pop("normalize", None),
-                   policy=cfg.pop("policy", "MlpPolicy"), hyperparameters=cfg, after=after)
+        return cls(env_id=cfg.pop("env_id"), env_kwargs=cfg.pop("env_kwargs", None) or {}, timesteps=timesteps,
+                   warmup=warmup, wrapper=cfg.pop("wrapper", None), normalize=cfg.pop("normalize", None),
+                   sampling=sampling, policy=cfg.pop("policy", "MlpPolicy"), hyperparameters=cfg, after=after)
+
+
+def _is_positive_int(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value > 0
 
 
 class Run:
@@ -170,10 +210,24 @@ class Run:
         self.previous = json.loads((self.out / "run.json").read_text()) if args.resume else {}
         if plan.warmup is not None and args.resume:
             raise ValueError("--resume: a run with a warm-up stage resumes on its main env only; drop 'warmup'")
+        if getattr(args, "physics_hz", None) is not None:  # the rate of both stages, recorded in env_kwargs
+            plan.env_kwargs = {**plan.env_kwargs, "physics_hz": args.physics_hz}
+            if plan.warmup is not None:
+                plan.warmup = {**plan.warmup, "env_kwargs": {**(plan.warmup.get("env_kwargs") or {}),
+                                                             "physics_hz": args.physics_hz}}
+        if plan.sampling is not None and args.algo != "ppo":
+            raise ValueError(f"sampling: the worker pool collects PPO's rollouts; --algo {args.algo} has none")
+        if args.timesteps is None:
+            args.timesteps = plan.timesteps or DEFAULT_TIMESTEPS
+        if plan.warmup is not None and plan.warmup["timesteps"] >= args.timesteps:
+            raise ValueError(f"warmup.timesteps ({plan.warmup['timesteps']}) must be below the run's "
+                             f"{args.timesteps} steps")
+        self.budget = None  # the --max-minutes cap, once training starts
         self.flag: dict = {}
         self.resume_from = None
         self.eval_env = None
         self.eval_env_id: str | None = None  # the env periodic evaluation runs on (None: none)
+        self.raw_step_us: float | None = None  # this machine's raw physics step, to scale wall times by
         self.t0 = time.perf_counter()
 
     # ------------------------------------------------------------------ build
@@ -184,7 +238,15 @@ class Run:
 
         args = self.args
         fns = [make_env_fn(env_id, env_kwargs, self.plan.wrapper) for _ in range(args.n_envs)]
-        venv = SubprocVecEnv(fns, start_method="fork") if args.n_envs > 1 else DummyVecEnv(fns)
+        if self.plan.sampling is not None:
+            k = self.plan.sampling.get("envs_per_worker", 1)
+            if args.n_envs % k:
+                raise ValueError(f"--n-envs {args.n_envs} is not a multiple of sampling.envs_per_worker {k}")
+            venv = WorkerPool(fns, envs_per_worker=k)
+        elif args.n_envs > 1:
+            venv = SubprocVecEnv(fns, start_method="fork")
+        else:
+            venv = DummyVecEnv(fns)
         venv.seed(args.seed + (self.previous.get("timesteps", 0) if args.resume else 0))
         if self.plan.normalize and not args.resume:
             venv = VecNormalize(venv, gamma=self.plan.hyperparameters.get("gamma", 0.99), **self.plan.normalize)
@@ -237,15 +299,20 @@ class Run:
         if args.eval_freq > 0:
             self.callbacks.append(self.make_eval_callback())
         algo = algo_class(args.algo)
+        extra = {}
+        if plan.sampling is not None:
+            algo, extra = SegmentPPO, {"overlap": bool(plan.sampling.get("overlap", False))}
         if self.resume_from is not None:
             self.model = algo.load(self.resume_from["model"], env=self.venv, device="cpu")
+            for key, value in extra.items():
+                setattr(self.model, key, value)
             buffer = Path(self.resume_from["model"]).with_name("replay_buffer.pkl")
             if hasattr(self.model, "load_replay_buffer") and buffer.is_file():
                 self.model.load_replay_buffer(str(buffer))
         else:
             self.model = algo(plan.policy, self.venv, seed=args.seed, verbose=0, device="cpu",
                               tensorboard_log=str(self.out / "tb") if args.tensorboard else None,
-                              **plan.hyperparameters)
+                              **extra, **plan.hyperparameters)
         self._share_statistics()
         if not args.resume:  # the settings, while it runs (a resume reads them from here)
             (self.out / "run.json").write_text(json.dumps({**self.record(0.0, None), "running": True}, indent=2))
@@ -256,23 +323,30 @@ class Run:
             self.eval_env.obs_rms = self.venv.obs_rms
 
     # ------------------------------------------------------------------ stages
+    def _stage_callbacks(self) -> list:
+        """The callbacks of a stage: the run's, plus the --max-minutes cap counted from the run's start."""
+        if self.args.max_minutes is not None and self.budget is None:
+            self.budget = self.WallClockBudget(self.args.max_minutes * 60.0, self.t0)
+        return self.callbacks + ([self.budget] if self.budget is not None else [])
+
+    def stopped(self) -> bool:
+        return self.flag.get("signal") is not None or (self.budget is not None and self.budget.fired)
+
     def warm_up(self) -> None:
-        """The curriculum's first stage (``warmup.fraction`` of the steps and of the wall-clock
-        budget) on the warm-up env; then the main env takes over with the same model and
-        normalisation, at ``warmup.after``'s learning rate."""
+        """The curriculum's first stage, ``warmup.timesteps`` env steps on the warm-up env (the
+        switch is at that step count, whatever the wall clock says); then the main env takes over
+        with the same model and normalisation, at ``warmup.after``'s learning rate."""
         from stable_baselines3.common.utils import get_schedule_fn
 
         args, plan = self.args, self.plan
-        share = float(plan.warmup["fraction"])
-        stage = [c for c in self.callbacks if not isinstance(c, self.WallClockBudget)]
-        if args.max_minutes is not None:
-            stage.append(self.WallClockBudget(share * args.max_minutes * 60.0))
-        self.model.learn(total_timesteps=int(share * args.timesteps), callback=stage,
+        self.model.learn(total_timesteps=int(plan.warmup["timesteps"]), callback=self._stage_callbacks(),
                          progress_bar=not args.no_progress, reset_num_timesteps=True)
         (self.out / "warmup.json").write_text(json.dumps(
             {"env_id": plan.warmup["env_id"], "env_kwargs": plan.warmup.get("env_kwargs") or {},
              "timesteps": int(self.model.num_timesteps), "wall_seconds": time.perf_counter() - self.t0,
              "evaluation_env_id": self.eval_env_id}, indent=2))
+        if self.stopped():  # the cap or a signal ended the run in its warm-up: it is saved as it is
+            return
         stats = self.venv if plan.normalize else None
         self.venv.close()
         self.venv = self.make_venv(plan.env_id, plan.env_kwargs, stats=stats)
@@ -287,12 +361,10 @@ class Run:
 
     def train_main(self) -> None:
         args = self.args
-        callbacks = [c for c in self.callbacks if not isinstance(c, self.WallClockBudget)]
-        if args.max_minutes is not None:
-            callbacks.append(self.WallClockBudget(args.max_minutes * 60.0 - (time.perf_counter() - self.t0)))
         remaining = max(args.timesteps - self.model.num_timesteps, 0)
-        if remaining and self.flag.get("signal") is None:
-            self.model.learn(total_timesteps=remaining, callback=callbacks, progress_bar=not args.no_progress,
+        if remaining and not self.stopped():
+            self.model.learn(total_timesteps=remaining, callback=self._stage_callbacks(),
+                             progress_bar=not args.no_progress,
                              reset_num_timesteps=self.resume_from is None and self.plan.warmup is None)
 
     def record(self, wall: float, interrupted) -> dict:
@@ -304,9 +376,12 @@ class Run:
             "wrapper": plan.wrapper, "warmup": plan.warmup, "config_file": args.config,
             "timesteps": steps, "timesteps_asked": args.timesteps, "n_envs": args.n_envs, "seed": args.seed,
             "wall_seconds": total_wall, "steps_per_second": steps / total_wall if total_wall > 0 else 0.0,
-            "hyperparameters": plan.hyperparameters, "normalize": plan.normalize,
+            "raw_step_us": self.raw_step_us,
+            "hyperparameters": plan.hyperparameters, "normalize": plan.normalize, "sampling": plan.sampling,
             "evaluation_env_id": self.eval_env_id,
             "interrupted_by": interrupted,
+            "stopped_by_max_minutes": bool(self.budget is not None and self.budget.fired),
+            "steps_missing": max(args.timesteps - steps, 0),
             "resumed_from": self.previous.get("resumed_from", []) + ([self.resume_from] if self.resume_from else []),
             "command": " ".join(["python", "train/train_leader.py", *sys.argv[1:]]),
         }
@@ -331,7 +406,10 @@ def train(args) -> dict:
     import torch
 
     torch.set_num_threads(1)
+    from coopenv.bench import raw_step_us
+
     run = Run(args, Plan.from_config(load_config(args.algo, args.task, args.config)))
+    run.raw_step_us = raw_step_us()
     run.build()
     run.t0 = time.perf_counter()  # the run's clock starts with its training
 
@@ -351,9 +429,11 @@ def train(args) -> dict:
 
 def main(argv=None) -> int:
     run = train(parse_args(argv))
-    print(
-        json.dumps({k: run[k] for k in ("algo", "env_id", "timesteps", "wall_seconds", "steps_per_second")}, indent=2)
-    )
+    print(json.dumps({k: run[k] for k in ("algo", "env_id", "timesteps", "wall_seconds", "steps_per_second",
+                                          "raw_step_us")}, indent=2))
+    if run["stopped_by_max_minutes"]:
+        print(f"--max-minutes stopped the run at {run['timesteps']} of {run['timesteps_asked']} steps: "
+              f"{run['steps_missing']} steps missing", file=sys.stderr)
     return 0
 
 

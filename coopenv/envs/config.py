@@ -2,17 +2,17 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from ..actuation import ActuationConfig
 from ..control import FollowerConfig
-from ..sim import WorldConfig
+from ..sim import PHYSICS_RATES, WorldConfig
 from ..stl.monitor import REWARD_MODES
 from ..team import TerminationConfig
 from ..team.capacity import check_payload
 from ..validation import check_int, check_non_negative, check_number, check_positive, is_number
 
-__all__ = ["RandomizationConfig", "EnvConfig", "ROLES", "FOLLOWER_ACTIONS", "FOLLOWER_LAWS"]
+__all__ = ["RandomizationConfig", "EnvConfig", "ROLES", "FOLLOWER_ACTIONS", "FOLLOWER_LAWS", "PHYSICS_RATES"]
 
 #: the agents' roles, as agent names begin
 ROLES = ("follower", "leader")
@@ -20,6 +20,8 @@ ROLES = ("follower", "leader")
 FOLLOWER_ACTIONS = ("residual", "wrench")
 #: the followers' adaptive law (see :attr:`EnvConfig.follower_law`)
 FOLLOWER_LAWS = ("band", "projected", "paper")
+#: the environments' control rate (Hz) when ``control_substeps`` is left to follow the physics rate
+CONTROL_HZ = 20
 
 
 @dataclass(frozen=True)
@@ -61,7 +63,13 @@ class EnvConfig:
         reward_mode: ``dense`` (telescoping robustness, the default) or ``sparse``.
         object_mass: slab mass in kg (default 0.05).
         n_followers, n_leaders: team size (default 2 and 1).
-        control_substeps: physics steps per environment step (default 12: 20 Hz over 240 Hz).
+        control_substeps: physics steps per environment step (default None: ``physics_hz / 20``, a
+            20 Hz env step: 12 at 240 Hz, 6 at 120 Hz).
+        physics_hz: the physics rate, one of :data:`PHYSICS_RATES` (default 240). 120 is the fast
+            mode: half the physics steps per simulated second, the controllers at 120 Hz too,
+            the env step still 50 ms; its fidelity against 240 Hz is measured in docs/speed.md
+            (``python docs/fast_physics.py``). It sets ``world.time_step``, which must then be
+            left at its default.
         follower_force_limit, follower_moment_limit: the wrench an action of 1 means for a follower
             (default 16 N, 2 N m).
         leader_force_limit, leader_moment_limit: likewise for a leader (default 64 N, 8 N m: above
@@ -110,7 +118,8 @@ class EnvConfig:
     object_mass: float = 0.05
     n_followers: int = 2
     n_leaders: int = 1
-    control_substeps: int = 12
+    control_substeps: int | None = None
+    physics_hz: int = 240
     follower_force_limit: float = 16.0
     follower_moment_limit: float = 2.0
     leader_force_limit: float = 64.0
@@ -146,6 +155,16 @@ class EnvConfig:
             raise TypeError(f"task must be a str (family name or formula), got {type(self.task).__name__}")
         if self.reward_mode not in REWARD_MODES:
             raise ValueError(f"reward_mode must be one of {REWARD_MODES}, got {self.reward_mode!r}")
+        check_int("physics_hz", self.physics_hz)
+        if self.physics_hz not in PHYSICS_RATES:
+            raise ValueError(f"physics_hz must be one of {PHYSICS_RATES}, got {self.physics_hz!r}")
+        if abs(self.world.time_step * self.physics_hz - 1.0) > 1e-9:
+            if abs(self.world.time_step - WorldConfig().time_step) > 1e-12:
+                raise ValueError(f"world.time_step {self.world.time_step!r} disagrees with physics_hz "
+                                 f"{self.physics_hz!r}: set physics_hz and leave world.time_step at its default")
+            object.__setattr__(self, "world", replace(self.world, time_step=1.0 / self.physics_hz))
+        if self.control_substeps is None:
+            object.__setattr__(self, "control_substeps", self.physics_hz // CONTROL_HZ)
         check_int("control_substeps", self.control_substeps, low=1)
         for name in (
             "follower_force_limit",

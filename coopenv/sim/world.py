@@ -13,7 +13,13 @@ import pybullet_data
 
 from ..validation import check_int, check_non_negative, check_number
 
-__all__ = ["WorldConfig", "World", "COLLISION_GROUP_ROBOT", "COLLISION_GROUP_OBJECT", "COLLISION_GROUP_FLOOR"]
+__all__ = ["WorldConfig", "World", "PHYSICS_RATES", "COLLISION_GROUP_ROBOT", "COLLISION_GROUP_OBJECT",
+           "COLLISION_GROUP_FLOOR"]
+
+#: The physics rates (Hz) the environments and scripts offer, each with its fidelity measured
+#: (docs/speed.md, ``python docs/fast_physics.py``): 240, pybullet's default and the paper's runs,
+#: and 120, the opt-in fast mode (half the physics steps per simulated second).
+PHYSICS_RATES = (240, 120)
 
 #: Collision groups: robots touch other robots, the object touches the floor only. The grasping
 #: links would otherwise push the rigidly held slab off its grasp (and cost a contact solve a step).

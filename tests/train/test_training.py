@@ -151,7 +151,7 @@ def test_a_warmup_stage_trains_on_its_env_first_and_hands_over_its_normalisation
     """The sequence config's curriculum: reaches first, then the main env, one model throughout."""
     from train.common import CONFIG_DIR
 
-    base = (CONFIG_DIR / "ppo_sequence.yml").read_text()
+    base = (CONFIG_DIR / "ppo_sequence.yml").read_text().replace("timesteps: 360000", "timesteps: 512")
     cfg = tmp_path / "cfg.yml"
     kept = [line for line in base.splitlines() if line.split(":")[0].strip() not in ("n_steps", "batch_size")]
     cfg.write_text("\n".join(kept) + "\nn_steps: 256\nbatch_size: 64\n")
@@ -165,9 +165,8 @@ def test_a_warmup_stage_trains_on_its_env_first_and_hands_over_its_normalisation
     # periodic evaluation (and the best model it keeps) is on the main env, during the warm-up too
     assert warm["evaluation_env_id"] == run["evaluation_env_id"] == "CoopManipSequence-v0"
     assert (out / "eval" / "evaluations.npz").is_file()
-    assert warm["env_id"] == "CoopManipReach-v0" and 0 < warm["timesteps"] < run["timesteps"]
-    assert run["env_id"] == "CoopManipSequence-v0" and run["warmup"]["fraction"] == 0.6
-    assert run["timesteps"] >= 1024
+    assert warm["env_id"] == "CoopManipReach-v0" and warm["timesteps"] == run["warmup"]["timesteps"] == 512
+    assert run["env_id"] == "CoopManipSequence-v0" and run["timesteps"] == 1024 and run["steps_missing"] == 0
     from stable_baselines3 import PPO
 
     # the fine-tuning step size of warmup.after took over from the config's learning_rate
@@ -181,9 +180,79 @@ def test_a_bad_warmup_after_is_a_clear_error(tmp_path, after, match):
 
     cfg = tmp_path / "cfg.yml"
     cfg.write_text(
-        "env_id: CoopManipSequence-v0\npolicy: MlpPolicy\nwarmup:\n  env_id: CoopManipReach-v0\n  fraction: 0.5\n"
+        "env_id: CoopManipSequence-v0\npolicy: MlpPolicy\nwarmup:\n  env_id: CoopManipReach-v0\n  timesteps: 512\n"
         f"  after: {json.dumps(after)}\n"
     )
     args = train_leader.parse_args(["--config", str(cfg), "--task", "sequence", "--out", str(tmp_path / "run")])
     with pytest.raises(ValueError, match=match):
         train_leader.train(args)
+
+
+@pytest.mark.parametrize("text, match", [
+    ("warmup:\n  env_id: CoopManipReach-v0\n  fraction: 0.5\n", "warmup.timesteps"),
+    ("warmup:\n  env_id: CoopManipReach-v0\n  timesteps: 0\n", "warmup.timesteps must be a positive int"),
+    ("n_timesteps: 1.5e5\n", "n_timesteps must be a positive int"),
+    ("sampling:\n  envs_per_worker: 0\n", "envs_per_worker"),
+    ("sampling:\n  workers: 2\n", "unknown keys"),
+    ("sampling:\n  overlap: 1\n", "overlap must be true or false"),
+])
+def test_a_bad_step_budget_or_sampling_is_a_clear_error(text, match):
+    import yaml
+
+    from train.train_leader import Plan
+
+    cfg = yaml.safe_load("env_id: CoopManipSequence-v0\npolicy: MlpPolicy\n" + text)
+    with pytest.raises(ValueError, match=match):
+        Plan.from_config(cfg)
+
+
+def _fast_config(tmp_path) -> Path:
+    cfg = tmp_path / "cfg.yml"
+    cfg.write_text(
+        "env_id: CoopManipSequence-v0\nwrapper: target_relative\nn_timesteps: 1024\n"
+        "warmup:\n  env_id: CoopManipReach-v0\n  timesteps: 512\n"
+        "sampling:\n  envs_per_worker: 1\n  overlap: true\n"
+        "policy: MlpPolicy\nn_steps: 256\nbatch_size: 128\nn_epochs: 1\n"
+        "normalize:\n  norm_obs: true\n  norm_reward: true\n"
+    )
+    return cfg
+
+
+class _SlowClock:
+    """A wall clock on which every reading is an hour after the last: a very slow machine."""
+
+    def __init__(self):
+        self.now = 0.0
+
+    def perf_counter(self):
+        self.now += 3600.0
+        return self.now
+
+
+def test_the_warm_up_switches_at_its_step_count_whatever_the_wall_clock_says(tmp_path, monkeypatch):
+    """Steps are the contract: on a machine where every step takes hours the curriculum is the
+    same (warm-up to its 512 steps, then the main env to the config's n_timesteps)."""
+    from train import train_leader
+
+    monkeypatch.setattr(train_leader, "time", _SlowClock())
+    out = tmp_path / "run"
+    args = train_leader.parse_args(["--config", str(_fast_config(tmp_path)), "--task", "sequence", "--n-envs", "1",
+                                    "--out", str(out), "--eval-freq", "0", "--no-progress"])
+    run = train_leader.train(args)
+    warm = json.loads((out / "warmup.json").read_text())
+    assert warm["timesteps"] == 512 and warm["wall_seconds"] > 3600
+    assert run["timesteps"] == run["timesteps_asked"] == 1024 and run["steps_missing"] == 0
+    assert not run["stopped_by_max_minutes"] and run["raw_step_us"] > 0
+
+
+def test_the_wall_clock_cap_stops_a_run_and_says_how_many_steps_it_missed(tmp_path, monkeypatch, capsys):
+    from train import train_leader
+
+    monkeypatch.setattr(train_leader, "time", _SlowClock())
+    out = tmp_path / "run"
+    assert train_leader.main(["--config", str(_fast_config(tmp_path)), "--task", "sequence", "--n-envs", "1",
+                              "--out", str(out), "--eval-freq", "0", "--no-progress", "--max-minutes", "30"]) == 0
+    run = json.loads((out / "run.json").read_text())
+    assert run["stopped_by_max_minutes"] and run["timesteps"] < 512  # stopped in the warm-up
+    assert run["steps_missing"] == 1024 - run["timesteps"] > 0
+    assert f"{run['steps_missing']} steps missing" in capsys.readouterr().err

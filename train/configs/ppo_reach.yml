@@ -1,6 +1,10 @@
 # PPO on CoopManipReach-v0 (Stable-Baselines3 keyword arguments, as in rl-zoo).
 env_id: CoopManipReach-v0
 wrapper: target_relative   # coopenv.envs.wrappers: features relative to the active target, float32
+n_timesteps: 550000    # the run's env steps (--timesteps overrides): the contract, on any machine
+sampling:              # train/sampling.py: each worker runs the policy itself and collects whole segments
+  envs_per_worker: 1   # --n-envs 2: two workers, one env each
+  overlap: true        # the next segment is collected while PPO trains on the last (policy lag one update)
 policy: MlpPolicy
 n_steps: 512           # per environment; rollout = n_steps x n_envs
 batch_size: 256

@@ -5,12 +5,16 @@ env_kwargs:
   reward_mode: windowed    # telescoping robustness that scores each window by its own samples
   target_potential: 1.0    # shaping psi = -1.0 |p - active target| (coopenv.stl.shaping) ...
   potential_discount: 1.0  # ... undiscounted: it keeps the maximiser of the final robustness
-warmup:                    # a curriculum: the first part of the budget on single reaches
+n_timesteps: 620000        # the run's env steps, the warm-up's included (--timesteps overrides)
+warmup:                    # a curriculum: the first steps on single reaches
   env_id: CoopManipReach-v0
   env_kwargs: {}
-  fraction: 0.6            # of --max-minutes (and of --timesteps)
+  timesteps: 360000        # env steps on the warm-up env; the switch is at this count
   after:                   # then fine-tune on the sequences with a smaller step
     learning_rate: 1.0e-4
+sampling:                  # train/sampling.py: each worker runs the policy itself and collects whole segments
+  envs_per_worker: 1
+  overlap: true            # the next segment is collected while PPO trains on the last (policy lag one update)
 policy: MlpPolicy
 n_steps: 512           # per environment; rollout = n_steps x n_envs
 batch_size: 256
