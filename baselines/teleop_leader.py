@@ -11,8 +11,11 @@ task's variant: the same 16 N / 2 N m leader limits as the PPC baseline on reach
 its 20 Hz control rate, paced to real time (``--speed``).
 
 Writes into --out the same summary.json, trace.npz and figures as ppc_leader.py (same keys), and
-demonstration.npz: the episode's (observation, action, reward, done) transitions in
-CoopManip-v0's own spaces (:mod:`coopenv.teleop.demonstrations`). An unknown task is refused
+adds the episode to a Minari dataset (``--dataset``, default ``coopenv/teleop-{task}-s{seed}-v0``;
+a new one, or appended to the one earlier runs of the same task wrote): the leader's view in
+CoopManip-v0's own spaces, as ``python -m coopenv.datasets`` collects it (:mod:`coopenv.datasets`;
+old ``demonstration.npz`` files still load with :func:`coopenv.teleop.load_demonstration`). An
+unknown task is refused
 before the window opens; a device error, the window being closed or Ctrl-C end the run with a
 message, and what was recorded so far is still written.
 
@@ -55,7 +58,16 @@ def parse_args(argv=None):
     ap.add_argument("--no-gui", action="store_true", help="no window (needs --script)")
     ap.add_argument("--speed", type=positive_float, default=1.0, help="simulated / wall time with the GUI (default 1)")
     ap.add_argument("--no-plots", action="store_true", help="skip the figures")
+    ap.add_argument("--dataset", default=None,
+                    help="the Minari dataset the episode goes into (default coopenv/teleop-{task}-s{seed}-v0)")
     args = ap.parse_args(argv)
+    try:
+        import minari  # noqa: F401
+    except ImportError:
+        ap.error("the run is recorded into a Minari dataset: pip install -e \".[datasets]\"")
+    if args.dataset is None:
+        family = args.task if args.task in TASK_VARIANTS else "formula"
+        args.dataset = f"coopenv/teleop-{family}-s{args.seed}-v0"
     try:
         make_task(args.task, seed=args.seed)
     except ValueError as exc:
@@ -80,13 +92,14 @@ def env_for(task: str, seed: int, gui: bool) -> tuple[CoopManipEnv, str, dict]:
 def run(args) -> dict:
     env, env_id, env_kwargs = env_for(args.task, args.seed, gui=not args.no_gui)
     obs, info = env.reset(seed=args.seed)
+    reset_info = info
     ep = env.episode
     world = ep.sim.scene.world
     device = ScriptedDevice(args.segments, quit_at_end=True) if args.script else KeyboardDevice(world)
     limits = TeleopConfig(max_force=float(ep.leader_limits[0]), max_moment=float(ep.leader_limits[3]))
     leader = TeleopLeader(device, limits)
     overlay = TaskOverlay(world, ep.task.formula, KEY_HELP if not args.script else "scripted device")
-    recorder = DemonstrationRecorder(env_id, env_kwargs, args.seed)
+    recorder = DemonstrationRecorder(env_id, env_kwargs, args.seed, reset_info)
     rec = {k: [] for k in ("t", "p_o", "eta_o", "v_o", "x_od", "e", "gamma", "target", "u_leader", "m_hat")}
     ended_by, message = None, None
     wall0 = time.perf_counter()
@@ -103,7 +116,7 @@ def run(args) -> dict:
             if state.reset:
                 obs, info = env.reset(seed=args.seed)
                 leader.reset()
-                recorder = DemonstrationRecorder(env_id, env_kwargs, args.seed)
+                recorder = DemonstrationRecorder(env_id, env_kwargs, args.seed, info)
                 rec = {k: [] for k in rec}
                 continue
             action = np.clip(u / ep.leader_limits, -1.0, 1.0)
@@ -120,7 +133,7 @@ def run(args) -> dict:
             rec["x_od"].append(sp if sp is not None else np.r_[obs[1:7]])
             rec["m_hat"].append([f.m_hat for f in env.followers])
             next_obs, reward, terminated, truncated, info = env.step(action)
-            recorder.add(obs, action, reward, next_obs, terminated, truncated)
+            recorder.add(obs, action, reward, next_obs, terminated, truncated, info)
             obs, done = next_obs, terminated or truncated
             deadline = ep.schedule.deadline(t) if ep.schedule is not None else ep.task.horizon
             overlay.update(float(obs[0]), obs[1:4], target if ep.schedule is not None else None, deadline,
@@ -148,7 +161,7 @@ def run(args) -> dict:
 
 
 def write_outputs(args, env, rec, recorder, info, ended_by, wall) -> dict:
-    """summary.json, trace.npz, figures (ppc_leader.py's keys) and demonstration.npz."""
+    """summary.json, trace.npz, figures (ppc_leader.py's keys), and the episode into the Minari dataset."""
     ep = env.episode
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -185,10 +198,19 @@ def write_outputs(args, env, rec, recorder, info, ended_by, wall) -> dict:
         "leader": "teleop",
         "ended_by": ended_by,
         "demonstration_steps": len(recorder),
+        "dataset": None,
+        "dataset_episode": None,
     }
     np.savez_compressed(out / "trace.npz", **arrays)
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    recorder.demonstration().save(out / "demonstration.npz")
+    if len(recorder):
+        from coopenv.datasets import demonstration_buffer, write_episodes
+
+        demo = recorder.demonstration()
+        dataset = write_episodes(args.dataset, demo.env_id, demo.env_kwargs, [demonstration_buffer(demo)],
+                                 algorithm_name="teleop", description="a person leading CoopManip from the keyboard")
+        summary["dataset"], summary["dataset_episode"] = args.dataset, int(dataset.total_episodes - 1)
+        (out / "summary.json").write_text(json.dumps(summary, indent=2))
     if not args.no_plots and n > 1:
         from ppc_leader import plot
 

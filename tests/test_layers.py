@@ -21,6 +21,8 @@ RANKS = {
     "team": 5,
     "teleop": 6,
     "envs": 7,
+    "datasets": 8,
+    "multiagent_data": 8,
     "bench": 9,
     "soak": 9,
 }

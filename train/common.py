@@ -9,13 +9,13 @@ import gymnasium as gym
 import yaml
 
 import coopenv  # noqa: F401  (registers the environments)
+from coopenv.envs.learned import ALGOS, algo_class, leader_from_files, load_leader  # noqa: F401  (re-exported)
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 TASK_ENV_IDS = {
     "reach": "CoopManipReach-v0", "sequence": "CoopManipSequence-v0", "lift": "CoopManipLift-v0",
     "paper": "CoopManip-v0",
 }
-ALGOS = ("ppo", "sac")
 
 
 def read_config(file: Path, required: str, hint: str = "") -> dict:
@@ -44,12 +44,6 @@ def load_config(algo: str, task: str, path: str | None = None) -> dict:
     return cfg
 
 
-def algo_class(algo: str):
-    from stable_baselines3 import PPO, SAC
-
-    return {"ppo": PPO, "sac": SAC}[algo]
-
-
 def make_env_fn(env_id: str, env_kwargs: dict | None = None, wrapper: str | None = None):
     """A factory of Monitor-wrapped envs (SubprocVecEnv takes factories), with an optional
     observation wrapper from :data:`coopenv.envs.wrappers.WRAPPERS`."""
@@ -71,46 +65,6 @@ def make_env_fn(env_id: str, env_kwargs: dict | None = None, wrapper: str | None
         return Monitor(env)
 
     return make
-
-
-def leader_from_files(meta: dict, model_path: Path, norm_path: Path | None):
-    """``predict(obs) -> action`` for a saved model (and its VecNormalize statistics, if the file
-    exists), with the observation wrapper named in ``meta["wrapper"]``: ``predict`` takes the env's
-    own (LEADER_LAYOUT) observation."""
-    import pickle
-
-    import numpy as np
-
-    model = algo_class(meta["algo"]).load(model_path, device="cpu")
-    norm = None
-    if norm_path is not None and Path(norm_path).is_file():
-        with open(norm_path, "rb") as fh:
-            norm = pickle.load(fh)
-        norm.training = False
-    features = None
-    if meta.get("wrapper"):
-        from coopenv.envs.wrappers import WRAPPERS
-
-        features = WRAPPERS[meta["wrapper"]].features
-
-    def predict(obs):
-        o = np.asarray(features(obs) if features else obs, dtype=np.float64)[None, :]
-        if norm is not None:
-            o = norm.normalize_obs(o)
-        action, _ = model.predict(o, deterministic=True)
-        return action[0]
-
-    return predict
-
-
-def load_leader(model_dir: str | Path):
-    """A trained leader: ``(predict(obs) -> action, metadata)`` from a training output folder
-    (model.zip, vecnormalize.pkl, run.json); see :func:`leader_from_files`."""
-    import json
-
-    d = Path(model_dir)
-    meta = json.loads((d / "run.json").read_text())
-    return leader_from_files(meta, d / "model.zip", d / "vecnormalize.pkl"), meta
 
 
 def report_table(rows: list[dict], cols: list[str], out: Path, width: int = 14) -> None:

@@ -24,7 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Demonstration", "DemonstrationRecorder", "load_demonstration"]
+__all__ = ["Demonstration", "DemonstrationRecorder", "load_demonstration", "INFO_KEYS"]
+
+#: the per-step infos a demonstration keeps (and a Minari dataset of demonstrations holds): the
+#: simulated time, the STL robustness so far and whether it is final
+INFO_KEYS = ("t", "robustness", "robustness_final")
 
 
 @dataclass
@@ -40,6 +44,7 @@ class Demonstration:
     env_id: str = "CoopManip-v0"
     env_kwargs: dict = field(default_factory=dict)
     seed: int | None = None
+    infos: dict | None = None  # INFO_KEYS -> (T + 1,) arrays, at the reset and after each step
 
     def __len__(self) -> int:
         return int(self.actions.shape[0])
@@ -93,13 +98,22 @@ class DemonstrationRecorder:
     """Collects transitions while a run goes on; :meth:`demonstration` at any time (what was
     recorded so far is never lost, a crashed run included)."""
 
-    def __init__(self, env_id: str, env_kwargs: dict | None = None, seed: int | None = None):
+    def __init__(self, env_id: str, env_kwargs: dict | None = None, seed: int | None = None,
+                 reset_info: dict | None = None):
         self.env_id, self.env_kwargs, self.seed = env_id, dict(env_kwargs or {}), seed
         self._rows: list[tuple] = []
+        self._infos = None if reset_info is None else {k: [reset_info[k]] for k in INFO_KEYS}
 
-    def add(self, obs, action, reward, next_obs, terminated, truncated) -> None:
+    def add(self, obs, action, reward, next_obs, terminated, truncated, info: dict | None = None) -> None:
+        """One transition; ``info`` (the env's step info) keeps :data:`INFO_KEYS` when the
+        recorder was given the reset's."""
         self._rows.append((np.array(obs, dtype=float), np.array(action, dtype=float), float(reward),
                            np.array(next_obs, dtype=float), bool(terminated), bool(truncated)))
+        if self._infos is not None:
+            if info is None:
+                raise ValueError("info: this recorder keeps the step infos (it was given reset_info)")
+            for k in INFO_KEYS:
+                self._infos[k].append(info[k])
 
     def __len__(self) -> int:
         return len(self._rows)
@@ -110,5 +124,6 @@ class DemonstrationRecorder:
             return Demonstration(z, np.zeros((0, 6)), np.zeros(0), z, np.zeros(0, bool), np.zeros(0, bool),
                                  self.env_id, self.env_kwargs, self.seed)
         obs, act, rew, nxt, term, trunc = zip(*self._rows)
+        infos = None if self._infos is None else {k: np.array(v) for k, v in self._infos.items()}
         return Demonstration(np.array(obs), np.array(act), np.array(rew), np.array(nxt), np.array(term),
-                             np.array(trunc), self.env_id, self.env_kwargs, self.seed)
+                             np.array(trunc), self.env_id, self.env_kwargs, self.seed, infos)

@@ -90,13 +90,19 @@ def _reach_script(seed: int):
     return [[duration, [frac[0], frac[1], 0, 0, 0, 0]], [60.0, [0, 0, 0, 0, 0, 0]]]
 
 
-def test_a_scripted_person_meets_a_reach_task_and_the_demonstration_replays(tmp_path):
+def test_a_scripted_person_meets_a_reach_task_and_the_demonstration_replays(tmp_path, monkeypatch):
+    """The run goes into a Minari dataset that replays bit for bit; a second run appends to it."""
+    import minari
+
+    from coopenv import datasets
+
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
     script = _script()
     seed = 10_004
     (tmp_path / "moves.json").write_text(json.dumps(_reach_script(seed)))
-    args = script.parse_args(["--task", "reach", "--seed", str(seed), "--script", str(tmp_path / "moves.json"),
-                              "--no-gui", "--out", str(tmp_path / "run"), "--no-plots"])
-    summary = script.run(args)
+    argv = ["--task", "reach", "--seed", str(seed), "--script", str(tmp_path / "moves.json"), "--no-gui",
+            "--out", str(tmp_path / "run"), "--no-plots"]
+    summary = script.run(script.parse_args(argv))
     assert summary["ended_by"] == "horizon" and summary["terminated"] is None
     assert summary["stl_satisfied"] and summary["stl_robustness"] > 0
     ppc_keys = {"task", "formula", "funnels", "stl_robustness", "stl_satisfied", "funnel_violations",
@@ -104,24 +110,40 @@ def test_a_scripted_person_meets_a_reach_task_and_the_demonstration_replays(tmp_
     assert ppc_keys <= set(summary)
     trace = np.load(tmp_path / "run" / "trace.npz")
     assert {"t", "p_o", "eta_o", "v_o", "x_od", "e", "gamma", "target", "u_leader", "m_hat"} <= set(trace.files)
-    demo = load_demonstration(tmp_path / "run" / "demonstration.npz")
-    assert len(demo) == summary["demonstration_steps"] > 100 and demo.truncations[-1]
-    # replayed through CoopManip-v0 with the same seed: the same trajectory, the same rewards
-    env = gym.make(demo.env_id, **demo.env_kwargs)
-    obs, _ = env.reset(seed=demo.seed)
-    np.testing.assert_array_equal(obs, demo.observations[0])
-    for k, action in enumerate(demo.actions):
-        obs, reward, *_ = env.step(action)
-        np.testing.assert_array_equal(obs, demo.next_observations[k])
-        assert reward == demo.rewards[k]
-    env.close()
-    # and loads into an SB3 replay buffer
+    assert summary["dataset"] == f"coopenv/teleop-reach-s{seed}-v0" and summary["dataset_episode"] == 0
+    ds = minari.load_dataset(summary["dataset"])
+    ep = next(ds.iterate_episodes())
+    assert len(ep) == summary["demonstration_steps"] > 100 and ep.truncations[-1]
+    assert ep.infos["robustness"][-1] == pytest.approx(summary["stl_robustness"])
+    assert datasets.episode_seeds(ds) == [seed]
+    assert datasets.replay(ds) == 1  # through recover_environment(): every observation identical
+    # the same task again: one more episode in the same dataset
+    assert script.run(script.parse_args(argv))["dataset_episode"] == 1
+    assert minari.load_dataset(summary["dataset"]).total_episodes == 2
+
+
+def test_an_old_demonstration_file_still_loads_and_fills_a_replay_buffer(tmp_path):
     from stable_baselines3.common.buffers import ReplayBuffer
 
-    space = gym.spaces.Box(-np.inf, np.inf, (demo.observations.shape[1],), np.float64)
-    buffer = ReplayBuffer(len(demo), space, gym.spaces.Box(-1, 1, (6,), np.float64), device="cpu")
-    demo.add_to(buffer)
-    assert buffer.size() == len(demo)
+    from coopenv.teleop import DemonstrationRecorder
+
+    env = gym.make("CoopManipReach-v0")
+    obs, info = env.reset(seed=3)
+    recorder = DemonstrationRecorder("CoopManipReach-v0", {}, 3, info)
+    for _ in range(5):
+        nxt, reward, terminated, truncated, info = env.step(np.zeros(6))
+        recorder.add(obs, np.zeros(6), reward, nxt, terminated, truncated, info)
+        obs = nxt
+    env.close()
+    demo = recorder.demonstration()
+    assert demo.infos["robustness"].shape == (6,)
+    loaded = load_demonstration(demo.save(tmp_path / "demonstration.npz"))
+    np.testing.assert_array_equal(loaded.next_observations, demo.next_observations)
+    assert (loaded.env_id, loaded.seed) == ("CoopManipReach-v0", 3)
+    space = gym.spaces.Box(-np.inf, np.inf, (loaded.observations.shape[1],), np.float64)
+    buffer = ReplayBuffer(len(loaded), space, gym.spaces.Box(-1, 1, (6,), np.float64), device="cpu")
+    loaded.add_to(buffer)
+    assert buffer.size() == len(loaded) == 5
 
 
 class _Failing(Device):
@@ -139,14 +161,18 @@ class _Failing(Device):
     [(RuntimeError("the joystick came unplugged"), "device_error"), (ConnectionError("window gone"), "window_closed")],
 )
 def test_a_failing_device_ends_the_run_and_keeps_the_recording(tmp_path, monkeypatch, capsys, error, ended_by):
+    import minari
+
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
     script = _script()
     monkeypatch.setattr(script, "ScriptedDevice", lambda segments, quit_at_end: _Failing(2.0, error))
     args = Namespace(task="reach", seed=0, out=str(tmp_path / "run"), script="x", segments=[], no_gui=True,
-                     speed=1.0, no_plots=True)
+                     speed=1.0, no_plots=True, dataset="coopenv/teleop-test-v0")
     summary = script.run(args)
     assert str(error) in capsys.readouterr().err
     assert summary["ended_by"] == ended_by and summary["demonstration_steps"] == 40
-    assert load_demonstration(tmp_path / "run" / "demonstration.npz").actions.shape == (40, 6)
+    ep = next(minari.load_dataset("coopenv/teleop-test-v0").iterate_episodes())
+    assert ep.actions.shape == (40, 6) and ep.truncations[-1]  # cut short: marked truncated
     assert json.loads((tmp_path / "run" / "summary.json").read_text())["ended_by"] == ended_by
 
 
