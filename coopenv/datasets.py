@@ -127,16 +127,16 @@ def _collect_one(request):
             _JOB["env"].close()
         _JOB.update(key=(env_id, json.dumps(env_kwargs, sort_keys=True), policy),
                     env=gym.make(env_id, **env_kwargs), policy=make_policy(policy))
+        _one_thread()  # (a model's loading imported torch)
     return episode_buffer(_JOB["env"], _JOB["policy"], seed, episode_id)
 
 
 def _one_thread() -> None:
-    try:
-        import torch
-
+    """A model's batch-of-one inference wants one torch thread (more only contend with the physics);
+    PPC needs no torch, so it is not imported for it."""
+    torch = sys.modules.get("torch")
+    if torch is not None:
         torch.set_num_threads(1)
-    except ImportError:  # PPC needs no torch
-        pass
 
 
 def collect_buffers(env_id: str, env_kwargs: dict, policy: str, seeds, jobs: int = 1, progress: bool = True) -> list:
@@ -182,8 +182,10 @@ def collect(policy: str, task: str = "reach", episodes: int = 200, dataset_id: s
     make_policy(policy)  # a bad model folder fails here, before any episode runs
     import minari
 
-    if dataset_id in minari.list_local_datasets() and not append:
-        raise ValueError(f"dataset {dataset_id!r} exists: give append=True (--append) or another id")
+    if dataset_id in minari.list_local_datasets():  # refused before any episode runs
+        if not append:
+            raise ValueError(f"dataset {dataset_id!r} exists: give append=True (--append) or another id")
+        check_same_env(minari.load_dataset(dataset_id), env_id, kwargs)
     buffers = collect_buffers(env_id, kwargs, policy, range(seed_start, seed_start + episodes), jobs, progress)
     description = (f"CoopManip episodes of the leader's view acted by {policy!r}; reset seeds from {seed_start}; "
                    f"infos: {', '.join(INFO_KEYS)}")
@@ -209,14 +211,17 @@ def write_episodes(dataset_id: str, env_id: str, env_kwargs: dict, buffers: list
         first = dataset.total_episodes
         dataset.storage.update_episodes([_renumbered(b, first + i) for i, b in enumerate(buffers)])
         return minari.load_dataset(dataset_id)
+    import warnings
     from dataclasses import replace
 
     registered = gym.spec(env_id)
     spec = replace(registered, kwargs={**registered.kwargs, **env_kwargs})  # recover_environment() makes this
-    return minari.create_dataset_from_buffers(
-        dataset_id=dataset_id, buffer=[_renumbered(b, i) for i, b in enumerate(buffers)], env=spec, eval_env=spec,
-        algorithm_name=algorithm_name, description=description, author="coopenv",
-    )
+    with warnings.catch_warnings():  # Minari asks every dataset for a contact e-mail; a local one has none
+        warnings.filterwarnings("ignore", message=".*author_email.*", category=UserWarning)
+        return minari.create_dataset_from_buffers(
+            dataset_id=dataset_id, buffer=[_renumbered(b, i) for i, b in enumerate(buffers)], env=spec,
+            eval_env=spec, algorithm_name=algorithm_name, description=description, author="coopenv",
+        )
 
 
 def _renumbered(buf, episode_id: int):

@@ -11,14 +11,17 @@ minari = pytest.importorskip("minari")
 from coopenv import datasets  # noqa: E402
 
 
-@pytest.fixture()
-def store(tmp_path, monkeypatch):
-    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
-    return tmp_path / "minari"
+@pytest.fixture(scope="module")
+def store(tmp_path_factory):
+    path = tmp_path_factory.mktemp("minari")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("MINARI_DATASETS_PATH", str(path))
+        yield path
 
 
-@pytest.fixture()
+@pytest.fixture(scope="module")
 def reach(store):
+    """One dataset for the module (collected once; the append test, last, adds to it)."""
     return datasets.collect("ppc", "reach", episodes=3, dataset_id="coopenv/reach-ppc-v0", seed_start=40, jobs=2,
                             progress=False)
 
@@ -61,17 +64,6 @@ def test_a_changed_action_is_caught_by_the_replay(reach):
         datasets.replay(Tampered(ds))
 
 
-def test_episodes_append_to_a_dataset_of_the_same_env_only(reach):
-    ds = datasets.collect("ppc", "reach", episodes=1, dataset_id="coopenv/reach-ppc-v0", seed_start=50,
-                          progress=False, append=True)
-    assert ds.total_episodes == 4 and datasets.episode_seeds(ds)[-1] == 50
-    with pytest.raises(ValueError, match="exists"):
-        datasets.collect("ppc", "reach", episodes=1, dataset_id="coopenv/reach-ppc-v0", progress=False)
-    with pytest.raises(ValueError, match="recorded on"):
-        datasets.collect("ppc", "sequence", episodes=1, dataset_id="coopenv/reach-ppc-v0", progress=False,
-                         append=True)
-
-
 def test_the_command_line_collects_and_replays(store, capsys):
     assert datasets.main(["collect", "--task", "reach", "--episodes", "1", "--seed-start", "7", "--no-progress",
                           "--out", "coopenv/cli-v0"]) == 0
@@ -111,3 +103,14 @@ def test_a_file_of_another_layout_is_refused(tmp_path):
         fh.attrs["format"] = "something else"
     with pytest.raises(ValueError, match="not a coopenv-parallel-episodes-v1 file"):
         multiagent_data.load_parallel(tmp_path / "x.h5")
+
+
+def test_episodes_append_to_a_dataset_of_the_same_env_only(reach):
+    ds = datasets.collect("ppc", "reach", episodes=1, dataset_id="coopenv/reach-ppc-v0", seed_start=50,
+                          progress=False, append=True)
+    assert ds.total_episodes == 4 and datasets.episode_seeds(ds)[-1] == 50
+    with pytest.raises(ValueError, match="exists"):
+        datasets.collect("ppc", "reach", episodes=1, dataset_id="coopenv/reach-ppc-v0", progress=False)
+    with pytest.raises(ValueError, match="recorded on"):
+        datasets.collect("ppc", "sequence", episodes=1, dataset_id="coopenv/reach-ppc-v0", progress=False,
+                         append=True)
