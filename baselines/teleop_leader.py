@@ -37,16 +37,13 @@ import numpy as np
 from coopenv.cli import nonnegative_int, positive_float
 from coopenv.control.observation import LEADER_LAYOUT
 from coopenv.envs import CoopManipEnv
-from coopenv.registration import VARIANTS
+from coopenv.registration import FAMILY_ENV_IDS, VARIANTS
 from coopenv.stl import make_task
 from coopenv.teleop import KEY_HELP, DemonstrationRecorder, KeyboardDevice, ScriptedDevice, TeleopConfig, TeleopLeader
 from coopenv.teleop.overlay import TaskOverlay
 
 #: the env variant of each named task family (its leader limits); formulas use CoopManip-v0's
-TASK_VARIANTS = {
-    "paper": "CoopManip-v0", "reach": "CoopManipReach-v0", "sequence": "CoopManipSequence-v0",
-    "lift": "CoopManipLift-v0",
-}
+TASK_VARIANTS = FAMILY_ENV_IDS
 
 
 def parse_args(argv=None):

@@ -27,14 +27,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .registration import FAMILY_ENV_IDS
 from .teleop.demonstrations import INFO_KEYS as DEMONSTRATION_INFO_KEYS
 
 __all__ = ["FAMILY_ENV_IDS", "INFO_KEYS", "collect", "episode_buffer", "make_policy", "replay", "write_episodes",
            "demonstration_buffer", "main"]
 
-#: task family -> the registered variant collection runs on (any other task: CoopManip-v0 with it)
-FAMILY_ENV_IDS = {"paper": "CoopManip-v0", "reach": "CoopManipReach-v0", "sequence": "CoopManipSequence-v0",
-                  "lift": "CoopManipLift-v0"}
 #: the per-step infos a dataset keeps (the same entries at reset and at every step, as Minari needs)
 INFO_KEYS = DEMONSTRATION_INFO_KEYS
 
@@ -180,12 +178,7 @@ def collect(policy: str, task: str = "reach", episodes: int = 200, dataset_id: s
         name = "ppc" if policy == "ppc" else Path(policy).name
         dataset_id = f"coopenv/{task if task in FAMILY_ENV_IDS else 'formula'}-{name}-v0"
     make_policy(policy)  # a bad model folder fails here, before any episode runs
-    import minari
-
-    if dataset_id in minari.list_local_datasets():  # refused before any episode runs
-        if not append:
-            raise ValueError(f"dataset {dataset_id!r} exists: give append=True (--append) or another id")
-        check_same_env(minari.load_dataset(dataset_id), env_id, kwargs)
+    _existing_target(dataset_id, env_id, kwargs, append)  # refused before any episode runs
     buffers = collect_buffers(env_id, kwargs, policy, range(seed_start, seed_start + episodes), jobs, progress)
     description = (f"CoopManip episodes of the leader's view acted by {policy!r}; reset seeds from {seed_start}; "
                    f"infos: {', '.join(INFO_KEYS)}")
@@ -202,12 +195,8 @@ def write_episodes(dataset_id: str, env_id: str, env_kwargs: dict, buffers: list
 
     import coopenv  # noqa: F401  (registers the environments)
 
-    existing = dataset_id in minari.list_local_datasets()
-    if existing and not append:
-        raise ValueError(f"dataset {dataset_id!r} exists: give append=True (--append) or another id")
-    if existing:
-        dataset = minari.load_dataset(dataset_id)
-        check_same_env(dataset, env_id, env_kwargs)
+    dataset = _existing_target(dataset_id, env_id, env_kwargs, append)
+    if dataset is not None:
         first = dataset.total_episodes
         dataset.storage.update_episodes([_renumbered(b, first + i) for i, b in enumerate(buffers)])
         return minari.load_dataset(dataset_id)
@@ -222,6 +211,20 @@ def write_episodes(dataset_id: str, env_id: str, env_kwargs: dict, buffers: list
             dataset_id=dataset_id, buffer=[_renumbered(b, i) for i, b in enumerate(buffers)], env=spec,
             eval_env=spec, algorithm_name=algorithm_name, description=description, author="coopenv",
         )
+
+
+def _existing_target(dataset_id: str, env_id: str, env_kwargs: dict, append: bool):
+    """The existing dataset ``dataset_id`` episodes would go into, or None if there is none;
+    ValueError if it exists and ``append`` is off, or was recorded on another env."""
+    import minari
+
+    if dataset_id not in minari.list_local_datasets():
+        return None
+    if not append:
+        raise ValueError(f"dataset {dataset_id!r} exists: give append=True (--append) or another id")
+    dataset = minari.load_dataset(dataset_id)
+    check_same_env(dataset, env_id, env_kwargs)
+    return dataset
 
 
 def _renumbered(buf, episode_id: int):

@@ -14,7 +14,7 @@ import importlib.abc
 import importlib.util
 import sys
 
-__all__ = ["ENTRY_POINT", "VARIANTS", "register_envs", "register_when_gymnasium_loads"]
+__all__ = ["ENTRY_POINT", "VARIANTS", "FAMILY_ENV_IDS", "register_envs", "register_when_gymnasium_loads"]
 
 ENTRY_POINT = "coopenv.envs.leader_env:CoopManipEnv"
 
@@ -31,6 +31,10 @@ VARIANTS = {
     "CoopManipLift-v0": {"task": "lift", **_SHORT},  # a reach that also lifts or lowers 5-10 cm
     "CoopManipReachSparse-v0": {"task": "reach", "reward_mode": "sparse", **_LEVEL},
 }
+
+#: task family -> the variant that runs it (its leader limits and follower law); a formula runs on CoopManip-v0
+FAMILY_ENV_IDS = {"paper": "CoopManip-v0", "reach": "CoopManipReach-v0", "sequence": "CoopManipSequence-v0",
+                  "lift": "CoopManipLift-v0"}
 
 
 def register_envs() -> None:

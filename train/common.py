@@ -10,12 +10,10 @@ import yaml
 
 import coopenv  # noqa: F401  (registers the environments)
 from coopenv.envs.learned import ALGOS, algo_class, leader_from_files, load_leader  # noqa: F401  (re-exported)
+from coopenv.registration import FAMILY_ENV_IDS
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
-TASK_ENV_IDS = {
-    "reach": "CoopManipReach-v0", "sequence": "CoopManipSequence-v0", "lift": "CoopManipLift-v0",
-    "paper": "CoopManip-v0",
-}
+TASK_ENV_IDS = FAMILY_ENV_IDS  # task family -> the variant that runs it
 
 
 def read_config(file: Path, required: str, hint: str = "") -> dict:

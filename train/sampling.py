@@ -40,6 +40,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from coopenv.validation import check_int
+
 # ------------------------------------------------------------------------------ the policy, in numpy
 
 _ACTIVATIONS = {"Tanh": np.tanh, "ReLU": lambda x: np.maximum(x, 0.0)}
@@ -247,7 +249,7 @@ def _worker(remote, parent_remote, env_fns_wrapper) -> None:
                 local, name, value = data
                 for i in local:
                     setattr(envs[i], name, value)
-                remote.send(None)
+                remote.send([None] * len(local))
             elif cmd == "is_wrapped":
                 local, cls = data
                 remote.send([is_wrapped(envs[i], cls) for i in local])
@@ -280,8 +282,7 @@ class WorkerPool(_vec_env_base()):
     def __init__(self, env_fns: Sequence[Callable], envs_per_worker: int = 1, start_method: str = "fork"):
         from stable_baselines3.common.vec_env.base_vec_env import CloudpickleWrapper
 
-        if not isinstance(envs_per_worker, int) or isinstance(envs_per_worker, bool) or envs_per_worker < 1:
-            raise ValueError(f"envs_per_worker must be a positive int, got {envs_per_worker!r}")
+        check_int("envs_per_worker", envs_per_worker, low=1)
         n = len(env_fns)
         if n == 0 or n % envs_per_worker:
             raise ValueError(f"the number of envs ({n}) must be a positive multiple of envs_per_worker "
@@ -359,15 +360,7 @@ class WorkerPool(_vec_env_base()):
         return self._ask(indices, "get_attr", attr_name)
 
     def set_attr(self, attr_name: str, value, indices=None) -> None:
-        self._ask_no_reply(indices, "set_attr", attr_name, value)
-
-    def _ask_no_reply(self, indices, cmd, *payload) -> None:
-        self.drain()
-        by_worker = self._split(indices)
-        for w, local in by_worker.items():
-            self.remotes[w].send((cmd, (local, *payload)))
-        for w in by_worker:
-            self.remotes[w].recv()
+        self._ask(indices, "set_attr", attr_name, value)
 
     def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list:
         return self._ask(indices, "env_method", method_name, method_args, method_kwargs)

@@ -23,6 +23,7 @@ from pathlib import Path
 
 from coopenv.cli import nonnegative_int, positive_float, positive_int
 from coopenv.sim import PHYSICS_RATES
+from coopenv.validation import check_int
 
 if __package__:  # python -m train.train_leader
     from .common import TASK_ENV_IDS, algo_class, load_config, make_env_fn
@@ -164,24 +165,18 @@ class Plan:
     @classmethod
     def from_config(cls, cfg: dict) -> Plan:
         cfg = dict(cfg)
-        timesteps = cfg.pop("n_timesteps", None)
-        if timesteps is not None and not _is_positive_int(timesteps):
-            raise ValueError(f"n_timesteps must be a positive int (env steps), got {timesteps!r}")
+        timesteps = check_int("n_timesteps", cfg.pop("n_timesteps", None), low=1, allow_none=True)
         warmup = cfg.pop("warmup", None)
         if warmup is not None:
             if "fraction" in warmup:
                 raise ValueError("warmup.fraction: a warm-up is given in env steps now; use warmup.timesteps")
-            if not _is_positive_int(warmup.get("timesteps")):
-                raise ValueError("warmup.timesteps must be a positive int (env steps), got "
-                                 f"{warmup.get('timesteps')!r}")
+            check_int("warmup.timesteps", warmup.get("timesteps"), low=1)
         sampling = cfg.pop("sampling", None)
         if sampling is not None:
             unknown = set(sampling) - {"envs_per_worker", "overlap"}
             if unknown:
                 raise ValueError(f"sampling: unknown keys {sorted(unknown)} (envs_per_worker, overlap)")
-            if not _is_positive_int(sampling.get("envs_per_worker", 1)):
-                raise ValueError("sampling.envs_per_worker must be a positive int, got "
-                                 f"{sampling['envs_per_worker']!r}")
+            check_int("sampling.envs_per_worker", sampling.get("envs_per_worker", 1), low=1)
             if not isinstance(sampling.get("overlap", False), bool):
                 raise ValueError(f"sampling.overlap must be true or false, got {sampling['overlap']!r}")
         after = dict((warmup or {}).get("after") or {})
@@ -194,9 +189,6 @@ class Plan:
                    warmup=warmup, wrapper=cfg.pop("wrapper", None), normalize=cfg.pop("normalize", None),
                    sampling=sampling, policy=cfg.pop("policy", "MlpPolicy"), hyperparameters=cfg, after=after)
 
-
-def _is_positive_int(value) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool) and value > 0
 
 
 class Run:
