@@ -10,7 +10,7 @@ import numpy as np
 import pybullet as pb
 
 from ..control.observation import FOLLOWER_LAYOUT, LEADER_LAYOUT, ROBUSTNESS_CLIP
-from ..sim import SceneConfig
+from ..sim import Scene, SceneConfig
 from ..stl import EVAL_SEED_START, RobustnessReward, Task, make_task, paper_funnel_schedule
 from ..stl.funnels import FragmentError, FunnelSchedule
 from ..stl.shaping import TargetPotential
@@ -23,7 +23,10 @@ __all__ = ["Episode"]
 class Episode:
     """One episode of an :class:`EnvConfig`: simulation, task, leader funnels, reward, bookkeeping."""
 
-    def __init__(self, config: EnvConfig, rng: np.random.Generator):
+    def __init__(self, config: EnvConfig, rng: np.random.Generator, scene: Scene | None = None):
+        """``scene``: the last episode's (:meth:`release_scene`), rearranged for this one in place
+        when it fits (:class:`~coopenv.team.CoopSimulation`); the episode is the same as on a new
+        scene, bit for bit."""
         self.config = config
         r = config.randomization
         # the draws happen in a fixed order so that a seed fixes the whole episode
@@ -47,7 +50,8 @@ class Episode:
                 world=config.world,
                 actuation=config.actuation,
                 termination=config.termination,
-            )
+            ),
+            scene=scene,
         )
         if self.task.name == "formula":  # the named families lie inside the workspace by construction
             for line in targets_outside_workspace(self.task.formula, self.sim.config.scene):
@@ -157,6 +161,11 @@ class Episode:
             width, height, view, proj, renderer=pb.ER_TINY_RENDERER, physicsClientId=cid
         )
         return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
+
+    def release_scene(self) -> Scene | None:
+        """Give the scene to the next episode (``Episode(config, rng, scene=...)``; None after a
+        physics failure: the next episode builds a new one); this one can no longer step."""
+        return self.sim.release_scene()
 
     def close(self) -> None:
         self.sim.close()

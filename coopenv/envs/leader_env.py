@@ -116,9 +116,7 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        if self._episode is not None:
-            self._episode.close()
-        self._episode = Episode(self.config, self.np_random)
+        self._next_episode(self.config, self.np_random)
         self._followers = [make_follower(self.follower_config) for _ in range(self.config.n_followers)]
         self._episode.sim.attach_followers(self._followers)
         self._over = False

@@ -167,9 +167,7 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
     def reset(self, seed: int | None = None, options: dict | None = None):
         if seed is not None:
             self._np_random, _ = seeding.np_random(seed)
-        if self._episode is not None:
-            self._episode.close()
-        ep = self._episode = Episode(self.config, self._np_random)
+        ep = self._next_episode(self.config, self._np_random)
         cfg = self.config
         if self._laws_inside:
             ep.sim.attach_followers([make_follower(self.follower_config) for _ in range(cfg.n_followers)])

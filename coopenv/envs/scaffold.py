@@ -8,6 +8,7 @@ from dataclasses import replace
 
 from ..control.observation import observation_table
 from .config import EnvConfig
+from .episode import Episode
 
 __all__ = ["resolve_config", "EpisodeOwner", "with_observation_table"]
 
@@ -30,6 +31,13 @@ class EpisodeOwner:
     """Holds the running :class:`~coopenv.envs.episode.Episode` (None between episodes)."""
 
     _episode = None
+
+    def _next_episode(self, config: EnvConfig, rng) -> Episode:
+        """A new episode on the last one's scene (rearranged in place: a reset costs ~1/10 of a
+        new build, and gives the same episode)."""
+        scene = self._episode.release_scene() if self._episode is not None else None
+        self._episode = Episode(config, rng, scene=scene)
+        return self._episode
 
     def _close_episode(self) -> None:
         if self._episode is not None:

@@ -43,8 +43,25 @@ class Grasp:
             physicsClientId=cid,
         )
         pb.changeConstraint(self.constraint_id, maxForce=float(max_force), physicsClientId=cid)
-        R_io = np.array(pb.getMatrixFromQuaternion(list(self.offset_quaternion), physicsClientId=cid)).reshape(3, 3)
-        self.offset_rotation = R_io
+        self.attached = True
+        self._set_rotation()
+
+    def _set_rotation(self) -> None:
+        R_io = np.array(pb.getMatrixFromQuaternion(list(self.offset_quaternion), physicsClientId=self._cid))
+        self.offset_rotation = R_io.reshape(3, 3)
+
+    def move(self, offset_position, offset_quaternion, max_force: float | None = None) -> None:
+        """Hold the end-effector at a new pose in the object's frame from the next step on: the
+        same constraint, its child frame moved (a scene rearranged for a new episode)."""
+        if not self.attached:
+            raise RuntimeError("move: this grasp was removed")
+        self.offset_position = np.asarray(offset_position, dtype=float).copy()
+        self.offset_quaternion = np.asarray(offset_quaternion, dtype=float).copy()
+        kwargs = {} if max_force is None else {"maxForce": float(check_positive("max_force", max_force))}
+        pb.changeConstraint(self.constraint_id, jointChildPivot=list(self.offset_position),
+                            jointChildFrameOrientation=list(self.offset_quaternion), physicsClientId=self._cid,
+                            **kwargs)
+        self._set_rotation()
 
     def offset_world(self, R_o: np.ndarray) -> np.ndarray:
         """p_i/o expressed in the world frame, R_o p_i/o (what eq. (6) takes)."""
@@ -67,4 +84,7 @@ class Grasp:
         return pos_err, float(np.arccos(cos_angle))
 
     def remove(self) -> None:
-        pb.removeConstraint(self.constraint_id, physicsClientId=self._cid)
+        """Open the grasp: the constraint is deleted (a torn grasp, in tests)."""
+        if self.attached:
+            pb.removeConstraint(self.constraint_id, physicsClientId=self._cid)
+            self.attached = False

@@ -84,7 +84,9 @@ class Payload:
         self.mass = self._urdf_mass
         self.set_mass(mass)
         self.state = PayloadState()
-        self.update()
+        # set the pose the way Scene.rearrange does (loadURDF rounds the quaternion differently
+        # in its last bit), so that a rearranged scene starts exactly where a new one does
+        self.place(position, quaternion)
 
     def set_mass(self, mass: float) -> None:
         """Change the object's mass at run time; its inertia is scaled with it."""
@@ -99,6 +101,14 @@ class Payload:
             physicsClientId=self._cid,
         )
         self.mass = float(mass)
+
+    def place(self, position, quaternion) -> None:
+        """Teleport the object to the pose (position, quaternion x, y, z, w), at rest."""
+        cid = self._cid
+        pb.resetBasePositionAndOrientation(self.body_id, [float(v) for v in position],
+                                          [float(v) for v in quaternion], physicsClientId=cid)
+        pb.resetBaseVelocity(self.body_id, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=cid)
+        self.update()
 
     def update(self) -> PayloadState:
         """Read pose and twist (two pybullet calls); R and eta follow from the quaternion."""

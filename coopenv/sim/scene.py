@@ -193,6 +193,49 @@ class Scene:
                         team.ee_pos, team.ee_rot, team.jacobian, team.gravity, team.ee_twist, self._work)
         self.payload.update()
 
+    def can_rearrange(self, config: SceneConfig) -> bool:
+        """Whether :meth:`rearrange` can put this scene's bodies into ``config``'s starting state:
+        the same team (followers, leaders) built from the same model files, every grasp still
+        attached."""
+        c = self.config
+        same_team = (config.n_followers, config.n_leaders, config.robot_urdf, config.object_urdf) == (
+            c.n_followers, c.n_leaders, c.robot_urdf, c.object_urdf)
+        return same_team and all(g.attached for g in self.grasps)
+
+    def rearrange(self, config: SceneConfig) -> None:
+        """Put the bodies already loaded into the starting state :func:`build_scene` gives for
+        ``config`` (the object's pose and mass, the grasp radius and layout, the robots' solved
+        configurations at rest, the grasps' offsets), without reconnecting or reloading a model:
+        ~1/7 of a build. The physics from here is the new build's, bit for bit (tested): every
+        joint and the object are set at rest, the grasp constraints are moved rather than
+        recreated, so the solver meets its constraints in the same order, and the engine keeps no
+        warm-start data for them.
+
+        Raises ValueError for a config of another team or model files, or after a grasp was
+        removed (:meth:`can_rearrange`), or, as :func:`build_scene` does, when an arm cannot reach
+        its grasp; after that last error the scene is half placed and should be closed."""
+        if not self.can_rearrange(config):
+            c = self.config
+            raise ValueError(
+                f"rearrange: this scene holds n_followers={c.n_followers}, n_leaders={c.n_leaders} "
+                f"(robot_urdf={c.robot_urdf!r}, object_urdf={c.object_urdf!r}, "
+                f"{sum(g.attached for g in self.grasps)} of {len(self.grasps)} grasps attached), the config "
+                f"asks for n_followers={config.n_followers}, n_leaders={config.n_leaders} "
+                f"(robot_urdf={config.robot_urdf!r}, object_urdf={config.object_urdf!r}): build a new scene"
+            )
+        if len(config.arm_posture) != self.robots[0].n_arm:
+            raise ValueError(f"arm_posture must have {self.robots[0].n_arm} values, got {len(config.arm_posture)}")
+        pose = np.asarray(config.object_pose, dtype=float)
+        self.payload.set_mass(config.object_mass)
+        self.payload.place(pose[:3], rpy_to_quat(pose[3:]))
+        for robot, grasp, angle in zip(self.robots, self.grasps, config.angles()):
+            offset_p, offset_q = _place_robot(config, robot, angle)
+            grasp.move(offset_p, offset_q, max_force=config.grasp_max_force)
+        _check_no_overlap(config, self.robots, self.world.config)
+        self.config = config
+        self.world.step_count = 0
+        self.update()
+
     def close(self) -> None:
         self.world.close()
 
@@ -267,6 +310,48 @@ def _largest_team_hint(config: SceneConfig, world_config: WorldConfig | None) ->
     return "No smaller team with these leaders fits either."
 
 
+def _place_robot(config: SceneConfig, robot: Robot, angle: float) -> tuple[np.ndarray, np.ndarray]:
+    """Solve the robot's configuration so that its end-effector sits at its grasp (at bearing
+    ``angle``) of the object at ``config.object_pose`` and teleport it there (velocities zero).
+    Returns the grasp's offset (position, quaternion) in the object frame. Raises ValueError
+    when the arm cannot reach the grasp pose."""
+    pose = np.asarray(config.object_pose, dtype=float)
+    p_o, R_o = pose[:3], rpy_to_matrix(pose[3:])
+    arm = np.asarray(config.arm_posture, dtype=float)
+    robot.reset_joints(np.concatenate((np.zeros(robot.n_base), arm)))
+    ee_in_base = robot.state.ee_pos.copy()
+    g_local, R_local, p_des, R_des = _ee_target(config, float(angle), p_o, R_o)
+    yaw = math.atan2(R_des[1, 2], R_des[0, 2])
+    c, s = math.cos(yaw), math.sin(yaw)
+    ex, ey = ee_in_base[0], ee_in_base[1]
+    base_xy = p_des[:2] - np.array([c * ex - s * ey, s * ex + c * ey])
+    q_nominal = np.concatenate(([base_xy[0], base_xy[1], yaw], arm))
+    q, err = solve_configuration(robot, p_des, R_des, q_nominal, q_nominal, config.ik_tolerance)
+    if err > config.ik_tolerance:
+        raise ValueError(
+            f"scene: robot {robot.name!r} cannot reach its grasp pose at {np.round(p_des, 3).tolist()} "
+            f"(residual {err:.3g} after IK; object_pose={list(config.object_pose)}, "
+            f"grasp_radius={config.grasp_radius})"
+        )
+    robot.reset_joints(q)
+    st = robot.state
+    offset_q = Rotation.from_matrix(R_o.T @ st.ee_rot).as_quat()
+    offset_p = R_o.T @ (st.ee_pos - p_o)
+    return offset_p, offset_q
+
+
+def _check_no_overlap(config: SceneConfig, robots: list[Robot], world_config: WorldConfig | None) -> None:
+    clash = _first_overlap(robots)
+    if clash is not None:
+        a, b, depth = clash
+        raise ValueError(
+            f"scene: robots {a!r} and {b!r} overlap by {depth * 100:.1f} cm at their grasps "
+            f"(n_followers={config.n_followers}, n_leaders={config.n_leaders}, "
+            f"grasp_radius={config.grasp_radius}): their grasps would tear at the first step. "
+            f"{_largest_team_hint(config, world_config)}"
+        )
+
+
 def build_scene(config: SceneConfig | None = None, world_config: WorldConfig | None = None) -> Scene:
     """Build the grasped scene. Raises ValueError when an arm cannot reach its grasp pose, or when
     two robots interpenetrate at their grasps (too many robots around the object)."""
@@ -280,45 +365,17 @@ def build_scene(config: SceneConfig | None = None, world_config: WorldConfig | N
     world = World(world_config)
     try:
         pose = np.asarray(config.object_pose, dtype=float)
-        p_o, R_o = pose[:3], rpy_to_matrix(pose[3:])
-        payload = Payload(world, object_file, config.object_mass, p_o, rpy_to_quat(pose[3:]))
+        payload = Payload(world, object_file, config.object_mass, pose[:3], rpy_to_quat(pose[3:]))
         robots, grasps = [], []
-        for name, angle in zip(config.agent_names, config.angles()):
+        for name, angle in zip(config.agent_names, config.angles()):  # each robot placed before the next loads
             robot = Robot(world, robot_file, name=name)
             robot.set_collision_group()
             if len(config.arm_posture) != robot.n_arm:
                 raise ValueError(f"arm_posture must have {robot.n_arm} values, got {len(config.arm_posture)}")
-            arm = np.asarray(config.arm_posture, dtype=float)
-            robot.reset_joints(np.concatenate((np.zeros(robot.n_base), arm)))
-            ee_in_base = robot.state.ee_pos.copy()
-            g_local, R_local, p_des, R_des = _ee_target(config, float(angle), p_o, R_o)
-            yaw = math.atan2(R_des[1, 2], R_des[0, 2])
-            c, s = math.cos(yaw), math.sin(yaw)
-            ex, ey = ee_in_base[0], ee_in_base[1]
-            base_xy = p_des[:2] - np.array([c * ex - s * ey, s * ex + c * ey])
-            q_nominal = np.concatenate(([base_xy[0], base_xy[1], yaw], arm))
-            q, err = solve_configuration(robot, p_des, R_des, q_nominal, q_nominal, config.ik_tolerance)
-            if err > config.ik_tolerance:
-                raise ValueError(
-                    f"scene: robot {name!r} cannot reach its grasp pose at {np.round(p_des, 3).tolist()} "
-                    f"(residual {err:.3g} after IK; object_pose={list(config.object_pose)}, "
-                    f"grasp_radius={config.grasp_radius})"
-                )
-            robot.reset_joints(q)
-            st = robot.state
-            offset_q = Rotation.from_matrix(R_o.T @ st.ee_rot).as_quat()
-            offset_p = R_o.T @ (st.ee_pos - p_o)
+            offset_p, offset_q = _place_robot(config, robot, angle)
             grasps.append(Grasp(robot, payload, offset_p, offset_q, max_force=config.grasp_max_force))
             robots.append(robot)
-        clash = _first_overlap(robots)
-        if clash is not None:
-            a, b, depth = clash
-            raise ValueError(
-                f"scene: robots {a!r} and {b!r} overlap by {depth * 100:.1f} cm at their grasps "
-                f"(n_followers={config.n_followers}, n_leaders={config.n_leaders}, "
-                f"grasp_radius={config.grasp_radius}): their grasps would tear at the first step. "
-                f"{_largest_team_hint(config, world_config)}"
-            )
+        _check_no_overlap(config, robots, world_config)
         scene = Scene(world=world, config=config, payload=payload, robots=robots, grasps=grasps)
         scene.update()
         return scene

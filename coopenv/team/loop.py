@@ -32,7 +32,7 @@ from ..control.follower import GAIN_SIZE, STATE_SIZE, AdaptiveStiffnessFollower,
 from ..control.leader import LAST_SIZE, LEADER_GAIN_SIZE, LEADER_STATE_SIZE, PrescribedPerformanceLeader
 from ..control.observation import FOLLOWER_LAYOUT
 from ..jit import entry_point
-from ..sim import build_scene
+from ..sim import Scene, build_scene
 from ..sim.payload import Packed
 from .config import SimulationConfig, TerminationConfig
 from .kernel import (
@@ -72,11 +72,26 @@ class CoopSimulation:
     Args:
         config: scene, physics, actuation and termination (default: the paper's scenario).
         followers: adaptive stiffness followers to run inside the loop (see :meth:`attach_followers`).
+        scene: a scene to take over (from :meth:`release_scene` of an earlier simulation): when it
+            holds the same team and physics settings it is rearranged in place into this config's
+            starting state (:meth:`~coopenv.sim.Scene.rearrange`, the same physics as a new build
+            at a tenth of its cost), otherwise closed and a new one built.
     """
 
-    def __init__(self, config: SimulationConfig | None = None, followers=None):
+    def __init__(self, config: SimulationConfig | None = None, followers=None, scene: Scene | None = None):
         self.config = config if config is not None else SimulationConfig()
-        self.scene = build_scene(self.config.scene, self.config.world)
+        if scene is not None and scene.world.connected and scene.world.config == self.config.world \
+                and scene.can_rearrange(self.config.scene):
+            try:
+                scene.rearrange(self.config.scene)
+            except Exception:
+                scene.close()
+                raise
+            self.scene = scene
+        else:
+            if scene is not None:
+                scene.close()
+            self.scene = build_scene(self.config.scene, self.config.world)
         scene = self.scene
         self.actuators = [Actuator(r, self.config.actuation) for r in scene.robots]
         n_robots, n = len(scene.robots), scene.robots[0].n
@@ -260,6 +275,8 @@ class CoopSimulation:
         Returns the steps taken and the termination reason (None when all steps were taken and
         the final state is healthy).
         """
+        if self.scene is None:
+            raise RuntimeError("rollout: this simulation released its scene to a newer one (an env reset)")
         trace = self._check_rollout(steps, record_every, check_every, trace)
         compiled, act = self._bind_leader(leader)
         self._set_wrenches(wrenches, len(self._followers) + (leader is not None))
@@ -390,5 +407,19 @@ class CoopSimulation:
         """None while the episode may go on, else one of :data:`TERMINATION_REASONS`."""
         return status_reason(self._status)
 
+    def release_scene(self) -> Scene | None:
+        """Hand the scene over to a new simulation (``CoopSimulation(config, scene=...)``), which
+        rearranges it for its episode; this simulation can then no longer run or close it. A
+        scene whose physics failed (non-finite state) is closed instead and None returned: the
+        engine's internal buffers may hold the NaN, so the next simulation builds afresh."""
+        scene, self.scene = self.scene, None
+        if scene is None:
+            raise RuntimeError("release_scene: this simulation's scene was already released")
+        if self._status == STATUS_PHYSICS:
+            scene.close()
+            return None
+        return scene
+
     def close(self) -> None:
-        self.scene.close()
+        if self.scene is not None:
+            self.scene.close()

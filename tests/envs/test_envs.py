@@ -231,3 +231,55 @@ def test_a_formula_beyond_the_vertical_workspace_is_warned_of_before_the_run():
         warnings.filterwarnings("error", message=".*vertical workspace.*")
         lift.reset(seed=1)  # the lift family lies inside by construction
     lift.close()
+
+
+def test_a_reset_reuses_the_scene_and_gives_the_episode_a_new_env_gives():
+    """Resets rearrange the last episode's scene in place (same client, ~1/7 of a build); every
+    episode must still be the one a new env gives for its seed, bit for bit, whatever ran before
+    (here a torn grasp under a 64 N push)."""
+    randomization = coopenv.envs.RandomizationConfig(mass_range=(0.03, 0.25), position_noise=0.2, yaw_noise=0.3)
+    kw = dict(task="reach", randomization=randomization)
+    env = gym.make("CoopManip-v0", **kw)
+    env.reset(seed=1)
+    client = env.unwrapped.episode.sim.scene.world.client_id
+    stale = env.unwrapped.episode.sim
+    reason = None
+    for _ in range(400):
+        _, _, te, tr, info = env.step(np.ones(6))
+        if te or tr:
+            reason = info["termination_reason"]
+            break
+    assert reason == "grasp_broken"
+    for seed in (5, 8):
+        reused, task = _rollout(env, seed)
+        assert env.unwrapped.episode.sim.scene.world.client_id == client
+        new = gym.make("CoopManip-v0", **kw)
+        expected, expected_task = _rollout(new, seed)
+        new.close()
+        np.testing.assert_array_equal(reused, expected)
+        assert task == expected_task
+    with pytest.raises(RuntimeError, match="released its scene"):
+        stale.rollout(1)
+    env.close()
+    assert not pb.isConnected(physicsClientId=client)
+
+
+def test_parallel_env_resets_reuse_the_scene_and_match_a_new_env():
+    def episode(penv, seed):
+        obs, _ = penv.reset(seed=seed)
+        rows = [penv.state()]
+        rng = np.random.default_rng(seed)
+        for _ in range(30):
+            obs, *_ = penv.step({a: rng.uniform(-0.5, 0.5, 6) for a in penv.agents})
+            rows.append(np.concatenate([penv.state(), *obs.values()]))
+        return rows
+
+    penv = coopenv.parallel_env(task="reach")
+    episode(penv, 2)
+    reused = episode(penv, 3)
+    new = coopenv.parallel_env(task="reach")
+    expected = episode(new, 3)
+    for a, b in zip(reused, expected):
+        np.testing.assert_array_equal(a, b)
+    penv.close()
+    new.close()

@@ -1,4 +1,5 @@
 import numpy as np
+import pybullet as pb
 import pytest
 
 from coopenv.sim import SceneConfig, WorldConfig, build_scene
@@ -89,3 +90,68 @@ def test_a_team_too_large_for_the_object_is_refused_with_the_largest_that_fits()
     with pytest.raises(ValueError, match=r"overlap.*largest team that fits is 5 robots \(n_followers=4, n_leaders=1\)"):
         build_scene(SceneConfig(n_followers=6))
     build_scene(SceneConfig(n_followers=4)).close()  # that one does fit
+
+
+def _state(scene) -> list:
+    """Everything the physics starts from, as pybullet reports it."""
+    cid = scene.world.client_id
+    out = [pb.getBasePositionAndOrientation(scene.payload.body_id, physicsClientId=cid),
+           pb.getBaseVelocity(scene.payload.body_id, physicsClientId=cid),
+           pb.getDynamicsInfo(scene.payload.body_id, -1, physicsClientId=cid)[:3]]
+    for robot, grasp in zip(scene.robots, scene.grasps):
+        out.append([s[:2] for s in pb.getJointStates(robot.body_id, robot.joint_indices, physicsClientId=cid)])
+        out.append((tuple(grasp.offset_position), tuple(grasp.offset_quaternion)))
+    return out
+
+
+def _drive(scene, steps: int = 600) -> np.ndarray:
+    """Step the grasped team under fixed joint torques; the object's pose and the joints after each step."""
+    cid = scene.world.client_id
+    rows = []
+    for k in range(steps):
+        for robot in scene.robots:
+            tau = robot.state.gravity + 0.5 * np.sin(0.01 * k + np.arange(robot.n))
+            robot.apply_torques(tau)
+        scene.world.step()
+        scene.update()
+        rows.append(np.concatenate([scene.payload.state.packed, scene.team.q.ravel()]))
+    assert pb.isConnected(physicsClientId=cid)
+    return np.array(rows)
+
+
+def test_a_rearranged_scene_starts_and_runs_exactly_as_a_new_one():
+    """Scene.rearrange (what an env reset does) reuses the loaded bodies; from there the physics
+    must be the new build's bit for bit, even after the slab has lain on the floor (contacts)."""
+    first = build_scene()
+    for grasp in first.grasps:  # grasps too weak to hold: the slab falls onto the floor (contacts)
+        grasp.move(grasp.offset_position, grasp.offset_quaternion, max_force=1e-6)
+    for _ in range(400):
+        first.world.step()
+    cid = first.world.client_id
+    assert pb.getContactPoints(bodyA=first.payload.body_id, physicsClientId=cid)
+    target = SceneConfig(object_mass=0.07, object_pose=(0.1, -0.05, 0.42, 0.0, 0.0, 0.2), grasp_radius=0.21)
+    first.rearrange(target)
+    fresh = build_scene(target)
+    try:
+        assert first.config == target and first.world.step_count == 0
+        assert _state(first) == _state(fresh)
+        np.testing.assert_array_equal(_drive(first), _drive(fresh))
+    finally:
+        first.close()
+        fresh.close()
+
+
+def test_rearrange_refuses_another_team_and_reports_an_unreachable_pose():
+    scene = build_scene()
+    try:
+        assert not scene.can_rearrange(SceneConfig(n_followers=3))
+        with pytest.raises(ValueError, match="n_followers=3"):
+            scene.rearrange(SceneConfig(n_followers=3))
+        with pytest.raises(ValueError, match="cannot reach"):
+            scene.rearrange(SceneConfig(object_pose=(0.0, 0.0, 1.5, 0.0, 0.0, 0.0)))
+        scene.grasps[0].remove()  # a torn grasp: the scene is not reused
+        assert not scene.can_rearrange(SceneConfig())
+        with pytest.raises(ValueError, match="2 of 3 grasps attached"):
+            scene.rearrange(SceneConfig())
+    finally:
+        scene.close()
