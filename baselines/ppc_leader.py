@@ -50,7 +50,8 @@ def parse_args(argv=None):
     ap.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the task family draw (default 0)")
     ap.add_argument("--mass", type=positive_float, default=0.05, help="object mass in kg (default 0.05)")
     ap.add_argument("--followers", type=positive_int, default=2, help="number of followers (default 2)")
-    ap.add_argument("--task", default="paper", help="paper, reach, sequence, or an STL formula (default paper)")
+    ap.add_argument("--task", default="paper", help="a task family (paper, reach, sequence, lift, avoid, either, "
+                    "until, mix) or an STL formula (default paper)")
     ap.add_argument(
         "--funnels",
         choices=("auto", "paper", "compiled"),

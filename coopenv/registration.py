@@ -30,11 +30,17 @@ VARIANTS = {
     "CoopManipSequence-v0": {"task": "sequence", **_LEVEL},  # three waypoints with deadlines
     "CoopManipLift-v0": {"task": "lift", **_SHORT},  # a reach that also lifts or lowers 5-10 cm
     "CoopManipReachSparse-v0": {"task": "reach", "reward_mode": "sparse", **_LEVEL},
+    # beyond the paper's fragment (coopenv.stl.planning): an obstacle, a choice, a corridor, a mixture
+    "CoopManipAvoid-v0": {"task": "avoid", **_LEVEL},
+    "CoopManipEither-v0": {"task": "either", **_LEVEL},
+    "CoopManipUntil-v0": {"task": "until", **_LEVEL},
+    "CoopManipMix-v0": {"task": "mix", **_LEVEL},
 }
 
 #: task family -> the variant that runs it (its leader limits and follower law); a formula runs on CoopManip-v0
 FAMILY_ENV_IDS = {"paper": "CoopManip-v0", "reach": "CoopManipReach-v0", "sequence": "CoopManipSequence-v0",
-                  "lift": "CoopManipLift-v0"}
+                  "lift": "CoopManipLift-v0", "avoid": "CoopManipAvoid-v0", "either": "CoopManipEither-v0",
+                  "until": "CoopManipUntil-v0", "mix": "CoopManipMix-v0"}
 
 
 def register_envs() -> None:

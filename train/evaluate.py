@@ -26,6 +26,8 @@ from coopenv.control.observation import LEADER_LAYOUT
 from coopenv.envs import baseline_leader
 from coopenv.sim import PHYSICS_RATES
 from coopenv.stl import fragment_tasks
+from coopenv.stl.funnels import FragmentError
+from coopenv.stl.planning import PlanConfig, constraint_margins
 
 if __package__:  # python -m train.evaluate
     from .common import TASK_ENV_IDS, leader_from_files, report_table
@@ -40,6 +42,8 @@ def parse_args(argv=None):
     ap.add_argument("--episodes", type=positive_int, default=50)
     ap.add_argument("--seed-start", type=nonnegative_int, default=10_000, help="first held-out task seed")
     ap.add_argument("--no-ppc", action="store_true", help="leave the PPC baseline out")
+    ap.add_argument("--ppc-ignoring-obstacles", action="store_true",
+                    help="add PPC on the plan made as if there were no obstacle (the avoid family's contrast)")
     ap.add_argument("--out", default=None, help="output folder (default runs/eval_{task})")
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--trajectory-seed", type=nonnegative_int, default=None, help="seed of the trajectory plot")
@@ -52,9 +56,23 @@ def parse_args(argv=None):
     for model in args.models:
         if not (Path(model) / "run.json").is_file() or not (Path(model) / "model.zip").is_file():
             ap.error(f"--models: {model!r} holds no model.zip and run.json")
-    if args.no_ppc and not args.models:
+    if args.no_ppc and not args.models and not args.ppc_ignoring_obstacles:
         ap.error("nothing to evaluate: give --models or drop --no-ppc")
     return args
+
+
+#: the contrast row of --ppc-ignoring-obstacles: PPC on the plan made as if there were no obstacle
+PPC_BLIND = "ppc-ignoring-obstacles"
+
+
+def _policy(env, leader: str, predict):
+    episode = env.unwrapped.episode
+    if leader == "ppc":
+        return baseline_leader(env)
+    if leader == PPC_BLIND:
+        blind = episode.task.plan(PlanConfig(margin=episode.config.margin, ignore_keep_outs=True))
+        return baseline_leader(env, schedule=blind.schedule)
+    return predict
 
 
 def run_episode(env_id: str, seed: int, leader: str, predict=None, env_kwargs: dict | None = None) -> dict:
@@ -62,7 +80,11 @@ def run_episode(env_id: str, seed: int, leader: str, predict=None, env_kwargs: d
     obs, info = env.reset(seed=seed)
     base = env.unwrapped
     episode = base.episode
-    policy = baseline_leader(env) if leader == "ppc" else predict
+    try:
+        policy = _policy(env, leader, predict)
+    except ValueError as err:  # no sound plan: no PPC baseline for this task
+        env.close()
+        return {"leader": leader, "seed": seed, "task": info["task"], "no_baseline": str(err)}
     limits = episode.leader_limits
     P, T, Gm, U, times = [], [], [], [], []
     t0 = time.perf_counter()
@@ -81,9 +103,11 @@ def run_episode(env_id: str, seed: int, leader: str, predict=None, env_kwargs: d
     P, T, Gm, U, times = map(np.asarray, (P, T, Gm, U, times))
     ratio = np.max(np.abs(P - T), axis=1) / np.where(Gm > 0, Gm, np.inf)
     reach_times = []
-    for _, _, center, radius, _ in fragment_tasks(episode.task.formula):
+    goals = episode.plan.goals if episode.plan is not None else _goals(episode.task.formula)
+    for _, _, center, radius, _ in goals:
         inside = np.linalg.norm(P - center, axis=1) <= radius
         reach_times.append(float(times[np.argmax(inside)]) if inside.any() else math.nan)
+    margins = constraint_margins(episode.task.formula, times, P)
     rho = float(info["robustness"])
     failed = info["termination_reason"] is not None
     final = bool(info["robustness_final"]) and not failed
@@ -94,7 +118,16 @@ def run_episode(env_id: str, seed: int, leader: str, predict=None, env_kwargs: d
         "final": final, "satisfied": bool(final and rho > 0), "termination": info["termination_reason"],
         "violation_rate": float(np.mean(ratio >= 1.0)), "effort_N": float(np.mean(np.linalg.norm(U[:, :3], axis=1))),
         "reach_times": reach_times, "wall_seconds": wall, "trace": {"t": times, "p": P, "target": T, "gamma": Gm},
+        # the least clearance kept from the task's obstacles / inside its corridors (m; None: it has none)
+        "constraint_margin": min(margins.values()) if margins else None,
     }
+
+
+def _goals(formula) -> list:
+    try:
+        return fragment_tasks(formula)
+    except FragmentError:
+        return []
 
 
 _PREDICTORS: dict = {}  # (model, statistics) -> predict, per process
@@ -148,6 +181,10 @@ def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
 
 
 def summarise(name: str, eps: list[dict], meta: dict | None) -> dict:
+    missing = [e for e in eps if "no_baseline" in e]
+    if missing:  # the compiler found no sound plan for these tasks: the table says so
+        return {"leader": name, "episodes": len(eps), "satisfaction_rate": "no baseline",
+                "no_baseline_episodes": len(missing), "no_baseline_reason": missing[0]["no_baseline"]}
     rho = np.array([e["robustness"] for e in eps])
     n = len(eps)
     k = int(sum(e["satisfied"] for e in eps))
@@ -168,6 +205,11 @@ def summarise(name: str, eps: list[dict], meta: dict | None) -> dict:
         "reach_time_s": float(np.nanmean(reach)) if np.isfinite(reach).any() else None,
         "reached_fraction": float(np.mean(np.isfinite(reach))),
         "failures": int(sum(e["termination"] is not None for e in eps)),
+        # episodes that entered an obstacle or left the corridor before the goal (None: no such task)
+        "constraint_violations": (int(sum(e["constraint_margin"] < 0 for e in eps))
+                                  if eps[0]["constraint_margin"] is not None else None),
+        "constraint_margin_min": (float(min(e["constraint_margin"] for e in eps))
+                                  if eps[0]["constraint_margin"] is not None else None),
         "wall_seconds_per_episode": float(np.mean([e["wall_seconds"] for e in eps])),
     }
     if meta:
@@ -200,9 +242,11 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     seeds = list(range(args.seed_start, args.seed_start + args.episodes))
     leaders = [] if args.no_ppc else [("ppc", None, None)]
+    if args.ppc_ignoring_obstacles:
+        leaders.append((PPC_BLIND, None, None))
     for m, source in zip(args.models, sources):
         leaders.append((f"{source[0]['algo']}:{Path(m).name}", source, source[0]))
-    requests = [(env_id, s, "ppc" if source is None else name, source, env_kwargs)
+    requests = [(env_id, s, name if source is None else name, source, env_kwargs)
                 for name, source, _ in leaders for s in seeds]
     results = run_episodes(requests, args.jobs)
     rows, episodes = [], {}
@@ -210,6 +254,9 @@ def main(argv=None) -> int:
         eps = results[i * len(seeds) : (i + 1) * len(seeds)]
         episodes[name] = eps
         rows.append(summarise(name, eps, meta))
+        if "no_baseline_reason" in rows[-1]:
+            print(f"{name}: no baseline ({rows[-1]['no_baseline_reason']})", flush=True)
+            continue
         print(
             f"{name}: satisfied {rows[-1]['satisfaction_rate']:.2%}, mean robustness {rows[-1]['robustness_mean']:.4f}",
             flush=True,
@@ -224,9 +271,10 @@ def main(argv=None) -> int:
         "effort_N",
         "reach_time_s",
         "failures",
+        "constraint_violations",
         "wall_seconds_per_episode",
     ]
-    report_table(rows, cols, out)
+    report_table([{c: r.get(c, "") for c in cols} | r for r in rows], cols, out)
     per_episode = {n: [{k: v for k, v in e.items() if k != "trace"} for e in eps] for n, eps in episodes.items()}
     (out / "results.json").write_text(
         json.dumps(
@@ -245,7 +293,9 @@ def plot(episodes: dict, out: Path, seed: int) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    names = list(episodes)
+    names = [n for n in episodes if all("trace" in e for e in episodes[n])]  # leaders with a baseline
+    if not names:
+        return
     fig, ax = plt.subplots(figsize=(6, 3.5))
     ax.boxplot([[e["robustness"] for e in episodes[n]] for n in names], tick_labels=names, showmeans=True)
     ax.axhline(0.0, color="k", lw=0.8, ls="--")

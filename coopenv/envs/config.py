@@ -56,8 +56,8 @@ class EnvConfig:
     """What an environment simulates, how agents act and how they are rewarded.
 
     Attributes:
-        task: a task family (``paper``, ``reach``, ``sequence``, ``lift``) or an STL formula (default
-            ``paper``).
+        task: a task family (``paper``, ``reach``, ``sequence``, ``lift``, ``avoid``, ``either``,
+            ``until``, ``mix``) or an STL formula (default ``paper``).
             Families draw a new task at every reset from the reset seed; ``task_seed`` fixes it.
         task_seed: fixed seed of the family draw, or None (drawn per episode, below 10000).
         reward_mode: ``dense`` (telescoping robustness, the default) or ``sparse``.

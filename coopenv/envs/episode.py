@@ -13,8 +13,10 @@ from ..control.observation import FOLLOWER_LAYOUT, LEADER_LAYOUT, ROBUSTNESS_CLI
 from ..sim import Scene, SceneConfig
 from ..stl import EVAL_SEED_START, RobustnessReward, Task, make_task, paper_funnel_schedule
 from ..stl.funnels import FragmentError, FunnelSchedule
+from ..stl.planning import Plan, PlanConfig
 from ..stl.shaping import TargetPotential
 from ..team import CoopSimulation, SimulationConfig, targets_outside_workspace
+from ..teleop.overlay import TaskOverlay
 from .config import EnvConfig
 
 __all__ = ["Episode"]
@@ -57,14 +59,20 @@ class Episode:
             for line in targets_outside_workspace(self.task.formula, self.sim.config.scene):
                 warnings.warn(f"task: {line}", stacklevel=3)
         self.schedule: FunnelSchedule | None
+        #: the extended compiler's plan (branch, via-points; None for the paper's own funnels or
+        #: where no sound plan exists, then ``schedule_error`` says why)
+        self.plan: Plan | None = None
+        self.schedule_error: str | None = None
         self.uses_paper_funnels = self.task.name == "paper" and config.paper_funnels
         if self.uses_paper_funnels:
             self.schedule = paper_funnel_schedule()
         else:
             try:
-                self.schedule = self.task.schedule(margin=config.margin)
-            except FragmentError:
-                self.schedule = None  # outside the paper's fragment: no funnels to offer
+                self.plan = self.task.plan(PlanConfig(margin=config.margin))
+                self.schedule = self.plan.schedule
+            except FragmentError as err:
+                self.schedule = None  # no sound funnels to offer: no PPC baseline
+                self.schedule_error = str(err)
         self.reward = RobustnessReward(self.task.formula, config.control_dt, config.reward_mode)
         self.reward.reset(self.sample())
         self.potential: TargetPotential | None = None
@@ -73,6 +81,7 @@ class Episode:
                 raise ValueError(f"target_potential needs a task in the paper's fragment, got {self.task.text!r}")
             self.potential = TargetPotential(self.schedule, float(config.target_potential), config.potential_discount)
             self.potential.reset(self.sim.time, self.sim.scene.payload.state.p)
+        self._overlay: TaskOverlay | None = None
         self.horizon_steps = int(math.ceil(self.task.horizon / config.control_dt - 1e-9))
         self.env_steps = 0
         self.termination_reason: str | None = None
@@ -147,11 +156,29 @@ class Episode:
         }
 
     # ------------------------------------------------------------------------- rendering
-    def render_rgb(self, width: int = 320, height: int = 240) -> np.ndarray:
+    def show_task(self) -> TaskOverlay:
+        """The task's markers in the world (targets, obstacles, corridors: visual only), made at
+        the first frame of the episode and taken out when it ends; the active target highlighted."""
+        if self._overlay is None:
+            self._overlay = TaskOverlay(self.sim.scene.world, self.task.formula)
+        target = self.schedule.target(self.sim.time) if self.schedule is not None else None
+        self._overlay.highlight(target)
+        return self._overlay
+
+    def _remove_markers(self) -> None:
+        if self._overlay is not None and self.sim.scene is not None and self.sim.scene.world.connected:
+            self._overlay.remove()
+        self._overlay = None
+
+    def render_rgb(self, width: int = 320, height: int = 240, look_at=None, distance: float = 2.6,
+                   yaw: float = 35.0, pitch: float = -35.0) -> np.ndarray:
+        """An RGB frame (pybullet's software renderer) with the task's markers; the camera looks
+        at ``look_at`` (default the object) from ``distance``, ``yaw`` and ``pitch`` (degrees)."""
+        self.show_task()
         cid = self.sim.scene.world.client_id
-        target = self.sim.scene.payload.state.p
+        target = self.sim.scene.payload.state.p if look_at is None else np.asarray(look_at, dtype=float)
         view = pb.computeViewMatrixFromYawPitchRoll(
-            cameraTargetPosition=list(target), distance=2.6, yaw=35.0, pitch=-35.0, roll=0.0, upAxisIndex=2,
+            cameraTargetPosition=list(target), distance=distance, yaw=yaw, pitch=pitch, roll=0.0, upAxisIndex=2,
             physicsClientId=cid,
         )
         proj = pb.computeProjectionMatrixFOV(
@@ -165,7 +192,9 @@ class Episode:
     def release_scene(self) -> Scene | None:
         """Give the scene to the next episode (``Episode(config, rng, scene=...)``; None after a
         physics failure: the next episode builds a new one); this one can no longer step."""
+        self._remove_markers()
         return self.sim.release_scene()
 
     def close(self) -> None:
+        self._remove_markers()
         self.sim.close()

@@ -82,8 +82,14 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
     ``render_mode`` (``"rgb_array"`` or ``"human"``); ``follower_config`` (the followers' gains;
     default the ``follower_law``'s).
     Variants: ``CoopManipReach-v0``, ``CoopManipSequence-v0`` (both with the paper's follower law),
-    ``CoopManipLift-v0``, ``CoopManipReachSparse-v0``; the task families ``paper``, ``reach``,
-    ``sequence`` and ``lift`` (:func:`coopenv.stl.make_task`) or any STL formula as ``task``.
+    ``CoopManipLift-v0``, ``CoopManipReachSparse-v0``, and beyond the paper's fragment
+    ``CoopManipAvoid-v0`` (an obstacle), ``CoopManipEither-v0`` (a choice of two targets),
+    ``CoopManipUntil-v0`` (a corridor until the target) and ``CoopManipMix-v0`` (one of reach,
+    sequence, avoid, either and until per reset); the task families ``paper``, ``reach``,
+    ``sequence``, ``lift``, ``avoid``, ``either``, ``until`` and ``mix``
+    (:func:`coopenv.stl.make_task`) or any STL formula as ``task``. The PPC baseline runs on the
+    funnels :mod:`coopenv.stl.planning` compiles (``episode.plan``); a formula it cannot compile
+    soundly has none (``episode.schedule_error`` says why).
 
     ## Version history
 
@@ -140,8 +146,12 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
         return ep.observation(nf), reward, terminated, truncated, info
 
     def render(self):
-        if self.render_mode == "rgb_array" and self._episode is not None:
+        if self._episode is None:
+            return None
+        if self.render_mode == "rgb_array":
             return self._episode.render_rgb()
+        if self.render_mode == "human":  # the GUI shows itself: add the task's markers
+            self._episode.show_task()
         return None
 
     def close(self):
@@ -159,10 +169,15 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
         return self._episode
 
 
-def baseline_leader(env: gym.Env, leader_config=None) -> BaselineAgent:
+def baseline_leader(env: gym.Env, leader_config=None, schedule=None) -> BaselineAgent:
     """The PPC leader for a reset CoopManip env (unwrapped automatically): ``policy(obs)`` gives a
-    normalised action. Call again after each reset."""
+    normalised action. Call again after each reset. ``schedule``: other funnels than the episode's
+    plan (say, the plan ignoring the obstacles, as a contrast). ValueError, with the compiler's
+    reason, for a task with no sound plan."""
     base = env.unwrapped
     ep = base.episode
-    leader = make_leader(ep.schedule, leader_config, ep.uses_paper_funnels, ep.leader_limits)
+    schedule = schedule if schedule is not None else ep.schedule
+    if schedule is None:
+        raise ValueError(f"no PPC baseline for the task {ep.task.text!r}: {ep.schedule_error}")
+    leader = make_leader(schedule, leader_config, ep.uses_paper_funnels, ep.leader_limits)
     return BaselineAgent(leader, ep.leader_limits)

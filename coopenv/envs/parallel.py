@@ -78,7 +78,8 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
     Every agent gets the team reward: the STL robustness, ``dense``, ``sparse`` or ``windowed``
     (with the optional ``target_potential`` shaping), less ``failure_penalty`` on a step that ends
     the episode by a failure (see :class:`CoopManipEnv`). The task: a family (``paper``,
-    ``reach``, ``sequence``, ``lift``) or any STL formula.
+    ``reach``, ``sequence``, ``lift``, ``avoid``, ``either``, ``until``, ``mix``) or any STL
+    formula.
 
     ## Starting state, episode end
 
@@ -229,7 +230,8 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
             return None
         if self.render_mode == "rgb_array":
             return self._episode.render_rgb()
-        return None  # the GUI shows itself
+        self._episode.show_task()  # the GUI shows itself, with the task's markers
+        return None
 
     def close(self):
         self._close_episode()

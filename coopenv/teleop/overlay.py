@@ -1,7 +1,8 @@
 """What a person leading the team sees in pybullet's GUI: the task and how well it is going.
 
 :class:`TaskOverlay` draws each target region of the task's formula (every ``norm(p - c) <= r``
-predicate) as a translucent sphere, the active one highlighted, and keeps live text above the
+predicate) as a translucent sphere, the active one highlighted, each obstacle (``norm(p - c) >= r``)
+as a red sphere and each corridor box of an until as a yellow plate, and keeps live text above the
 object: the task, the active deadline and the time left, the online monitor's robustness interval
 and the key help. It moves the GUI camera to frame the team and follow the object. Every pybullet
 call goes through the world's own client. The spheres are visual-only bodies (no collision, no
@@ -15,28 +16,52 @@ import math
 import numpy as np
 import pybullet as pb
 
-from ..stl.formula import Formula, NormBall
+from ..stl.formula import Formula, NormBall, Or, Until
+from ..stl.planning import box_of
 
-__all__ = ["TaskOverlay", "target_regions", "overlay_lines"]
+__all__ = ["TaskOverlay", "target_regions", "keep_out_regions", "corridor_boxes", "overlay_lines"]
 
 
-def target_regions(formula: Formula) -> list[tuple[np.ndarray, float]]:
-    """(centre, radius) of every ``norm(p - c) <= r`` predicate in the formula, each once."""
-    found, stack = [], [formula]
+def _nodes(formula: Formula):
+    stack = [formula]
     while stack:
         node = stack.pop()
-        if isinstance(node, NormBall):
-            if node.signal == "p" and node.inside:
-                region = (np.array(node.center, dtype=float), float(node.radius))
-                if not any(np.allclose(region[0], c) and region[1] == r for c, r in found):
-                    found.append(region)
-            continue
+        yield node
         for attr in ("operand", "left", "right"):
             child = getattr(node, attr, None)
             if isinstance(child, Formula):
                 stack.append(child)
         stack.extend(getattr(node, "operands", ()))
+
+
+def _balls(formula: Formula, inside: bool) -> list[tuple[np.ndarray, float]]:
+    found = []
+    for node in _nodes(formula):
+        if isinstance(node, NormBall) and node.signal == "p" and node.inside == inside:
+            region = (np.array(node.center, dtype=float), float(node.radius))
+            if not any(np.allclose(region[0], c) and region[1] == r for c, r in found):
+                found.append(region)
     return found
+
+
+def target_regions(formula: Formula) -> list[tuple[np.ndarray, float]]:
+    """(centre, radius) of every ``norm(p - c) <= r`` predicate in the formula, each once."""
+    return _balls(formula, inside=True)
+
+
+def keep_out_regions(formula: Formula) -> list[tuple[np.ndarray, float]]:
+    """(centre, radius) of every ``norm(p - c) >= r`` predicate (the obstacles), each once."""
+    return _balls(formula, inside=False)
+
+
+def corridor_boxes(formula: Formula) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(lo, hi) of every box on the left of an until (a box, or each box of a union)."""
+    boxes = []
+    for node in _nodes(formula):
+        if isinstance(node, Until):
+            options = node.left.operands if isinstance(node.left, Or) else (node.left,)
+            boxes += [b for b in (box_of(o) for o in options) if b is not None]
+    return boxes
 
 
 def overlay_lines(task_text: str, t: float, deadline: float, interval, help_text: str = "") -> list[str]:
@@ -57,23 +82,37 @@ class TaskOverlay:
     """Target spheres, live text and a following camera for one episode's world."""
 
     ACTIVE, OTHER = (0.1, 0.8, 0.2, 0.35), (0.3, 0.5, 1.0, 0.18)
+    OBSTACLE, CORRIDOR = (0.9, 0.15, 0.1, 0.45), (1.0, 0.8, 0.2, 0.2)
+    #: height (m) and half-thickness of the plate that shows a corridor box free in z
+    CORRIDOR_PLATE = (0.33, 0.005)
 
     def __init__(self, world, formula: Formula, help_text: str = "", camera_distance: float = 1.8):
         self.world, self.cid = world, world.client_id
         self.help_text = help_text
         self.camera_distance = camera_distance
         self.regions = target_regions(formula)
-        self.bodies = []
-        for centre, radius in self.regions:
-            shape = pb.createVisualShape(pb.GEOM_SPHERE, radius=radius, rgbaColor=self.OTHER, physicsClientId=self.cid)
-            body = pb.createMultiBody(baseMass=0.0, baseVisualShapeIndex=shape, basePosition=list(centre),
-                                      physicsClientId=self.cid)
-            self.bodies.append(body)
+        self.bodies = [self._sphere(c, r, self.OTHER) for c, r in self.regions]
+        # obstacles and corridors after the targets: the highlight indexes the targets' bodies
+        self.obstacles = [self._sphere(c, r, self.OBSTACLE) for c, r in keep_out_regions(formula)]
+        self.corridors = [self._box(lo, hi) for lo, hi in corridor_boxes(formula)]
         self._text_ids: list[int] = []
         self._active = None
 
-    def update(self, t: float, object_position, active_target, deadline: float, interval, task_text: str) -> None:
-        """Refresh the highlight, the text and the camera (call at the control rate)."""
+    def _sphere(self, centre, radius: float, rgba) -> int:
+        shape = pb.createVisualShape(pb.GEOM_SPHERE, radius=radius, rgbaColor=rgba, physicsClientId=self.cid)
+        return pb.createMultiBody(baseMass=0.0, baseVisualShapeIndex=shape, basePosition=list(centre),
+                                  physicsClientId=self.cid)
+
+    def _box(self, lo, hi) -> int:
+        z, half_z = self.CORRIDOR_PLATE
+        lo, hi = np.where(np.isfinite(lo), lo, z - half_z), np.where(np.isfinite(hi), hi, z + half_z)
+        shape = pb.createVisualShape(pb.GEOM_BOX, halfExtents=list(0.5 * (hi - lo)), rgbaColor=self.CORRIDOR,
+                                     physicsClientId=self.cid)
+        return pb.createMultiBody(baseMass=0.0, baseVisualShapeIndex=shape, basePosition=list(0.5 * (lo + hi)),
+                                  physicsClientId=self.cid)
+
+    def highlight(self, active_target) -> None:
+        """Show the target region at ``active_target`` (None: none) as the active one."""
         active = None
         if active_target is not None:
             for k, (centre, _) in enumerate(self.regions):
@@ -84,6 +123,10 @@ class TaskOverlay:
                 pb.changeVisualShape(body, -1, rgbaColor=self.ACTIVE if k == active else self.OTHER,
                                      physicsClientId=self.cid)
             self._active = active
+
+    def update(self, t: float, object_position, active_target, deadline: float, interval, task_text: str) -> None:
+        """Refresh the highlight, the text and the camera (call at the control rate)."""
+        self.highlight(active_target)
         if not self.world.config.gui:
             return
         p = np.asarray(object_position, dtype=float)
@@ -98,8 +141,10 @@ class TaskOverlay:
         pb.resetDebugVisualizerCamera(self.camera_distance, 35.0, -32.0, list(p), physicsClientId=self.cid)
 
     def remove(self) -> None:
-        for body in self.bodies:
+        """Take every marker and text item out of the world, the last made first (the engine
+        removes a body by moving the last one into its place: this way no other body moves)."""
+        for body in reversed(self.bodies + self.obstacles + self.corridors):
             pb.removeBody(body, physicsClientId=self.cid)
         for item in self._text_ids:
             pb.removeUserDebugItem(item, physicsClientId=self.cid)
-        self.bodies, self._text_ids = [], []
+        self.bodies, self.obstacles, self.corridors, self._text_ids = [], [], [], []

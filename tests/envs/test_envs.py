@@ -283,3 +283,31 @@ def test_parallel_env_resets_reuse_the_scene_and_match_a_new_env():
         np.testing.assert_array_equal(a, b)
     penv.close()
     new.close()
+
+
+@pytest.mark.parametrize("family", ["avoid", "either", "until"])
+def test_the_new_families_run_with_ppc_and_draw_their_markers(family):
+    """Each family beyond the fragment: a registered variant whose PPC baseline (the extended
+    compiler's plan) meets a training task, and whose frames show the task's markers."""
+    from coopenv.registration import FAMILY_ENV_IDS
+
+    env = gym.make(FAMILY_ENV_IDS[family], render_mode="rgb_array")
+    obs, info = env.reset(seed=4)
+    ppc = baseline_leader(env)
+    frame = env.render()
+    markers = env.unwrapped.episode._overlay
+    assert len(markers.bodies) == (2 if family == "either" else 1)
+    assert len(markers.obstacles) == (family == "avoid") and len(markers.corridors) == (2 if family == "until" else 0)
+    if family == "avoid":  # the obstacle's red shows in the frame
+        assert np.any((frame[..., 0] > 150) & (frame[..., 1] < 60) & (frame[..., 2] < 60))
+    done = False
+    while not done:
+        obs, reward, terminated, truncated, info = env.step(ppc(obs))
+        done = terminated or truncated
+    assert info["termination_reason"] is None and info["robustness"] > 0.02
+    client = env.unwrapped.episode.sim.scene.world.client_id
+    n_bodies = pb.getNumBodies(physicsClientId=client)
+    n_markers = len(markers.bodies) + len(markers.obstacles) + len(markers.corridors)
+    env.reset(seed=5)  # the markers go with their episode
+    assert pb.getNumBodies(physicsClientId=client) == n_bodies - n_markers
+    env.close()

@@ -256,3 +256,21 @@ def test_the_wall_clock_cap_stops_a_run_and_says_how_many_steps_it_missed(tmp_pa
     assert run["stopped_by_max_minutes"] and run["timesteps"] < 512  # stopped in the warm-up
     assert run["steps_missing"] == 1024 - run["timesteps"] > 0
     assert f"{run['steps_missing']} steps missing" in capsys.readouterr().err
+
+
+def test_evaluate_reports_the_obstacle_contrast_and_a_task_with_no_baseline(tmp_path):
+    """avoid: PPC on the plan keeps out of the obstacle; PPC on the plan made as if there were
+    none goes through it. A formula with no sound plan gets "no baseline", not a row of numbers."""
+    from train.evaluate import PPC_BLIND, run_episode, summarise
+
+    eps = {name: [run_episode("CoopManipAvoid-v0", seed, name) for seed in (10_000, 10_001)]
+           for name in ("ppc", PPC_BLIND)}
+    sound, blind = summarise("ppc", eps["ppc"], None), summarise(PPC_BLIND, eps[PPC_BLIND], None)
+    assert sound["satisfaction_rate"] == 1.0 and sound["constraint_violations"] == 0
+    assert sound["constraint_margin_min"] > 0.0
+    assert blind["constraint_violations"] == 2 and blind["satisfaction_rate"] == 0.0
+    none = run_episode("CoopManip-v0", 10_000, "ppc",
+                       env_kwargs={"task": "F[0,10](norm(p - [0.5,0,0.4]) <= 0.1) & F[0,10](p[0] <= 0)"})
+    assert "no sound funnel plan" in none["no_baseline"]
+    row = summarise("ppc", [none], None)
+    assert row["satisfaction_rate"] == "no baseline"

@@ -1,0 +1,512 @@
+"""The extended STL compiler: funnel plans for obstacles, choices and "until".
+
+:func:`compile_funnels` handles the paper's fragment (eq. (9)): a conjunction of F[a,b] / G[a,b]
+over balls the object must be inside. :func:`compile_plan` keeps PPC's guarantee on more:
+
+* **a disjunction** at the top (``A | B``): every branch is compiled and the leader commits at
+  the start to the one whose funnels ask the least peak acceleration (:attr:`Plan.demand`, the
+  largest achievable margin against the force limit); the others are not needed;
+* **keep-out balls** ``G[a,b](norm(p - c) >= r)`` (obstacles): the leg that would cross one is
+  re-planned around it (tangent lines and an arc, in the horizontal plane) and cut into
+  via-points, each a short funnel whose whole tube clears the ball by the margin;
+* **until** ``phi U[a,b] psi`` with ``psi`` a ball to be inside and ``phi`` a box or a union of
+  boxes (axis-aligned half-spaces ``p[i] <= c``, ``p[i] >= c``: a corridor, an L-shaped passage):
+  ``psi`` becomes the goal F[a,b] psi and the route runs through the boxes (via the centres of
+  their overlaps), every tube inside one box shrunk by the margin until the goal is reached.
+
+Soundness. PPC keeps each axis of the position error inside its funnel, |p_i - target_i| < gamma(t)
+(Section V.D), so at every time the object lies in the box ``target +- gamma``. Each segment's
+box at its widest (gamma_0) is checked against every constraint whose window overlaps the time
+the segment is active: distance from a keep-out centre to the box >= r + margin, the box inside
+a corridor box shrunk by margin, and the goals as :func:`compile_funnels` sizes them. A plan is
+returned only when every check passes, so a trajectory inside the funnels satisfies the branch
+(and the disjunction) with robustness >= margin; tests check that on random instances with
+trajectories pushed to the boxes' worst points. Where no sound plan exists (a conjunct of
+another shape, a start inside an obstacle, a corridor that does not reach the goal, an
+infeasible window), :class:`NoSoundPlanError` says which conjunct and why: nothing is dropped
+silently. ``ignore_keep_outs=True`` plans as if there were no obstacle: the contrast that shows
+why the avoid family exists, never a baseline.
+
+Via-point funnels use the planned (cosine) shape of :class:`FunnelSegment` with
+gamma_0 = worst initial error + ``slack`` (rather than compile_funnels' 1.25 x + 5 cm), so that a
+tube stays narrow: spacing + via bound + slack = ``tube``, the widest a constrained tube gets.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..validation import check_number, check_positive
+from .formula import Always, And, Component, Eventually, Formula, NormBall, Or, Until
+from .funnels import FragmentError, FunnelSchedule, FunnelSegment, compile_funnels
+
+__all__ = ["NoSoundPlanError", "PlanConfig", "KeepOut", "StayIn", "Plan", "compile_plan", "branch_constraints",
+           "constraint_margins", "box_distance", "box_of"]
+
+
+class NoSoundPlanError(FragmentError):
+    """No funnel plan that implies the formula exists (or none this compiler can find)."""
+
+
+@dataclass(frozen=True)
+class PlanConfig:
+    """Settings of :func:`compile_plan`.
+
+    Attributes:
+        margin: robustness every plan guarantees (m, default 0.02, as compile_funnels).
+        tube: the widest a funnel gets on a leg with a keep-out or corridor (per axis, m;
+            default 0.10): gamma_0 of each via-point funnel is at most this.
+        via_bound: gamma_inf of a via-point funnel (m, default 0.03).
+        slack: gamma_0 above the worst initial error (m, default 0.02).
+        settle_fraction: a funnel settles after this fraction of its time (default 0.8).
+        ignore_keep_outs: plan as if there were no obstacle (default False): the contrast
+            "PPC ignoring the obstacle", not a sound baseline.
+        start_delay: the time before the leader acts (s; default 0.6, the default
+            :class:`~coopenv.control.LeaderConfig` ``start_delay``): a constrained first leg holds
+            the start in a fixed funnel of width ``slack`` until then, rather than ask the object
+            to converge while nobody pushes it.
+        ramp: along a constrained leg the time per via-point follows a speed profile that
+            rises from a quarter of its top over the first ``ramp`` metres and falls again over
+            the last (m; default 0.2), so that the team is not asked to start or stop at once.
+    """
+
+    margin: float = 0.02
+    tube: float = 0.10
+    via_bound: float = 0.03
+    slack: float = 0.02
+    settle_fraction: float = 0.8
+    ignore_keep_outs: bool = False
+    start_delay: float = 0.6
+    ramp: float = 0.2
+
+    def __post_init__(self) -> None:
+        for name in ("margin", "tube", "via_bound", "slack"):
+            check_positive(name, getattr(self, name))
+        check_number("start_delay", self.start_delay, low=0.0)
+        check_positive("ramp", self.ramp)
+        check_number("settle_fraction", self.settle_fraction, low=0.0, high=1.0, low_open=True)
+        if self.spacing <= 0:
+            raise ValueError(
+                f"tube ({self.tube}) must exceed via_bound + slack ({self.via_bound} + {self.slack}): "
+                "no room is left to move between via-points"
+            )
+
+    @property
+    def spacing(self) -> float:
+        """Distance between via-points (m): tube - via_bound - slack."""
+        return self.tube - self.via_bound - self.slack
+
+
+@dataclass(frozen=True)
+class KeepOut:
+    """``G[a,b](norm(p - center) >= radius)``: an obstacle the object must stay out of on [a, b]."""
+
+    a: float
+    b: float
+    center: tuple[float, float, float]
+    radius: float
+    text: str
+
+
+@dataclass(frozen=True)
+class StayIn:
+    """The left side of ``phi U[a,b] psi``: the object stays in a union of boxes on [0, until]
+    (``lo``/``hi`` per box, +-inf where an axis is free)."""
+
+    until: float
+    boxes: tuple[tuple[tuple[float, float, float], tuple[float, float, float]], ...]
+    text: str
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A compiled plan: the funnels, the branch they satisfy, and what went into them."""
+
+    schedule: FunnelSchedule
+    branch: int
+    branch_text: str
+    goals: tuple = ()  # (need, end, centre, radius, text) of the branch, as fragment_tasks gives them
+    keep_outs: tuple[KeepOut, ...] = ()
+    stay_ins: tuple[StayIn, ...] = ()
+    via_points: int = 0
+    demand: float = 0.0  # the funnels' peak acceleration (m/s^2): the branch choice's criterion
+    others: tuple[str, ...] = field(default=())  # why each other branch was not taken
+
+
+# ------------------------------------------------------------------------------ decomposition
+
+def box_of(f: Formula) -> tuple[np.ndarray, np.ndarray] | None:
+    """A conjunction of ``p[i] <= c`` / ``p[i] >= c`` as (lo, hi), or None for anything else."""
+    parts = f.operands if isinstance(f, And) else (f,)
+    lo, hi = np.full(3, -math.inf), np.full(3, math.inf)
+    for c in parts:
+        if not (isinstance(c, Component) and c.signal == "p"):
+            return None
+        if c.upper:
+            hi[c.index] = min(hi[c.index], c.threshold)
+        else:
+            lo[c.index] = max(lo[c.index], c.threshold)
+    return lo, hi
+
+
+def _inside_ball(f: Formula) -> bool:
+    return isinstance(f, NormBall) and f.signal == "p" and f.inside
+
+
+def branch_constraints(branch: Formula):
+    """A branch's conjuncts sorted into (goals, keep-outs, stay-ins); goals are
+    (need, end, centre, radius, text) as :func:`coopenv.stl.fragment_tasks` gives them.
+    NoSoundPlanError names the first conjunct of another shape."""
+    goals, keep_outs, stay_ins = [], [], []
+    for c in branch.operands if isinstance(branch, And) else (branch,):
+        if isinstance(c, (Eventually, Always)) and _inside_ball(c.operand):
+            need = c.b if isinstance(c, Eventually) else c.a
+            goals.append((need, c.b, np.array(c.operand.center), c.operand.radius, str(c)))
+        elif isinstance(c, Always) and isinstance(c.operand, NormBall) and c.operand.signal == "p":
+            ball = c.operand
+            keep_outs.append(KeepOut(c.a, c.b, ball.center, ball.radius, str(c)))
+        elif isinstance(c, Until) and _inside_ball(c.right):
+            options = c.left.operands if isinstance(c.left, Or) else (c.left,)
+            boxes = [box_of(o) for o in options]
+            if any(b is None for b in boxes):
+                raise NoSoundPlanError(
+                    f"compile_plan: the left side of an until must be a box or a union of boxes "
+                    f"(p[i] <= c, p[i] >= c); this conjunct is not: {c}"
+                )
+            goals.append((c.b, c.b, np.array(c.right.center), c.right.radius, str(c)))
+            stay_ins.append(StayIn(c.b, tuple((tuple(lo), tuple(hi)) for lo, hi in boxes), str(c)))
+        else:
+            raise NoSoundPlanError(
+                "compile_plan: no sound funnel plan for this conjunct (the compiler takes F/G over "
+                "norm(p - c) <= r, G over norm(p - c) >= r, box U[a,b] ball, and a disjunction of "
+                f"such conjunctions at the top): {c}"
+            )
+    if not goals:
+        raise NoSoundPlanError(
+            f"compile_plan: the branch has no goal to reach (an F, a G inside a ball, an until): {branch}")
+    return sorted(goals, key=lambda g: (g[0], g[1])), keep_outs, stay_ins
+
+
+# ------------------------------------------------------------------------------ geometry
+
+def box_distance(center, box_lo, box_hi) -> float:
+    """Euclidean distance from a point to an axis-aligned box (0 inside)."""
+    c = np.asarray(center, dtype=float)
+    d = np.maximum(np.maximum(box_lo - c, c - box_hi), 0.0)
+    return float(np.sqrt(d @ d))
+
+
+def _box_inside(lo, hi, box, margin: float) -> bool:
+    blo, bhi = np.asarray(box[0]), np.asarray(box[1])
+    return bool(np.all(lo >= blo + margin - 1e-12) and np.all(hi <= bhi - margin + 1e-12))
+
+
+def _point_in_box(p, box, inset: float) -> bool:
+    blo, bhi = np.asarray(box[0]), np.asarray(box[1])
+    return bool(np.all(p >= blo + inset) and np.all(p <= bhi - inset))
+
+
+def _corridor_route(a: np.ndarray, b: np.ndarray, stay: StayIn, inset: float) -> list[np.ndarray]:
+    """Points from a to b through the union of boxes, each step inside one box (shrunk by
+    ``inset``): the shortest chain of overlapping boxes, through the centres of the overlaps."""
+    boxes = stay.boxes
+    start = [i for i, bx in enumerate(boxes) if _point_in_box(a, bx, inset)]
+    goal = {i for i, bx in enumerate(boxes) if _point_in_box(b, bx, inset)}
+    if not start:
+        raise NoSoundPlanError(f"compile_plan: the leg starts at {np.round(a, 3).tolist()}, outside the corridor "
+                               f"(by the tube's width) of {stay.text}")
+    if not goal:
+        raise NoSoundPlanError(f"compile_plan: the goal {np.round(b, 3).tolist()} lies outside the corridor "
+                               f"(by the tube's width) of {stay.text}")
+    # breadth-first over boxes that overlap with room for a tube
+    parent = {i: None for i in start}
+    frontier = list(start)
+    while frontier and not goal.intersection(parent):
+        nxt = []
+        for i in frontier:
+            for j, bx in enumerate(boxes):
+                if j in parent:
+                    continue
+                lo = np.maximum(boxes[i][0], bx[0])
+                hi = np.minimum(boxes[i][1], bx[1])
+                if np.all(hi - lo > 2 * inset):
+                    parent[j] = i
+                    nxt.append(j)
+        frontier = nxt
+    reached = goal.intersection(parent)
+    if not reached:
+        raise NoSoundPlanError(f"compile_plan: no chain of corridor boxes wide enough for the tube joins "
+                               f"{np.round(a, 3).tolist()} to the goal in {stay.text}")
+    chain, i = [], min(reached)
+    while i is not None:
+        chain.append(i)
+        i = parent[i]
+    chain.reverse()
+    points = [a]
+    for i, j in zip(chain, chain[1:]):
+        lo = np.maximum(boxes[i][0], boxes[j][0])
+        hi = np.minimum(boxes[i][1], boxes[j][1])
+        mid = points[-1] + 0.5 * (b - points[-1])  # along a free axis: halfway
+        bounded = np.isfinite(lo) & np.isfinite(hi)
+        mid[bounded] = 0.5 * (lo[bounded] + hi[bounded])
+        points.append(np.clip(mid, lo + inset, hi - inset))
+    points.append(b)
+    return points
+
+
+def _tangent_angles(p: np.ndarray, o: np.ndarray, radius: float) -> tuple[float, float]:
+    """Bearings (around o) of the two tangent points from p to the circle (o, radius), xy only."""
+    d = p[:2] - o[:2]
+    dist = math.hypot(*d)
+    base = math.atan2(d[1], d[0])
+    half = math.acos(min(radius / dist, 1.0))
+    return base + half, base - half
+
+
+def _detour(a: np.ndarray, b: np.ndarray, o: np.ndarray, radius: float, step: float) -> list[np.ndarray]:
+    """a -> b around the circle (o, radius) in the horizontal plane when the straight segment
+    cuts it: the tangent from a, the shorter arc, the tangent to b (z interpolated)."""
+    ab = b[:2] - a[:2]
+    L2 = float(ab @ ab)
+    s = 0.0 if L2 == 0 else float(np.clip((o[:2] - a[:2]) @ ab / L2, 0.0, 1.0))
+    if math.hypot(*(a[:2] + s * ab - o[:2])) >= radius:
+        return [a, b]
+    best = None
+    for side in (0, 1):
+        ta = _tangent_angles(a, o, radius)[side]
+        tb = _tangent_angles(b, o, radius)[1 - side]
+        # side 0 goes round counter-clockwise (from a's tangent at base + half), side 1 clockwise
+        sweep = (tb - ta) % (2 * math.pi) if side == 0 else -((ta - tb) % (2 * math.pi))
+        length = abs(sweep) * radius
+        if best is None or length < best[0]:
+            best = (length, ta, sweep)
+    _, ta, sweep = best
+    n = max(2, int(math.ceil(abs(sweep) * radius / step)) + 1)
+    arc = []
+    for k in range(n):
+        ang = ta + sweep * k / (n - 1)
+        arc.append(np.array([o[0] + radius * math.cos(ang), o[1] + radius * math.sin(ang), 0.0]))
+    # heights: along the path's length, from a's to b's
+    pts = [a, *arc, b]
+    lengths = np.concatenate(([0.0], np.cumsum([np.linalg.norm(q[:2] - p[:2]) for p, q in zip(pts, pts[1:])])))
+    total = lengths[-1] if lengths[-1] > 0 else 1.0
+    out = []
+    for p, s_len in zip(pts, lengths):
+        q = p.copy()
+        q[2] = a[2] + (b[2] - a[2]) * s_len / total
+        out.append(q)
+    return out
+
+
+def _resample(points: list[np.ndarray], spacing: float) -> list[np.ndarray]:
+    """Points evenly spread along the polyline's length, at most ``spacing`` apart, ending at its
+    end (the start left out). Each lies on the polyline, so inside whatever holds the polyline."""
+    pts = np.asarray(points, dtype=float)
+    steps = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    cum = np.concatenate(([0.0], np.cumsum(steps)))
+    total = float(cum[-1])
+    n = max(1, int(math.ceil(total / spacing - 1e-9)))
+    out = []
+    for k in range(1, n + 1):
+        s = total * k / n
+        i = min(int(np.searchsorted(cum, s, side="right")) - 1, len(steps) - 1)
+        f = 0.0 if steps[i] == 0 else (s - cum[i]) / steps[i]
+        out.append(pts[i] + min(max(f, 0.0), 1.0) * (pts[i + 1] - pts[i]))
+    out[-1] = pts[-1].copy()
+    return out
+
+
+# ------------------------------------------------------------------------------ the plan
+
+def _leg_route(a, b, keep_outs, stay, config: PlanConfig) -> list[np.ndarray]:
+    points = [a, b] if stay is None else _corridor_route(a, b, stay, config.tube + config.margin)
+    clear = config.tube * math.sqrt(3.0) + config.margin + 0.01
+    for ko in keep_outs:
+        o, r = np.asarray(ko.center), ko.radius + clear
+        routed = [points[0]]
+        for p, q in zip(points, points[1:]):
+            if math.hypot(*(p[:2] - o[:2])) < r or math.hypot(*(q[:2] - o[:2])) < r:
+                raise NoSoundPlanError(
+                    f"compile_plan: {np.round(p if math.hypot(*(p[:2] - o[:2])) < r else q, 3).tolist()} "
+                    f"lies within {r:.3f} m (radius + tube + margin) of the obstacle of {ko.text}: "
+                    "no tube around it clears it"
+                )
+            routed.extend(_detour(p, q, o, r, config.spacing)[1:])
+        points = routed
+    return points
+
+
+def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: int) -> Plan:
+    goals, keep_outs, stay_ins = branch_constraints(branch)
+    if config.ignore_keep_outs:
+        keep_outs = []
+    if not keep_outs and not stay_ins:  # the paper's fragment: compile_funnels' schedule, unchanged
+        conjuncts = branch.operands if isinstance(branch, And) else (branch,)
+        goals_only = [c for c in conjuncts if isinstance(c, (Eventually, Always)) and _inside_ball(c.operand)]
+        fragment = branch if len(goals_only) == len(conjuncts) else (
+            goals_only[0] if len(goals_only) == 1 else And(*goals_only))
+        sched = compile_funnels(fragment, start, margin=config.margin, settle_fraction=config.settle_fraction)
+        return Plan(sched, index, str(branch), tuple(goals), demand=_demand(sched))
+    margin = config.margin
+    segments: list[FunnelSegment] = []
+    t_switch, here = 0.0, np.asarray(start, dtype=float)
+    vias = 0
+    for need, end, center, radius, text in _group(goals):
+        bound = (radius - margin) / math.sqrt(3.0)
+        if bound <= 0:
+            raise NoSoundPlanError(f"compile_plan: margin {margin} is not below the radius {radius} of {text}")
+        span = need - t_switch
+        if span <= 0:
+            raise NoSoundPlanError(f"compile_plan: {text} is needed at t={need}, while the previous goal is held "
+                                   f"until t={t_switch}")
+        active = [k for k in keep_outs if k.b >= t_switch and k.a <= end]
+        stay = [s for s in stay_ins if s.until >= t_switch]
+        if len(stay) > 1:
+            raise NoSoundPlanError(f"compile_plan: two untils overlap in time: {stay[0].text} and {stay[1].text}")
+        route = _leg_route(here, center, active, stay[0] if stay else None, config)
+        if not segments and config.start_delay > 0:  # nobody pushes before the leader starts: hold the start
+            if span <= config.start_delay:
+                raise NoSoundPlanError(f"compile_plan: {text} is needed at t={need}, before the leader starts "
+                                       f"(start_delay {config.start_delay} s)")
+            segments.append(FunnelSegment(0.0, tuple(here), config.slack, config.slack, 0.0, settle=1.0))
+            t_switch, span = config.start_delay, need - config.start_delay
+        points = _resample(route, config.spacing)
+        # time shared out along the route's length; each funnel's gamma_0 is the worst error it can
+        # start with (the step from the last target plus the last funnel's width at the switch)
+        steps = np.array([np.linalg.norm(q - p) for p, q in zip([here, *points[:-1]], points)])
+        # a speed profile that ramps up from rest and down to the goal over ``ramp`` of length
+        along = np.cumsum(steps) - 0.5 * steps
+        speed = np.clip(np.minimum(along, along[-1] + 0.5 * steps[-1] - along) / config.ramp, 0.25, 1.0)
+        cost = steps / speed
+        durations = span * cost / cost.sum() if cost.sum() > 0 else np.full(len(points), span / len(points))
+        previous = here if not segments else np.asarray(segments[-1].target)
+        t = t_switch
+        for k, (p, tau) in enumerate(zip(points, durations)):
+            last = k == len(points) - 1
+            g_inf = bound if last else config.via_bound
+            width_before = segments[-1].gamma(t) if segments else 0.0
+            g0 = max(float(np.max(np.abs(previous - p))) + float(width_before) + config.slack, g_inf)
+            settle = config.settle_fraction * (need - t) if last else float(tau)  # closes as the next one opens
+            segments.append(FunnelSegment(t, tuple(p), g0, g_inf, 0.0, settle=settle))
+            previous = p
+            if not last:
+                t += float(tau)
+                vias += 1
+        here, t_switch = np.asarray(center, dtype=float), end
+    horizon = max(branch.horizon, segments[-1].t_start)
+    sched = FunnelSchedule(tuple(segments), horizon)
+    _verify(sched, goals, keep_outs, stay_ins, margin, branch)
+    return Plan(sched, index, str(branch), tuple(goals), tuple(keep_outs), tuple(stay_ins), vias, _demand(sched))
+
+
+def _group(goals):
+    """Goals at the same centre merge into one (as compile_funnels does)."""
+    groups: list[list] = []
+    for need, end, center, radius, text in goals:
+        if groups and np.allclose(groups[-1][2], center):
+            g = groups[-1]
+            g[0], g[1], g[3] = min(g[0], need), max(g[1], end), min(g[3], radius)
+            g[4] = g[4] + " & " + text
+        else:
+            groups.append([need, end, center, radius, text])
+    return groups
+
+
+def _demand(sched: FunnelSchedule) -> float:
+    """The funnels' peak acceleration, max (gamma_0 - gamma_inf) pi^2 / (2 T^2) over the
+    planned segments (the exponential ones: (gamma_0 - gamma_inf) decay^2)."""
+    out = 0.0
+    for s in sched.segments:
+        if s.settle is not None:
+            out = max(out, (s.gamma_0 - s.gamma_inf) * math.pi**2 / (2.0 * s.settle**2))
+        else:
+            out = max(out, (s.gamma_0 - s.gamma_inf) * s.decay**2)
+    return out
+
+
+def _windows(sched: FunnelSchedule):
+    """(segment, start, end) of the time each segment is active."""
+    segs = sched.segments
+    for i, s in enumerate(segs):
+        yield s, s.t_start, segs[i + 1].t_start if i + 1 < len(segs) else sched.horizon
+
+
+def _verify(sched, goals, keep_outs, stay_ins, margin, branch) -> None:
+    """Every check of the module's soundness argument; NoSoundPlanError at the first that fails."""
+    for seg, t0, t1 in _windows(sched):
+        c = np.asarray(seg.target)
+        lo, hi = c - seg.gamma_0, c + seg.gamma_0
+        for ko in keep_outs:
+            if ko.b >= t0 and ko.a <= t1 and box_distance(ko.center, lo, hi) < ko.radius + margin - 1e-9:
+                raise NoSoundPlanError(f"compile_plan: the funnel from t={t0:.2f} at {np.round(c, 3).tolist()} "
+                                       f"comes within the margin of the obstacle of {ko.text}")
+        for st in stay_ins:
+            if t0 <= st.until and not any(_box_inside(lo, hi, bx, margin) for bx in st.boxes):
+                raise NoSoundPlanError(f"compile_plan: the funnel from t={t0:.2f} at {np.round(c, 3).tolist()} "
+                                       f"leaves the corridor of {st.text}")
+    for need, end, center, radius, text in goals:
+        for t in (need, end):
+            seg = sched.segment(t)
+            if not (np.allclose(seg.target, center) and math.sqrt(3.0) * seg.gamma(t) <= radius - margin + 1e-9):
+                raise NoSoundPlanError(f"compile_plan: the funnels do not hold {text} at t={t}")
+        for seg, t0, t1 in _windows(sched):
+            if t0 < end and t1 > need and not np.allclose(seg.target, center):
+                raise NoSoundPlanError(f"compile_plan: another funnel is active while {text} must hold")
+
+
+def compile_plan(formula: Formula, start_position, config: PlanConfig | None = None) -> Plan:
+    """Funnels that imply ``formula`` with robustness >= ``config.margin`` (see the module).
+
+    A top-level disjunction commits to the branch with the least :attr:`Plan.demand` among those
+    that compile; NoSoundPlanError (a FragmentError) when none does, with each branch's reason.
+    A formula of the paper's fragment gets :func:`compile_funnels`' schedule unchanged."""
+    config = config if config is not None else PlanConfig()
+    p0 = np.asarray(start_position, dtype=float)
+    if p0.shape != (3,) or not np.all(np.isfinite(p0)):
+        raise ValueError(f"start_position must be 3 finite numbers, got {start_position!r}")
+    branches = formula.operands if isinstance(formula, Or) else (formula,)
+    plans, reasons = [], []
+    for i, b in enumerate(branches):
+        try:
+            plans.append(_plan_branch(b, p0, config, i))
+        except FragmentError as err:
+            if len(branches) == 1:
+                raise NoSoundPlanError(str(err)) from None
+            reasons.append(f"branch {i} ({b}): {err}")
+    if not plans:
+        raise NoSoundPlanError(
+            "compile_plan: no branch of the disjunction has a sound plan:\n  " + "\n  ".join(reasons))
+    best = min(plans, key=lambda p: p.demand)
+    others = tuple(reasons) + tuple(f"branch {p.branch}: demand {p.demand:.3g} m/s^2" for p in plans if p is not best)
+    return Plan(best.schedule, best.branch, best.branch_text, best.goals, best.keep_outs, best.stay_ins,
+                best.via_points, best.demand, others)
+
+
+def constraint_margins(formula: Formula, times, p) -> dict[str, float]:
+    """For each keep-out and corridor of the formula (any branch): the least margin the
+    trajectory ``p`` (T, 3) at ``times`` kept while the constraint applied, in m (negative: it
+    entered the obstacle, or left the corridor before the goal). Keys are the conjuncts' text."""
+    times, p = np.asarray(times, dtype=float), np.asarray(p, dtype=float)
+    out: dict[str, float] = {}
+    for branch in formula.operands if isinstance(formula, Or) else (formula,):
+        try:
+            _, keep_outs, stay_ins = branch_constraints(branch)
+        except NoSoundPlanError:
+            continue
+        for ko in keep_outs:
+            on = (times >= ko.a) & (times <= ko.b)
+            if on.any():
+                d = np.linalg.norm(p[on] - np.asarray(ko.center), axis=1) - ko.radius
+                out[ko.text] = float(d.min())
+        for st in stay_ins:
+            on = times <= st.until
+            if on.any():
+                inside = np.full(int(on.sum()), -np.inf)
+                for lo, hi in st.boxes:
+                    m = np.minimum(np.asarray(p[on]) - np.asarray(lo), np.asarray(hi) - np.asarray(p[on])).min(axis=1)
+                    inside = np.maximum(inside, m)
+                out[st.text] = float(inside.min())
+    return out

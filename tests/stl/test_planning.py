@@ -1,0 +1,120 @@
+"""The extended compiler (coopenv.stl.planning): every plan implies its formula with the margin."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from coopenv.stl import compile_funnels, make_task, parse
+from coopenv.stl.planning import NoSoundPlanError, PlanConfig, box_distance, compile_plan
+from coopenv.stl.tasks import MIX_FAMILIES
+
+NEW_FAMILIES = ("avoid", "either", "until")
+
+
+def _adversarial_trajectory(plan, times, rng, fill=0.999):
+    """Positions inside the funnel boxes (|p_i - target_i| <= fill gamma), pushed to the boxes'
+    worst points: corners (worst for a ball to be inside, and for a corridor), the point nearest
+    each obstacle's centre, smooth sweeps in between, switching at random."""
+    targets, gammas = plan.schedule.sample(times)
+    half = fill * gammas[:, None]
+    corners = rng.choice((-1.0, 1.0), size=(len(times), 3))
+    sweep = np.sin(np.outer(times, rng.uniform(0.05, 2.0, 3)) + rng.uniform(0, 2 * np.pi, 3))
+    choices = [targets + half * corners, targets + half * sweep]
+    for ko in plan.keep_outs:
+        choices.append(np.clip(np.asarray(ko.center), targets - half, targets + half))
+    pick = rng.integers(0, len(choices), size=len(times))
+    # hold each choice for a while, as a trajectory would
+    pick = np.repeat(pick[:: 7], 7)[: len(times)]
+    return np.stack(choices)[pick, np.arange(len(times))]
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.sampled_from(NEW_FAMILIES), st.integers(0, 20_000), st.floats(0.01, 0.04))
+def test_any_trajectory_inside_the_plans_funnels_satisfies_the_formula_with_the_margin(family, seed, margin):
+    task = make_task(family, seed=seed)
+    plan = task.plan(PlanConfig(margin=margin))
+    dt = 0.05
+    times = np.arange(0.0, task.horizon + dt / 2, dt)
+    p = _adversarial_trajectory(plan, times, np.random.default_rng(seed))
+    p[0] = task.start  # the real start is inside the first funnel by construction
+    assert np.all(np.abs(p[0] - plan.schedule.target(0.0)) < plan.schedule.gamma(0.0))
+    assert task.formula.robustness(times, {"p": p}) >= margin - 1e-9
+    # the worst point of each funnel box, checked analytically too
+    for seg in plan.schedule.segments:
+        lo, hi = np.asarray(seg.target) - seg.gamma_0, np.asarray(seg.target) + seg.gamma_0
+        for ko in plan.keep_outs:
+            assert box_distance(ko.center, lo, hi) >= ko.radius + margin - 1e-9
+
+
+@pytest.mark.parametrize("family", ["avoid", "until"])
+def test_the_straight_path_breaks_the_new_families(family):
+    """What makes the family: PPC's plain funnels (the obstacle ignored, the corridor's box
+    taken as the goal alone) lead the object straight, and the straight path violates the task."""
+    for seed in range(20):
+        task = make_task(family, seed=seed)
+        goal = np.asarray(task.plan().schedule.segments[-1].target)
+        dt = 0.05
+        times = np.arange(0.0, task.horizon + dt / 2, dt)
+        s = np.clip(times / (0.8 * task.horizon * 0.75), 0.0, 1.0)[:, None]
+        straight = np.asarray(task.start) + s * (goal - np.asarray(task.start))
+        assert task.formula.robustness(times, {"p": straight}) < 0.0
+
+
+def test_ignoring_the_obstacle_gives_the_plain_reach_funnels():
+    task = make_task("avoid", seed=3)
+    blind = task.plan(PlanConfig(ignore_keep_outs=True))
+    assert blind.keep_outs == () and len(blind.schedule.segments) == 1
+    assert len(task.plan().schedule.segments) > 10
+
+
+def test_a_disjunction_commits_to_the_branch_that_asks_least():
+    task = make_task("either", seed=5)
+    plan = task.plan()
+    branches = task.formula.operands
+    demands = [compile_plan(b, task.start).demand for b in branches]
+    assert plan.branch == int(np.argmin(demands))
+    assert plan.branch_text == str(branches[plan.branch])
+    assert len(plan.others) == 1 and "demand" in plan.others[0]
+    np.testing.assert_allclose(plan.schedule.target(0.0), branches[plan.branch].operands[0].operand.center)
+
+
+@pytest.mark.parametrize("family", ["paper", "reach", "sequence", "lift"])
+def test_the_fragment_keeps_compile_funnels_schedule(family):
+    task = make_task(family, seed=7)
+    assert compile_plan(task.formula, task.start).schedule == compile_funnels(task.formula, task.start)
+    assert task.schedule() == compile_funnels(task.formula, task.start)
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("F[0,10](norm(p - [1,0,0.4]) <= 0.1) & F[0,10](p[0] <= 0)", "no sound funnel plan for this conjunct"),
+        ("F[0,10](norm(p - [1,0,0.4]) <= 0.1 | norm(p - [0,1,0.4]) <= 0.1)", "no sound funnel plan"),
+        ("!(F[0,10](norm(p - [1,0,0.4]) <= 0.1))", "no sound funnel plan"),
+        ("F[0,10](norm(p - [1,0,0.4]) <= 0.1) & G[0,10](norm(p - [0.05,0,0.4]) >= 0.2)", "obstacle"),
+        ("(p[0] <= 0.3) U[0,10] (norm(p - [1,0,0.4]) <= 0.1)", "outside the corridor"),
+        ("(norm(p - [0,0,0.4]) <= 2) U[0,10] (norm(p - [1,0,0.4]) <= 0.1)", "box or a union of boxes"),
+        ("G[0,10](norm(p - [1,0,0.4]) >= 0.1)", "no goal"),
+        ("(F[0,10](p[0] >= 1)) | (F[0,10](p[1] >= 1))", "no branch of the disjunction"),
+    ],
+)
+def test_formulas_without_a_sound_plan_are_refused_naming_the_conjunct(text, match):
+    with pytest.raises(NoSoundPlanError, match=match):
+        compile_plan(parse(text), (0.0, 0.0, 0.4))
+
+
+def test_the_mixture_draws_every_family_and_each_compiles():
+    names = {make_task("mix", seed=s).name for s in range(60)}
+    assert names == set(MIX_FAMILIES)
+    for s in range(10):
+        task = make_task("mix", seed=s)
+        assert task.text == make_task(task.name, seed=s).text
+        task.plan()
+
+
+def test_plan_config_refuses_a_tube_with_no_room():
+    with pytest.raises(ValueError, match="tube"):
+        PlanConfig(tube=0.04, via_bound=0.03, slack=0.02)
+    with pytest.raises(ValueError, match="margin"):
+        PlanConfig(margin=0.0)
