@@ -31,6 +31,7 @@ from coopenv.control import (
 )
 from coopenv.sim import PHYSICS_RATES, SceneConfig, WorldConfig
 from coopenv.stl import OnlineMonitor, make_task, paper_funnel_schedule
+from coopenv.stl.planning import PlanConfig
 from coopenv.team import TRACE_SIZE, CoopSimulation, SimulationConfig, check_payload, targets_outside_workspace
 from coopenv.teleop.overlay import TaskOverlay
 
@@ -107,7 +108,8 @@ def run(args) -> dict:
     task, use_paper, schedule, config, followers, sim = getattr(args, "setup", None) or setup(args)
     args.setup = None  # a built team runs once
     duration = float(args.duration) if args.duration is not None else task.horizon
-    leader = PrescribedPerformanceLeader(schedule, default_leader_config(use_paper))
+    tracking = not use_paper and task.plan(PlanConfig(margin=args.margin)).via_points > 0  # via-point funnels
+    leader = PrescribedPerformanceLeader(schedule, default_leader_config(use_paper, tracking=tracking))
     nf = sim.n_followers
     n = int(round(duration / sim.dt))
     stride = max(1, int(round(1.0 / (args.record_hz * config.world.time_step))))

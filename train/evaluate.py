@@ -71,7 +71,7 @@ def _policy(env, leader: str, predict):
         return baseline_leader(env)
     if leader == PPC_BLIND:
         blind = episode.task.plan(PlanConfig(margin=episode.config.margin, ignore_keep_outs=True))
-        return baseline_leader(env, schedule=blind.schedule)
+        return baseline_leader(env, plan=blind)
     return predict
 
 
@@ -186,6 +186,7 @@ def summarise(name: str, eps: list[dict], meta: dict | None) -> dict:
         return {"leader": name, "episodes": len(eps), "satisfaction_rate": "no baseline",
                 "no_baseline_episodes": len(missing), "no_baseline_reason": missing[0]["no_baseline"]}
     rho = np.array([e["robustness"] for e in eps])
+    margins = [e["constraint_margin"] for e in eps if e["constraint_margin"] is not None]
     n = len(eps)
     k = int(sum(e["satisfied"] for e in eps))
     half = 1.96 * rho.std(ddof=1) / math.sqrt(n) if n > 1 else math.nan
@@ -205,11 +206,9 @@ def summarise(name: str, eps: list[dict], meta: dict | None) -> dict:
         "reach_time_s": float(np.nanmean(reach)) if np.isfinite(reach).any() else None,
         "reached_fraction": float(np.mean(np.isfinite(reach))),
         "failures": int(sum(e["termination"] is not None for e in eps)),
-        # episodes that entered an obstacle or left the corridor before the goal (None: no such task)
-        "constraint_violations": (int(sum(e["constraint_margin"] < 0 for e in eps))
-                                  if eps[0]["constraint_margin"] is not None else None),
-        "constraint_margin_min": (float(min(e["constraint_margin"] for e in eps))
-                                  if eps[0]["constraint_margin"] is not None else None),
+        # episodes that entered an obstacle or left the corridor before the goal (None: no task had one)
+        "constraint_violations": int(sum(m < 0 for m in margins)) if margins else None,
+        "constraint_margin_min": float(min(margins)) if margins else None,
         "wall_seconds_per_episode": float(np.mean([e["wall_seconds"] for e in eps])),
     }
     if meta:

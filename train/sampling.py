@@ -195,28 +195,38 @@ class _Segments:
             "infos": [],
         }
         std = np.exp(policy.log_std)
+        means = np.empty((n_steps, k, *space.shape), np.float32)
         for t in range(n_steps):
             raw = self.obs
-            obs = (normalize(raw) if normalize is not None else raw).astype(np.float32)
-            mean = policy.mean_rows(obs)
-            noise = np.stack([g.standard_normal(mean.shape[1], dtype=np.float32) for g in self.noise])
-            actions = mean + std * noise
+            obs = seg["obs"][t]
+            obs[...] = normalize(raw) if normalize is not None else raw
+            mean = means[t]
+            for i in range(k):  # one row at a time: the same bits for any split
+                mean[i] = policy.mean(obs[i:i + 1])[0]
+            actions = seg["actions"][t]
+            for i, g in enumerate(self.noise):
+                actions[i] = mean[i] + std * g.standard_normal(mean.shape[1], dtype=np.float32)
             new_obs, rewards, dones, infos = self.step(np.clip(actions, low, high))
             self.returns = self.returns * return_gamma + rewards
             seg["returns"][t] = self.returns
-            self.returns[dones] = 0.0
-            for i in np.flatnonzero(dones):
-                info = infos[i]
-                if info.get("terminal_observation") is not None and info.get("TimeLimit.truncated", False):
-                    terminal = np.asarray(info["terminal_observation"])[None]
-                    terminal = (normalize(terminal) if normalize is not None else terminal).astype(np.float32)
-                    seg["bootstrap"][t, i] = gamma * policy.value(terminal)[0]
-            seg["raw_obs"][t], seg["obs"][t], seg["actions"][t] = raw, obs, actions
-            seg["values"][t], seg["log_probs"][t] = policy.value_rows(obs), policy.log_prob(actions, mean)
+            if dones.any():
+                self.returns[dones] = 0.0
+                for i in np.flatnonzero(dones):
+                    info = infos[i]
+                    if info.get("terminal_observation") is not None and info.get("TimeLimit.truncated", False):
+                        terminal = np.asarray(info["terminal_observation"])[None]
+                        terminal = (normalize(terminal) if normalize is not None else terminal).astype(np.float32)
+                        seg["bootstrap"][t, i] = gamma * policy.value(terminal)[0]
+            seg["raw_obs"][t] = raw
             seg["rewards"][t], seg["starts"][t], seg["dones"][t] = rewards, self.starts, dones
             seg["infos"].append([{key: info[key] for key in ("episode", "is_success") if key in info}
                                  for info in infos])
             self.obs, self.starts = new_obs, dones
+        # values and log-probabilities after the segment, each env's steps as one batch: the
+        # same rows whatever the split of envs over workers, so the same bits
+        for i in range(k):
+            seg["values"][:, i] = policy.value(seg["obs"][:, i])
+        seg["log_probs"][...] = policy.log_prob(seg["actions"], means)
         last = (normalize(self.obs) if normalize is not None else self.obs).astype(np.float32)
         seg["last_obs"], seg["last_values"] = self.obs.astype(np.float32), policy.value_rows(last)
         return seg

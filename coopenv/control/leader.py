@@ -21,6 +21,7 @@ __all__ = [
     "ppc_law",
     "default_leader_config",
     "COMPILED_FUNNEL_LEADER",
+    "TRACKING_REFERENCE_WIDTH",
     "LeaderGain",
     "pack_leader_gains",
     "LEADER_GAIN_SIZE",
@@ -363,13 +364,21 @@ class PrescribedPerformanceLeader:
 #: vertical forces clipped at 80 % of what one arm can add (1.54 N up, 7.66 N down, measured by
 #: :func:`coopenv.sim.workspace.vertical_workspace`; a test keeps the two in step).
 COMPILED_FUNNEL_LEADER = LeaderConfig(reference_width=3.0, max_lift_force=1.2, max_press_force=6.0)
+#: gamma_ref of a leader that tracks via-point funnels (coopenv.stl.planning: a detour or a corridor
+#: cut into ~0.5 s funnels a few cm wide): the small-error bandwidth 4 c1 / gamma_ref^2 is ~8 1/s
+#: against the 0.44 1/s of the reach funnels, so that the object keeps up with the moving target.
+#: Chosen on training seeds 0-5 of avoid and until (steps outside a funnel: 6-8 % at 3 m, 0.4-2 %
+#: at 1 m, 0-0.6 % at 0.7 m; mean effort 2.0 -> 3-4 N).
+TRACKING_REFERENCE_WIDTH = 0.7
 
 def default_leader_config(
-    paper_funnels: bool, force_limit: float | None = None, moment_limit: float | None = None
+    paper_funnels: bool, force_limit: float | None = None, moment_limit: float | None = None,
+    tracking: bool = False,
 ) -> LeaderConfig:
     """The leader's gains for a funnel family and, if given, the wrench limits it acts under.
 
-    The paper's eq. (19) for its own funnels; width-scaled c1 for compiled (tighter) funnels. With
+    The paper's eq. (19) for its own funnels; width-scaled c1 for compiled (tighter) funnels, with
+    gamma_ref = :data:`TRACKING_REFERENCE_WIDTH` when ``tracking`` (a plan of via-point funnels). With
     limits below the config's own caps (an environment's ``leader_force_limit`` /
     ``leader_moment_limit``) the wrench (22) is clipped at them inside the law, not after it, and the
     force gain becomes c2 sqrt(F / max_force): 25 at the 60 N the gains were tuned for, 12.9 at the
@@ -378,6 +387,10 @@ def default_leader_config(
     must carry.
     """
     base = LeaderConfig() if paper_funnels else COMPILED_FUNNEL_LEADER
+    if tracking and not paper_funnels:
+        from dataclasses import replace
+
+        base = replace(base, reference_width=TRACKING_REFERENCE_WIDTH)
     if force_limit is None and moment_limit is None:
         return base
     from dataclasses import replace

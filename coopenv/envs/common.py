@@ -48,10 +48,11 @@ def make_follower(config: FollowerConfig | None = None) -> AdaptiveStiffnessFoll
 
 
 def make_leader(
-    schedule, config: LeaderConfig | None = None, paper_funnels: bool = False, limits=None
+    schedule, config: LeaderConfig | None = None, paper_funnels: bool = False, limits=None, tracking: bool = False
 ) -> PrescribedPerformanceLeader:
-    """The PPC leader for an episode's funnels; ``limits`` (the env's leader limits, 6 values)
-    shape its default gains (see :func:`coopenv.control.default_leader_config`)."""
+    """The PPC leader for an episode's funnels; ``limits`` (the env's leader limits, 6 values) and
+    ``tracking`` (the funnels are a plan's via-points) shape its default gains (see
+    :func:`coopenv.control.default_leader_config`)."""
     if schedule is None:
         raise ValueError(
             "the PPC baseline needs funnels, and this task is outside the paper's fragment "
@@ -59,5 +60,5 @@ def make_leader(
         )
     if config is None:
         force, moment = (None, None) if limits is None else (float(limits[0]), float(limits[3]))
-        config = default_leader_config(paper_funnels, force, moment)
+        config = default_leader_config(paper_funnels, force, moment, tracking)
     return PrescribedPerformanceLeader(schedule, config, layout=LEADER_LAYOUT)

@@ -81,6 +81,8 @@ class Episode:
                 raise ValueError(f"target_potential needs a task in the paper's fragment, got {self.task.text!r}")
             self.potential = TargetPotential(self.schedule, float(config.target_potential), config.potential_discount)
             self.potential.reset(self.sim.time, self.sim.scene.payload.state.p)
+        #: the plan is a chain of via-point funnels: the PPC leader tracks it with a higher bandwidth
+        self.leader_tracking = self.plan is not None and self.plan.via_points > 0
         self._overlay: TaskOverlay | None = None
         self.horizon_steps = int(math.ceil(self.task.horizon / config.control_dt - 1e-9))
         self.env_steps = 0

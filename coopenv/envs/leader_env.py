@@ -169,15 +169,18 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
         return self._episode
 
 
-def baseline_leader(env: gym.Env, leader_config=None, schedule=None) -> BaselineAgent:
+def baseline_leader(env: gym.Env, leader_config=None, plan=None) -> BaselineAgent:
     """The PPC leader for a reset CoopManip env (unwrapped automatically): ``policy(obs)`` gives a
-    normalised action. Call again after each reset. ``schedule``: other funnels than the episode's
-    plan (say, the plan ignoring the obstacles, as a contrast). ValueError, with the compiler's
-    reason, for a task with no sound plan."""
+    normalised action. Call again after each reset. ``plan``: another :class:`~coopenv.stl.Plan`
+    than the episode's (say, the task planned as if there were no obstacle, as a contrast).
+    ValueError, with the compiler's reason, for a task with no sound plan."""
     base = env.unwrapped
     ep = base.episode
-    schedule = schedule if schedule is not None else ep.schedule
+    if plan is not None:
+        schedule, tracking = plan.schedule, plan.via_points > 0
+    else:
+        schedule, tracking = ep.schedule, ep.leader_tracking
     if schedule is None:
         raise ValueError(f"no PPC baseline for the task {ep.task.text!r}: {ep.schedule_error}")
-    leader = make_leader(schedule, leader_config, ep.uses_paper_funnels, ep.leader_limits)
+    leader = make_leader(schedule, leader_config, ep.uses_paper_funnels, ep.leader_limits, tracking)
     return BaselineAgent(leader, ep.leader_limits)

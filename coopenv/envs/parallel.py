@@ -174,7 +174,8 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
             ep.sim.attach_followers([make_follower(self.follower_config) for _ in range(cfg.n_followers)])
         self._inside_leader = None
         if "leader" in cfg.baseline_roles:
-            self._inside_leader = make_leader(ep.schedule, None, ep.uses_paper_funnels, ep.leader_limits)
+            self._inside_leader = make_leader(ep.schedule, None, ep.uses_paper_funnels, ep.leader_limits,
+                                              ep.leader_tracking)
         self.agents = self.possible_agents[:]
         obs = {a: self._episode.observation(self._index[a]) for a in self.agents}
         info = self._episode.info()
@@ -283,7 +284,8 @@ def baseline_policies(penv: CoopManipParallelEnv, follower_config=None, leader_c
     out = {}
     for a in penv.possible_agents:
         if a.startswith("leader"):
-            leader = make_leader(ep.schedule, leader_config, ep.uses_paper_funnels, ep.leader_limits)
+            leader = make_leader(ep.schedule, leader_config, ep.uses_paper_funnels, ep.leader_limits,
+                                 ep.leader_tracking)
             out[a] = BaselineAgent(leader, ep.leader_limits)
         elif penv.follower_laws_inside:
             if follower_config is not None:

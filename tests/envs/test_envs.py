@@ -9,6 +9,7 @@ import pybullet as pb
 import pytest
 
 import coopenv
+from coopenv.control.leader import TRACKING_REFERENCE_WIDTH
 from coopenv.envs import TERMINATION_REASONS, VARIANTS, baseline_leader, baseline_policies, parallel_env
 
 SHORT_TASK = "F[0,12](norm(p - [0.5,0.3,0.4]) <= 0.2) & G[12,15](norm(p - [0.5,0.3,0.4]) <= 0.2)"
@@ -294,6 +295,9 @@ def test_the_new_families_run_with_ppc_and_draw_their_markers(family):
     env = gym.make(FAMILY_ENV_IDS[family], render_mode="rgb_array")
     obs, info = env.reset(seed=4)
     ppc = baseline_leader(env)
+    # a chain of via-point funnels (detour, corridor) is tracked with the higher-bandwidth gains
+    assert env.unwrapped.episode.leader_tracking == (family != "either")
+    assert ppc.policy.config.reference_width == (3.0 if family == "either" else TRACKING_REFERENCE_WIDTH)
     frame = env.render()
     markers = env.unwrapped.episode._overlay
     assert len(markers.bodies) == (2 if family == "either" else 1)

@@ -269,6 +269,9 @@ def test_evaluate_reports_the_obstacle_contrast_and_a_task_with_no_baseline(tmp_
     assert sound["satisfaction_rate"] == 1.0 and sound["constraint_violations"] == 0
     assert sound["constraint_margin_min"] > 0.0
     assert blind["constraint_violations"] == 2 and blind["satisfaction_rate"] == 0.0
+    # a mixture: tasks without a keep-out or corridor do not count either way
+    mixed = summarise("ppc", eps["ppc"] + [run_episode("CoopManipReach-v0", 10_000, "ppc")], None)
+    assert mixed["constraint_violations"] == 0 and mixed["constraint_margin_min"] == sound["constraint_margin_min"]
     none = run_episode("CoopManip-v0", 10_000, "ppc",
                        env_kwargs={"task": "F[0,10](norm(p - [0.5,0,0.4]) <= 0.1) & F[0,10](p[0] <= 0)"})
     assert "no sound funnel plan" in none["no_baseline"]
