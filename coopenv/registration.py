@@ -24,6 +24,8 @@ ENTRY_POINT = "coopenv.envs.leader_env:CoopManipEnv"
 _SHORT = {"leader_force_limit": 16.0, "leader_moment_limit": 2.0}
 #: One height: the paper's followers as written (their benchmarks are defined on them).
 _LEVEL = {**_SHORT, "follower_law": "paper"}
+#: Beyond the paper's fragment: the same, and 12 rows of predicate features (every family fits).
+_BEYOND = {**_LEVEL, "predicate_features": 12}
 VARIANTS = {
     "CoopManip-v0": {},  # the paper's task, dense reward, 20 Hz
     "CoopManipReach-v0": {"task": "reach", **_LEVEL},  # a random reach-and-hold, ~20 s episodes
@@ -31,10 +33,11 @@ VARIANTS = {
     "CoopManipLift-v0": {"task": "lift", **_SHORT},  # a reach that also lifts or lowers 5-10 cm
     "CoopManipReachSparse-v0": {"task": "reach", "reward_mode": "sparse", **_LEVEL},
     # beyond the paper's fragment (coopenv.stl.planning): an obstacle, a choice, a corridor, a mixture
-    "CoopManipAvoid-v0": {"task": "avoid", **_LEVEL},
-    "CoopManipEither-v0": {"task": "either", **_LEVEL},
-    "CoopManipUntil-v0": {"task": "until", **_LEVEL},
-    "CoopManipMix-v0": {"task": "mix", **_LEVEL},
+    # with the formula-generic task block (coopenv.stl.features) after LEADER_LAYOUT
+    "CoopManipAvoid-v0": {"task": "avoid", **_BEYOND},
+    "CoopManipEither-v0": {"task": "either", **_BEYOND},
+    "CoopManipUntil-v0": {"task": "until", **_BEYOND},
+    "CoopManipMix-v0": {"task": "mix", **_BEYOND},
 }
 
 #: task family -> the variant that runs it (its leader limits and follower law); a formula runs on CoopManip-v0

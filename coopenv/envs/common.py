@@ -28,16 +28,21 @@ def action_to_wrench(action, limits: np.ndarray, agent: str) -> np.ndarray:
 
 
 class BaselineAgent:
-    """A wrench policy seen as an environment agent: normalised actions out (wrench / limits)."""
+    """A wrench policy seen as an environment agent: normalised actions out (wrench / limits).
+    ``obs_size``: the policy reads the observation's first entries only (a PPC leader its
+    LEADER_LAYOUT, not the predicate block after it)."""
 
-    def __init__(self, policy, limits: np.ndarray):
+    def __init__(self, policy, limits: np.ndarray, obs_size: int | None = None):
         self.policy = policy
         self.limits = np.asarray(limits, dtype=float)
+        self.obs_size = obs_size
 
     def reset(self) -> None:
         self.policy.reset()
 
     def act(self, obs) -> np.ndarray:
+        if self.obs_size is not None:
+            obs = np.asarray(obs)[: self.obs_size]
         return self.policy.act(obs) / self.limits
 
     __call__ = act

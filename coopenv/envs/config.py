@@ -110,6 +110,11 @@ class EnvConfig:
             inside the ParallelEnv at every physics step; their robots are not agents. Default
             () (every robot an agent). ``"leader"`` needs one leader and a task in the paper's
             fragment. CoopManip-v0 always runs its followers' law inside and refuses ``"leader"``.
+        predicate_features: rows of the formula-generic task block appended to CoopManip-v0's
+            observation (default 0: none; 12 for the avoid, either, until and mix variants): for
+            each predicate of the task its margin, gradient, window and role
+            (:mod:`coopenv.stl.features`), so that one policy architecture serves any formula. A
+            task with more predicate occurrences is refused at reset. The ParallelEnv refuses it.
     """
 
     task: str = "paper"
@@ -138,6 +143,7 @@ class EnvConfig:
     residual_force_limit: float = 4.0
     residual_moment_limit: float = 0.5
     baseline_roles: tuple[str, ...] = ()
+    predicate_features: int = 0
 
     def __post_init__(self):
         check_non_negative("target_potential", self.target_potential)
@@ -156,6 +162,7 @@ class EnvConfig:
         if self.reward_mode not in REWARD_MODES:
             raise ValueError(f"reward_mode must be one of {REWARD_MODES}, got {self.reward_mode!r}")
         check_int("physics_hz", self.physics_hz)
+        check_int("predicate_features", self.predicate_features, low=0)
         if self.physics_hz not in PHYSICS_RATES:
             raise ValueError(f"physics_hz must be one of {PHYSICS_RATES}, got {self.physics_hz!r}")
         if abs(self.world.time_step * self.physics_hz - 1.0) > 1e-9:

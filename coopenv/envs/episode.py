@@ -12,6 +12,7 @@ import pybullet as pb
 from ..control.observation import FOLLOWER_LAYOUT, LEADER_LAYOUT, ROBUSTNESS_CLIP
 from ..sim import Scene, SceneConfig
 from ..stl import EVAL_SEED_START, RobustnessReward, Task, make_task, paper_funnel_schedule
+from ..stl.features import PredicateFeatures
 from ..stl.funnels import FragmentError, FunnelSchedule
 from ..stl.planning import Plan, PlanConfig
 from ..stl.shaping import TargetPotential
@@ -81,6 +82,9 @@ class Episode:
                 raise ValueError(f"target_potential needs a task in the paper's fragment, got {self.task.text!r}")
             self.potential = TargetPotential(self.schedule, float(config.target_potential), config.potential_discount)
             self.potential.reset(self.sim.time, self.sim.scene.payload.state.p)
+        #: the formula-generic task block of the leader's observation (None: not asked for)
+        self.predicate_features = (PredicateFeatures(self.task.formula, config.predicate_features)
+                                   if config.predicate_features else None)
         #: the plan is a chain of via-point funnels: the PPC leader tracks it with a higher bandwidth
         self.leader_tracking = self.plan is not None and self.plan.via_points > 0
         self._overlay: TaskOverlay | None = None
@@ -107,7 +111,7 @@ class Episode:
             target, gamma, deadline = np.asarray(self.task.start), 0.0, self.task.horizon
         mon = self.reward.monitor
         clip = ROBUSTNESS_CLIP
-        return LEADER_LAYOUT.pack(
+        obs = LEADER_LAYOUT.pack(
             **{name: base[FOLLOWER_LAYOUT.slice(name)] for name, _ in FOLLOWER_LAYOUT.fields},
             target=target,
             time_to_deadline=max(deadline - t, 0.0),
@@ -115,6 +119,9 @@ class Episode:
             robustness_interval=np.clip([mon.lower, mon.upper], -clip, clip),
             robustness_hold=np.clip(mon.hold, -clip, clip),
         )
+        if self.predicate_features is None:
+            return obs
+        return np.concatenate((obs, self.predicate_features.block(t, self.sample())))
 
     def state(self) -> np.ndarray:
         """Global state: time, object pose and twist, every robot's q and qd, the task features."""
@@ -123,7 +130,7 @@ class Episode:
         for r in self.sim.scene.robots:
             parts += [r.state.q, r.state.qd]
         leader_obs = self.observation(self.sim.n_followers) if self.config.n_leaders else np.zeros(LEADER_LAYOUT.size)
-        parts.append(leader_obs[FOLLOWER_LAYOUT.size :])
+        parts.append(leader_obs[FOLLOWER_LAYOUT.size : LEADER_LAYOUT.size])
         return np.concatenate(parts)
 
     # ------------------------------------------------------------------------- stepping

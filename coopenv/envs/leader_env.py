@@ -18,6 +18,7 @@ from gymnasium import spaces
 
 from ..control import FollowerConfig
 from ..control.observation import LEADER_LAYOUT
+from ..stl.features import PREDICATE_SIZE
 from .common import BaselineAgent, action_to_wrench, make_follower, make_leader
 from .config import EnvConfig
 from .episode import Episode
@@ -114,7 +115,8 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
         self.config = config
         self.render_mode = render_mode
         self.follower_config = follower_config or config.follower_config()
-        self.observation_space = spaces.Box(-np.inf, np.inf, (LEADER_LAYOUT.size,), np.float64)
+        size = LEADER_LAYOUT.size + config.predicate_features * PREDICATE_SIZE
+        self.observation_space = spaces.Box(-np.inf, np.inf, (size,), np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, (6,), np.float64)
         self._episode: Episode | None = None
         self._followers = []
@@ -183,4 +185,4 @@ def baseline_leader(env: gym.Env, leader_config=None, plan=None) -> BaselineAgen
     if schedule is None:
         raise ValueError(f"no PPC baseline for the task {ep.task.text!r}: {ep.schedule_error}")
     leader = make_leader(schedule, leader_config, ep.uses_paper_funnels, ep.leader_limits, tracking)
-    return BaselineAgent(leader, ep.leader_limits)
+    return BaselineAgent(leader, ep.leader_limits, obs_size=LEADER_LAYOUT.size)

@@ -124,6 +124,9 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
             # the team loop runs the PPC leader on the robot after the followers whose law it runs
             raise ValueError("baseline_roles=('leader',) needs the followers' law inside: follower_action='residual', "
                              f"got {config.follower_action!r}")
+        if config.predicate_features:
+            raise ValueError(f"predicate_features={config.predicate_features}: the ParallelEnv's leaders observe "
+                             "LEADER_LAYOUT only; the formula-generic block is CoopManip-v0's (use 0 here)")
         self._index = {a: i for i, a in enumerate(robots)}
         self.possible_agents = [a for a in robots if a.split("_")[0] not in config.baseline_roles]
         if not self.possible_agents:

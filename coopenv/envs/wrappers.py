@@ -1,4 +1,5 @@
-"""Wrappers for learning: the leader's observation recast relative to its active target.
+"""Wrappers for learning: the leader's observation recast relative to its active target, or as
+the formula-generic predicate block.
 
 ``TargetRelativeObservation(env)`` turns CoopManip-v0's 36-entry observation (absolute positions,
 which a network must learn to subtract) into 17 float32 features of the active funnel segment, and
@@ -16,6 +17,21 @@ trained on them is still observation in, wrench out.
 | 13 | ``gamma`` | the active funnel half-width (m) |
 | 14-15 | ``robustness_interval`` | the online monitor's [lower, upper] (clipped to +-10) |
 | 16 | ``robustness_hold`` | robustness if the last sample were held |
+
+A predicate block after LEADER_LAYOUT (``predicate_features`` > 0) is not read by it.
+
+``PredicateObservation(env)`` (``"predicates"``), for envs with ``predicate_features`` > 0 (the
+avoid, either, until and mix variants): no funnel target at all, only what any formula gives,
+float32:
+
+| index | feature | meaning |
+|---|---|---|
+| 0-5 | ``v_o`` | the object's twist |
+| 6-8 | ``eta_o`` | roll, pitch, yaw (rad) |
+| 9-10 | ``robustness_interval`` | the online monitor's [lower, upper] (clipped to +-10) |
+| 11 | ``robustness_hold`` | robustness if the last sample were held |
+| 12- | the predicate block | per row (:data:`coopenv.stl.features.PREDICATE_FIELDS`): mask, margin, |
+| | | gradient, time to open and to close (/ 10), kind, role, signal |
 """
 
 from __future__ import annotations
@@ -25,10 +41,13 @@ import numpy as np
 from gymnasium import spaces
 
 from ..control.observation import LEADER_LAYOUT
+from ..stl.features import PREDICATE_SIZE, PREDICATE_SLICES
 
-__all__ = ["TargetRelativeObservation", "WRAPPERS"]
+__all__ = ["TargetRelativeObservation", "PredicateObservation", "WRAPPERS"]
 
 _L = LEADER_LAYOUT
+
+_TIMES = [PREDICATE_SLICES["time_to_open"].start, PREDICATE_SLICES["time_to_close"].start]
 
 
 class TargetRelativeObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
@@ -39,8 +58,10 @@ class TargetRelativeObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def __init__(self, env: gym.Env):
         gym.utils.RecordConstructorArgs.__init__(self)
         gym.Wrapper.__init__(self, env)
-        if env.observation_space.shape != (_L.size,):
-            raise ValueError(f"env: need a LEADER_LAYOUT observation space, got {env.observation_space}")
+        shape = env.observation_space.shape
+        if len(shape) != 1 or (shape[0] - _L.size) % PREDICATE_SIZE:
+            raise ValueError(f"env: need a LEADER_LAYOUT observation space (and predicate rows), got "
+                             f"{env.observation_space}")
         self.observation_space = spaces.Box(-np.inf, np.inf, (self.size,), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, env.action_space.shape, np.float32)
 
@@ -66,5 +87,45 @@ class TargetRelativeObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
         return self.features(obs), reward, terminated, truncated, info
 
 
+class PredicateObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """Formula-generic float32 features: the object's motion, the monitor and the predicate block
+    (see the module docstring); for envs with ``predicate_features`` > 0."""
+
+    head = 12
+
+    def __init__(self, env: gym.Env):
+        gym.utils.RecordConstructorArgs.__init__(self)
+        gym.Wrapper.__init__(self, env)
+        shape = env.observation_space.shape
+        rows = (shape[0] - _L.size) // PREDICATE_SIZE if len(shape) == 1 else 0
+        if rows <= 0 or shape[0] != _L.size + rows * PREDICATE_SIZE:
+            raise ValueError(f"env: PredicateObservation needs an env with predicate_features > 0, got the "
+                             f"observation space {env.observation_space}")
+        self.rows = rows
+        self.observation_space = spaces.Box(-np.inf, np.inf, (self.head + rows * PREDICATE_SIZE,), np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, env.action_space.shape, np.float32)
+        scale = np.ones(PREDICATE_SIZE)
+        scale[_TIMES] = 0.1  # seconds to tens of seconds, as TargetRelativeObservation's deadline
+        self._scale = np.tile(scale, rows)
+
+    def features(self, obs: np.ndarray) -> np.ndarray:
+        o = np.asarray(obs, dtype=np.float64)
+        out = np.empty(self.observation_space.shape, dtype=np.float32)
+        out[0:6] = o[_L.slice("v_o")]
+        out[6:9] = o[_L.slice("eta_o")]
+        out[9:11] = o[_L.slice("robustness_interval")]
+        out[11] = o[_L.slice("robustness_hold")][0]
+        out[self.head:] = o[_L.size:] * self._scale
+        return out
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        return self.features(obs), info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(np.asarray(action, dtype=np.float64))
+        return self.features(obs), reward, terminated, truncated, info
+
+
 #: name -> wrapper, as training configs and run.json name them
-WRAPPERS = {"target_relative": TargetRelativeObservation}
+WRAPPERS = {"target_relative": TargetRelativeObservation, "predicates": PredicateObservation}

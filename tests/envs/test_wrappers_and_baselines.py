@@ -43,3 +43,39 @@ def test_ppc_keeps_its_funnels_on_held_out_tasks(env_id):
         env.close()
         assert info["termination_reason"] is None, (seed, info["termination_reason"])
         assert info["robustness"] > 0.0 and worst < 1.0, (seed, info["robustness"], worst)
+
+
+def test_the_predicate_block_follows_the_observation_and_changes_nothing_else():
+    """The avoid/either/until/mix variants append 12 predicate rows to LEADER_LAYOUT: the first 36
+    entries are the plain env's, step for step; PredicateObservation reads the block, not the
+    funnel target; the ParallelEnv refuses the block."""
+    from coopenv.envs.wrappers import PredicateObservation
+    from coopenv.stl.features import PREDICATE_SIZE, PREDICATE_SLICES
+
+    with_block = gym.make("CoopManipAvoid-v0")
+    plain = gym.make("CoopManipAvoid-v0", predicate_features=0)
+    assert with_block.observation_space.shape == (LEADER_LAYOUT.size + 12 * PREDICATE_SIZE,)
+    a, _ = with_block.reset(seed=3)
+    b, _ = plain.reset(seed=3)
+    ppc = baseline_leader(with_block)
+    for _ in range(20):
+        np.testing.assert_array_equal(a[: LEADER_LAYOUT.size], b)
+        rows = a[LEADER_LAYOUT.size:].reshape(12, PREDICATE_SIZE)
+        p = a[LEADER_LAYOUT.slice("p_o")]
+        obstacle = rows[1]  # ordered by window: F target [0, T], G obstacle [0, T + 5], G hold [T, T + 5]
+        assert obstacle[PREDICATE_SLICES["kind"]].tolist() == [0.0, 1.0, 0.0]
+        centre = np.array(with_block.unwrapped.episode.plan.keep_outs[0].center)
+        radius = with_block.unwrapped.episode.plan.keep_outs[0].radius
+        assert obstacle[PREDICATE_SLICES["margin"]][0] == pytest.approx(np.linalg.norm(p - centre) - radius)
+        action = ppc(a)
+        a, *_ = with_block.step(action)
+        b, *_ = plain.step(action)
+    wrapped = PredicateObservation(gym.make("CoopManipUntil-v0"))
+    obs, _ = wrapped.reset(seed=1)
+    assert obs.shape == (12 + 12 * PREDICATE_SIZE,) and obs.dtype == np.float32 and np.all(np.isfinite(obs))
+    with pytest.raises(ValueError, match="predicate_features > 0"):
+        PredicateObservation(gym.make("CoopManipReach-v0"))
+    with pytest.raises(ValueError, match="predicate_features=12: the ParallelEnv"):
+        coopenv.parallel_env(task="avoid", predicate_features=12)
+    for env in (with_block, plain, wrapped):
+        env.close()
