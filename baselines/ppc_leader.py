@@ -92,7 +92,7 @@ def setup(args):
         scene=SceneConfig(
             n_followers=args.followers, n_leaders=1, object_mass=args.mass, object_pose=(*task.start, 0.0, 0.0, 0.0)
         ),
-        world=WorldConfig(gui=args.gui, time_step=1.0 / args.physics_hz),
+        world=WorldConfig.for_rate(args.physics_hz, gui=args.gui),
         actuation=ActuationConfig(effort_scale=args.effort_scale),
     )
     check_payload(args.mass, args.followers, "--mass")

@@ -97,7 +97,7 @@ def _paper_team(physics_hz: int = 240):
     from .team import CoopSimulation, SimulationConfig
 
     followers = [AdaptiveStiffnessFollower() for _ in range(2)]
-    sim = CoopSimulation(SimulationConfig(world=WorldConfig(time_step=1.0 / physics_hz)), followers=followers)
+    sim = CoopSimulation(SimulationConfig(world=WorldConfig.for_rate(physics_hz)), followers=followers)
     return sim, PrescribedPerformanceLeader(paper_funnel_schedule())
 
 

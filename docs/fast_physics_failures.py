@@ -3,11 +3,11 @@
     python docs/fast_physics_failures.py [--jobs 2] [--episodes 100]
 
 Runs PPC on the held-out reach and sequence tasks (seeds 10000 and up, as docs/fast_physics.py)
-at 120 Hz, keeps the episodes that ended by a failure, and replays each one at 240 Hz and at 120 Hz
-with more constraint-solver iterations (``WorldConfig.solver_iterations``, default 50), recording
-how it ends, when, and the largest grasp position error on the way. Writes
-docs/fast_physics_failures.json and prints a table: whether a remedy keeps the fast mode's speed
-and loses the tear.
+at 120 Hz with 50 constraint-solver iterations (the fast mode as it first shipped), keeps the
+episodes that ended by a failure, and replays each one at 240 Hz and at 120 Hz with more
+iterations (75, the fast mode's now, :data:`coopenv.sim.world.SOLVER_ITERATIONS`; 100; 200),
+recording how it ends, when, and the largest grasp position error on the way. Writes
+docs/fast_physics_failures.json and prints the table docs/speed.md shows.
 """
 
 from __future__ import annotations
@@ -25,10 +25,10 @@ sys.path[:0] = [str(ROOT)]
 from coopenv.cli import positive_int  # noqa: E402
 
 TASKS = {"reach": "CoopManipReach-v0", "sequence": "CoopManipSequence-v0"}
-ITERATIONS = (50, 100, 200)
+ITERATIONS = (50, 75, 100, 200)
 
 
-def episode(env_id: str, seed: int, physics_hz: int, solver_iterations: int = 50) -> dict:
+def episode(env_id: str, seed: int, physics_hz: int, solver_iterations: int | None = None) -> dict:
     import gymnasium as gym
 
     import coopenv  # noqa: F401
@@ -47,7 +47,7 @@ def episode(env_id: str, seed: int, physics_hz: int, solver_iterations: int = 50
         done = terminated or truncated
     wall = time.perf_counter() - t0
     env.close()
-    return {"seed": seed, "physics_hz": physics_hz, "solver_iterations": solver_iterations,
+    return {"seed": seed, "physics_hz": physics_hz, "solver_iterations": env.unwrapped.config.world.iterations,
             "termination": info["termination_reason"], "t_end": float(info["t"]),
             "robustness": float(info["robustness"]), "max_grasp_error_mm": 1e3 * float(worst),
             "wall_seconds": wall, "satisfied": bool(info["robustness"] > 0 and info["termination_reason"] is None
@@ -70,9 +70,9 @@ def main(argv=None) -> int:
     result = {"episodes": args.episodes, "failures": []}
     for task, env_id in TASKS.items():
         seeds = range(10_000, 10_000 + args.episodes)
-        fast = pool.map(_run, [(env_id, s, 120) for s in seeds], chunksize=1)
+        fast = pool.map(_run, [(env_id, s, 120, ITERATIONS[0]) for s in seeds], chunksize=1)
         for ep in (e for e in fast if e["termination"] is not None):
-            requests = [(env_id, ep["seed"], 240)] + [(env_id, ep["seed"], 120, n) for n in ITERATIONS[1:]]
+            requests = [(env_id, ep["seed"], 240, None)] + [(env_id, ep["seed"], 120, n) for n in ITERATIONS[1:]]
             replays = pool.map(_run, requests)
             result["failures"].append({"task": task, "at_120": ep, "replays": replays})
     pool.close()

@@ -69,7 +69,8 @@ class EnvConfig:
             mode: half the physics steps per simulated second, the controllers at 120 Hz too,
             the env step still 50 ms; its fidelity against 240 Hz is measured in docs/speed.md
             (``python docs/fast_physics.py``). It sets ``world.time_step``, which must then be
-            left at its default.
+            left at its default; ``world.solver_iterations`` left at None follows the rate
+            (:data:`coopenv.sim.world.SOLVER_ITERATIONS`: 50 at 240 Hz, 75 at 120 Hz).
         follower_force_limit, follower_moment_limit: the wrench an action of 1 means for a follower
             (default 16 N, 2 N m).
         leader_force_limit, leader_moment_limit: likewise for a leader (default 64 N, 8 N m: above

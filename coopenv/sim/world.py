@@ -13,13 +13,18 @@ import pybullet_data
 
 from ..validation import check_int, check_non_negative, check_number
 
-__all__ = ["WorldConfig", "World", "PHYSICS_RATES", "COLLISION_GROUP_ROBOT", "COLLISION_GROUP_OBJECT",
-           "COLLISION_GROUP_FLOOR"]
+__all__ = ["WorldConfig", "World", "PHYSICS_RATES", "SOLVER_ITERATIONS", "COLLISION_GROUP_ROBOT",
+           "COLLISION_GROUP_OBJECT", "COLLISION_GROUP_FLOOR"]
 
 #: The physics rates (Hz) the environments and scripts offer, each with its fidelity measured
 #: (docs/speed.md, ``python docs/fast_physics.py``): 240, pybullet's default and the paper's runs,
 #: and 120, the opt-in fast mode (half the physics steps per simulated second).
 PHYSICS_RATES = (240, 120)
+#: The constraint-solver iterations each rate runs with (:meth:`WorldConfig.for_rate`). At 120 Hz the
+#: grasps are softer: with 50 iterations PPC tore a grasp at the leader's start on one of 100
+#: held-out reach tasks and dropped the slab on one of 100 sequence tasks; with 75 none of the 200
+#: (``python docs/fast_physics_failures.py``), at ~10 % of the fast mode's speed.
+SOLVER_ITERATIONS = {240: 50, 120: 75}
 
 #: Collision groups: robots touch other robots, the object touches the floor only. The grasping
 #: links would otherwise push the rigidly held slab off its grasp (and cost a contact solve a step).
@@ -35,22 +40,42 @@ class WorldConfig:
     Attributes:
         time_step: physics step in seconds (default 1/240 s, pybullet's own default).
         gravity: magnitude of gravity along -z in m/s^2 (default 9.81).
-        solver_iterations: constraint solver iterations per step (default 50: the closed chain of
-            three arms through one light slab needs them to hold the grasps stiff).
+        solver_iterations: constraint solver iterations per step (default None: the rate's, from
+            :data:`SOLVER_ITERATIONS`, 50 for any other time step; the closed chain of three arms
+            through one light slab needs them to hold the grasps stiff).
         gui: open pybullet's GUI instead of the headless DIRECT mode (default False).
         floor: load a floor plane (default True).
     """
 
     time_step: float = 1.0 / 240.0
     gravity: float = 9.81
-    solver_iterations: int = 50
+    solver_iterations: int | None = None
     gui: bool = False
     floor: bool = True
 
     def __post_init__(self) -> None:
         check_number("time_step", self.time_step, low=0.0, high=0.05, low_open=True)
         check_non_negative("gravity", self.gravity)
-        check_int("solver_iterations", self.solver_iterations, low=1)
+        if self.solver_iterations is not None:
+            check_int("solver_iterations", self.solver_iterations, low=1)
+
+    @property
+    def iterations(self) -> int:
+        """The solver iterations the world runs: ``solver_iterations``, or the rate's."""
+        if self.solver_iterations is not None:
+            return int(self.solver_iterations)
+        for hz, n in SOLVER_ITERATIONS.items():
+            if abs(self.time_step * hz - 1.0) < 1e-9:
+                return n
+        return SOLVER_ITERATIONS[240]
+
+    @classmethod
+    def for_rate(cls, physics_hz: int, **kwargs) -> WorldConfig:
+        """The settings of a rate of :data:`PHYSICS_RATES` (its time step; the solver iterations
+        follow it, :data:`SOLVER_ITERATIONS`), other fields from ``kwargs``."""
+        if physics_hz not in PHYSICS_RATES:
+            raise ValueError(f"physics_hz must be one of {PHYSICS_RATES}, got {physics_hz!r}")
+        return cls(time_step=1.0 / physics_hz, **kwargs)
 
 
 class World:
@@ -66,7 +91,7 @@ class World:
         pb.resetSimulation(physicsClientId=cid)
         pb.setPhysicsEngineParameter(
             fixedTimeStep=self.config.time_step,
-            numSolverIterations=self.config.solver_iterations,
+            numSolverIterations=self.config.iterations,
             numSubSteps=0,
             physicsClientId=cid,
         )

@@ -48,3 +48,22 @@ def test_ppc_meets_a_reach_task_at_120_hz_with_the_same_env_clock():
         assert info["termination_reason"] is None and info["robustness"] > 0.05
     finally:
         env.close()
+
+
+def test_each_rate_brings_its_solver_iterations_unless_they_are_set():
+    import pybullet as pb
+
+    from coopenv.envs import EnvConfig
+    from coopenv.sim import World, WorldConfig
+    from coopenv.sim.world import SOLVER_ITERATIONS
+
+    assert EnvConfig().world.iterations == SOLVER_ITERATIONS[240] == 50
+    assert EnvConfig(physics_hz=120).world.iterations == SOLVER_ITERATIONS[120] == 75
+    assert EnvConfig(physics_hz=120, world=WorldConfig(solver_iterations=50)).world.iterations == 50
+    fast = WorldConfig.for_rate(120, gui=False)
+    assert fast.time_step == 1.0 / 120 and fast.iterations == 75
+    with World(fast) as world:
+        params = pb.getPhysicsEngineParameters(physicsClientId=world.client_id)
+        assert params["numSolverIterations"] == 75 and params["fixedTimeStep"] == 1.0 / 120
+    with pytest.raises(ValueError, match="physics_hz must be one of"):
+        WorldConfig.for_rate(100)

@@ -26,7 +26,8 @@ def test_rows_hold_margin_gradient_and_times_and_unused_rows_are_zero():
     f = parse("F[0,10](norm(p - [1,0,0.4]) <= 0.1) & G[0,12](norm(p - [0.5,0,0.4]) >= 0.2) & G[0,12](p[1] <= 0.3)")
     feats = PredicateFeatures(f, 4)
     p = np.array([0.0, 0.0, 0.4])
-    block = feats.block(2.0, {"p": p, "eta": np.zeros(3), "v": np.zeros(3), "w": np.zeros(3)}).reshape(4, PREDICATE_SIZE)
+    signals = {"p": p, "eta": np.zeros(3), "v": np.zeros(3), "w": np.zeros(3)}
+    block = feats.block(2.0, signals).reshape(4, PREDICATE_SIZE)
     inside, outside, half = block[0], block[1], block[2]
     assert inside[S["mask"]][0] == 1 and inside[S["margin"]][0] == pytest.approx(0.1 - 1.0)
     np.testing.assert_allclose(inside[S["gradient"]], [1.0, 0.0, 0.0])  # towards the target
