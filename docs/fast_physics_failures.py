@@ -5,7 +5,7 @@
 Runs PPC on the held-out reach and sequence tasks (seeds 10000 and up, as docs/fast_physics.py)
 at 120 Hz with 50 constraint-solver iterations (the fast mode as it first shipped), keeps the
 episodes that ended by a failure, and replays each one at 240 Hz and at 120 Hz with more
-iterations (75, the fast mode's now, :data:`coopenv.sim.world.SOLVER_ITERATIONS`; 100; 200),
+iterations (60, the fast mode's now, :data:`coopenv.sim.world.SOLVER_ITERATIONS`; 75; 100; 200),
 recording how it ends, when, and the largest grasp position error on the way. Writes
 docs/fast_physics_failures.json and prints the table docs/speed.md shows.
 """
@@ -25,7 +25,7 @@ sys.path[:0] = [str(ROOT)]
 from coopenv.cli import positive_int  # noqa: E402
 
 TASKS = {"reach": "CoopManipReach-v0", "sequence": "CoopManipSequence-v0"}
-ITERATIONS = (50, 75, 100, 200)
+ITERATIONS = (50, 60, 75, 100, 200)
 
 
 def episode(env_id: str, seed: int, physics_hz: int, solver_iterations: int | None = None) -> dict:

@@ -70,7 +70,7 @@ class EnvConfig:
             the env step still 50 ms; its fidelity against 240 Hz is measured in docs/speed.md
             (``python docs/fast_physics.py``). It sets ``world.time_step``, which must then be
             left at its default; ``world.solver_iterations`` left at None follows the rate
-            (:data:`coopenv.sim.world.SOLVER_ITERATIONS`: 50 at 240 Hz, 75 at 120 Hz).
+            (:data:`coopenv.sim.world.SOLVER_ITERATIONS`: 50 at 240 Hz, 60 at 120 Hz).
         follower_force_limit, follower_moment_limit: the wrench an action of 1 means for a follower
             (default 16 N, 2 N m).
         leader_force_limit, leader_moment_limit: likewise for a leader (default 64 N, 8 N m: above

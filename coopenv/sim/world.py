@@ -22,9 +22,10 @@ __all__ = ["WorldConfig", "World", "PHYSICS_RATES", "SOLVER_ITERATIONS", "COLLIS
 PHYSICS_RATES = (240, 120)
 #: The constraint-solver iterations each rate runs with (:meth:`WorldConfig.for_rate`). At 120 Hz the
 #: grasps are softer: with 50 iterations PPC tore a grasp at the leader's start on one of 100
-#: held-out reach tasks and dropped the slab on one of 100 sequence tasks; with 75 none of the 200
-#: (``python docs/fast_physics_failures.py``), at ~10 % of the fast mode's speed.
-SOLVER_ITERATIONS = {240: 50, 120: 75}
+#: held-out reach tasks and dropped the slab on one of 100 sequence tasks; with 60 none of the 200
+#: (largest grasp error 17.4 mm against the 20 mm tolerance; 75: 12.5 mm, but the fast mode's
+#: speed-up falls to 1.77; ``python docs/fast_physics_failures.py``, docs/speed.md).
+SOLVER_ITERATIONS = {240: 50, 120: 60}
 
 #: Collision groups: robots touch other robots, the object touches the floor only. The grasping
 #: links would otherwise push the rigidly held slab off its grasp (and cost a contact solve a step).

@@ -58,12 +58,12 @@ def test_each_rate_brings_its_solver_iterations_unless_they_are_set():
     from coopenv.sim.world import SOLVER_ITERATIONS
 
     assert EnvConfig().world.iterations == SOLVER_ITERATIONS[240] == 50
-    assert EnvConfig(physics_hz=120).world.iterations == SOLVER_ITERATIONS[120] == 75
+    assert EnvConfig(physics_hz=120).world.iterations == SOLVER_ITERATIONS[120] == 60
     assert EnvConfig(physics_hz=120, world=WorldConfig(solver_iterations=50)).world.iterations == 50
     fast = WorldConfig.for_rate(120, gui=False)
-    assert fast.time_step == 1.0 / 120 and fast.iterations == 75
+    assert fast.time_step == 1.0 / 120 and fast.iterations == 60
     with World(fast) as world:
         params = pb.getPhysicsEngineParameters(physicsClientId=world.client_id)
-        assert params["numSolverIterations"] == 75 and params["fixedTimeStep"] == 1.0 / 120
+        assert params["numSolverIterations"] == 60 and params["fixedTimeStep"] == 1.0 / 120
     with pytest.raises(ValueError, match="physics_hz must be one of"):
         WorldConfig.for_rate(100)
