@@ -104,18 +104,20 @@ class PredicateObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.rows = rows
         self.observation_space = spaces.Box(-np.inf, np.inf, (self.head + rows * PREDICATE_SIZE,), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, env.action_space.shape, np.float32)
-        scale = np.ones(PREDICATE_SIZE)
-        scale[_TIMES] = 0.1  # seconds to tens of seconds, as TargetRelativeObservation's deadline
-        self._scale = np.tile(scale, rows)
 
-    def features(self, obs: np.ndarray) -> np.ndarray:
+    @staticmethod
+    def features(obs: np.ndarray) -> np.ndarray:
+        """The features of one observation (its rows from its length: a function of the
+        observation alone, as a saved policy is applied)."""
         o = np.asarray(obs, dtype=np.float64)
-        out = np.empty(self.observation_space.shape, dtype=np.float32)
+        block = o[_L.size:].reshape(-1, PREDICATE_SIZE).copy()
+        block[:, _TIMES] *= 0.1  # seconds to tens of seconds, as TargetRelativeObservation's deadline
+        out = np.empty(PredicateObservation.head + block.size, dtype=np.float32)
         out[0:6] = o[_L.slice("v_o")]
         out[6:9] = o[_L.slice("eta_o")]
         out[9:11] = o[_L.slice("robustness_interval")]
         out[11] = o[_L.slice("robustness_hold")][0]
-        out[self.head:] = o[_L.size:] * self._scale
+        out[PredicateObservation.head:] = block.reshape(-1)
         return out
 
     def reset(self, **kwargs):

@@ -73,6 +73,8 @@ def test_the_predicate_block_follows_the_observation_and_changes_nothing_else():
     wrapped = PredicateObservation(gym.make("CoopManipUntil-v0"))
     obs, _ = wrapped.reset(seed=1)
     assert obs.shape == (12 + 12 * PREDICATE_SIZE,) and obs.dtype == np.float32 and np.all(np.isfinite(obs))
+    raw, _ = gym.make("CoopManipUntil-v0").reset(seed=1)
+    np.testing.assert_array_equal(PredicateObservation.features(raw), obs)  # how a saved policy applies it
     with pytest.raises(ValueError, match="predicate_features > 0"):
         PredicateObservation(gym.make("CoopManipReach-v0"))
     with pytest.raises(ValueError, match="predicate_features=12: the ParallelEnv"):
