@@ -245,7 +245,7 @@ def main(argv=None) -> int:
         leaders.append((PPC_BLIND, None, None))
     for m, source in zip(args.models, sources):
         leaders.append((f"{source[0]['algo']}:{Path(m).name}", source, source[0]))
-    requests = [(env_id, s, name if source is None else name, source, env_kwargs)
+    requests = [(env_id, s, name, source, env_kwargs)
                 for name, source, _ in leaders for s in seeds]
     results = run_episodes(requests, args.jobs)
     rows, episodes = [], {}

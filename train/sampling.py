@@ -201,8 +201,7 @@ class _Segments:
             obs = seg["obs"][t]
             obs[...] = normalize(raw) if normalize is not None else raw
             mean = means[t]
-            for i in range(k):  # one row at a time: the same bits for any split
-                mean[i] = policy.mean(obs[i:i + 1])[0]
+            mean[...] = policy.mean_rows(obs)  # one row at a time: the same bits for any split
             actions = seg["actions"][t]
             for i, g in enumerate(self.noise):
                 actions[i] = mean[i] + std * g.standard_normal(mean.shape[1], dtype=np.float32)

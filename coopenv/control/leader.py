@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import IntEnum
 
 import numpy as np
@@ -388,13 +388,9 @@ def default_leader_config(
     """
     base = LeaderConfig() if paper_funnels else COMPILED_FUNNEL_LEADER
     if tracking and not paper_funnels:
-        from dataclasses import replace
-
         base = replace(base, reference_width=TRACKING_REFERENCE_WIDTH)
     if force_limit is None and moment_limit is None:
         return base
-    from dataclasses import replace
-
     force = base.max_force if force_limit is None else min(float(force_limit), base.max_force)
     moment = base.max_moment if moment_limit is None else min(float(moment_limit), base.max_moment)
     return replace(base, max_force=force, max_moment=moment, c2=base.c2 * math.sqrt(force / base.max_force))

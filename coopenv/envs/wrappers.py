@@ -50,7 +50,24 @@ _L = LEADER_LAYOUT
 _TIMES = [PREDICATE_SLICES["time_to_open"].start, PREDICATE_SLICES["time_to_close"].start]
 
 
-class TargetRelativeObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
+class _FeatureObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """A wrapper whose observation is ``features(obs)`` of the env's, a function of the
+    observation alone (how a saved policy applies it), with float32 actions passed on as float64."""
+
+    @staticmethod
+    def features(obs: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        return self.features(obs), info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(np.asarray(action, dtype=np.float64))
+        return self.features(obs), reward, terminated, truncated, info
+
+
+class TargetRelativeObservation(_FeatureObservation):
     """Target-relative float32 features for a CoopManip leader (see the module docstring)."""
 
     size = 17
@@ -78,16 +95,8 @@ class TargetRelativeObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
         out[16] = o[_L.slice("robustness_hold")][0]
         return out
 
-    def reset(self, **kwargs):
-        obs, info = self.env.reset(**kwargs)
-        return self.features(obs), info
 
-    def step(self, action):
-        obs, reward, terminated, truncated, info = self.env.step(np.asarray(action, dtype=np.float64))
-        return self.features(obs), reward, terminated, truncated, info
-
-
-class PredicateObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
+class PredicateObservation(_FeatureObservation):
     """Formula-generic float32 features: the object's motion, the monitor and the predicate block
     (see the module docstring); for envs with ``predicate_features`` > 0."""
 
@@ -101,7 +110,6 @@ class PredicateObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
         if rows <= 0 or shape[0] != _L.size + rows * PREDICATE_SIZE:
             raise ValueError(f"env: PredicateObservation needs an env with predicate_features > 0, got the "
                              f"observation space {env.observation_space}")
-        self.rows = rows
         self.observation_space = spaces.Box(-np.inf, np.inf, (self.head + rows * PREDICATE_SIZE,), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, env.action_space.shape, np.float32)
 
@@ -119,14 +127,6 @@ class PredicateObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
         out[11] = o[_L.slice("robustness_hold")][0]
         out[PredicateObservation.head:] = block.reshape(-1)
         return out
-
-    def reset(self, **kwargs):
-        obs, info = self.env.reset(**kwargs)
-        return self.features(obs), info
-
-    def step(self, action):
-        obs, reward, terminated, truncated, info = self.env.step(np.asarray(action, dtype=np.float64))
-        return self.features(obs), reward, terminated, truncated, info
 
 
 #: name -> wrapper, as training configs and run.json name them

@@ -35,6 +35,7 @@ __all__ = [
     "FunnelSchedule",
     "compile_funnels",
     "fragment_tasks",
+    "group_by_centre",
     "paper_funnel_schedule",
 ]
 
@@ -179,6 +180,21 @@ def fragment_tasks(formula: Formula) -> list[tuple[float, float, np.ndarray, flo
     return sorted(tasks, key=lambda t: (t[0], t[1]))
 
 
+def group_by_centre(tasks) -> list[list]:
+    """Consecutive tasks (need, end, centre, radius, text), sorted as :func:`fragment_tasks` gives
+    them, at the same centre merged into one [need, end, centre, radius, texts]: the earliest need,
+    the latest end, the smallest radius."""
+    groups: list[list] = []
+    for need, end, center, radius, text in tasks:
+        if groups and np.allclose(groups[-1][2], center):
+            g = groups[-1]
+            g[0], g[1], g[3] = min(g[0], need), max(g[1], end), min(g[3], radius)
+            g[4].append(text)
+        else:
+            groups.append([need, end, center, radius, [text]])
+    return groups
+
+
 def compile_funnels(
     formula: Formula,
     start_position,
@@ -216,14 +232,7 @@ def compile_funnels(
     if p0.shape != (3,) or not np.all(np.isfinite(p0)):
         raise ValueError(f"start_position must be 3 finite numbers, got {start_position!r}")
 
-    groups: list[list] = []  # [need, end, center, radius, texts]
-    for need, end, center, radius, text in fragment_tasks(formula):
-        if groups and np.allclose(groups[-1][2], center):
-            g = groups[-1]
-            g[0], g[1], g[3] = min(g[0], need), max(g[1], end), min(g[3], radius)
-            g[4].append(text)
-        else:
-            groups.append([need, end, center, radius, [text]])
+    groups = group_by_centre(fragment_tasks(formula))
     segments = []
     t_switch, prev = 0.0, None
     for need, end, center, radius, texts in groups:

@@ -41,7 +41,7 @@ import numpy as np
 
 from ..validation import check_number, check_positive
 from .formula import Always, And, Component, Eventually, Formula, NormBall, Or, Until
-from .funnels import FragmentError, FunnelSchedule, FunnelSegment, compile_funnels
+from .funnels import FragmentError, FunnelSchedule, FunnelSegment, compile_funnels, group_by_centre
 
 __all__ = ["NoSoundPlanError", "PlanConfig", "KeepOut", "StayIn", "Plan", "compile_plan", "branch_constraints",
            "constraint_margins", "box_distance", "box_of"]
@@ -354,7 +354,8 @@ def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: 
     segments: list[FunnelSegment] = []
     t_switch, here = 0.0, np.asarray(start, dtype=float)
     vias = 0
-    for need, end, center, radius, text in _group(goals):
+    for need, end, center, radius, texts in group_by_centre(goals):
+        text = " & ".join(texts)
         bound = (radius - margin) / math.sqrt(3.0)
         if bound <= 0:
             raise NoSoundPlanError(f"compile_plan: margin {margin} is not below the radius {radius} of {text}")
@@ -400,19 +401,6 @@ def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: 
     sched = FunnelSchedule(tuple(segments), horizon)
     _verify(sched, goals, keep_outs, stay_ins, margin, branch)
     return Plan(sched, index, str(branch), tuple(goals), tuple(keep_outs), tuple(stay_ins), vias, _demand(sched))
-
-
-def _group(goals):
-    """Goals at the same centre merge into one (as compile_funnels does)."""
-    groups: list[list] = []
-    for need, end, center, radius, text in goals:
-        if groups and np.allclose(groups[-1][2], center):
-            g = groups[-1]
-            g[0], g[1], g[3] = min(g[0], need), max(g[1], end), min(g[3], radius)
-            g[4] = g[4] + " & " + text
-        else:
-            groups.append([need, end, center, radius, text])
-    return groups
 
 
 def _demand(sched: FunnelSchedule) -> float:

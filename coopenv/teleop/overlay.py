@@ -27,16 +27,12 @@ def _nodes(formula: Formula):
     while stack:
         node = stack.pop()
         yield node
-        for attr in ("operand", "left", "right"):
-            child = getattr(node, attr, None)
-            if isinstance(child, Formula):
-                stack.append(child)
-        stack.extend(getattr(node, "operands", ()))
+        stack.extend(node.children)
 
 
 def _balls(formula: Formula, inside: bool) -> list[tuple[np.ndarray, float]]:
     found = []
-    for node in _nodes(formula):
+    for node in formula.predicates():
         if isinstance(node, NormBall) and node.signal == "p" and node.inside == inside:
             region = (np.array(node.center, dtype=float), float(node.radius))
             if not any(np.allclose(region[0], c) and region[1] == r for c, r in found):
