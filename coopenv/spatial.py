@@ -19,6 +19,9 @@ from .jit import kernel
 
 __all__ = [
     "skew",
+    "grasp_matrix",
+    "internal_wrenches",
+    "internal_wrenches_into",
     "rpy_to_matrix",
     "matrix_to_rpy",
     "rotate_rpy",
@@ -161,6 +164,39 @@ def object_to_agent_jacobian_inv_transpose(p_io) -> np.ndarray:
     return J
 
 
+def grasp_matrix(p_io) -> np.ndarray:
+    """G = [J_o1^T ... J_oN^T] (6 x 6N): the object wrench sum_i J_oi^T u_i that the agents'
+    wrenches u_i (at their grasp points) exert at the centre of mass, the moment of each force
+    about it included. ``p_io``: (N, 3) grasp offsets in the world frame (eq. (6))."""
+    p = np.asarray(p_io, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3 or not np.all(np.isfinite(p)):
+        raise ValueError(f"p_io must be a finite (N, 3) array, got shape {p.shape}")
+    n = p.shape[0]
+    G = np.zeros((6, 6 * n))
+    for i in range(n):
+        G[:, 6 * i:6 * i + 6] = np.eye(6)
+        G[3:, 6 * i:6 * i + 3] = skew(p[i])
+    return G
+
+
+def internal_wrenches(p_io, u) -> np.ndarray:
+    """The internal part of the agents' wrenches: u - G^+ G u (G: :func:`grasp_matrix`), the
+    component that cancels in the object's net wrench (squeezing or pulling the object apart).
+    The rest, G^+ G u, is the least-norm split of the same net wrench over the grasps. (N, 6).
+
+    Without forming G^+ = G^T (G G^T)^-1: G G^T = sum_i [[I, S_i^T], [S_i, S_i S_i^T + I]]
+    (S_i = S(p_io,i)) is 6 x 6, and G_i^T lambda = [lambda_f + lambda_m x p_i; lambda_m]."""
+    p = np.asarray(p_io, dtype=float)
+    u = np.asarray(u, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3 or not np.all(np.isfinite(p)):
+        raise ValueError(f"p_io must be a finite (N, 3) array, got shape {p.shape}")
+    if u.shape != (p.shape[0], 6):
+        raise ValueError(f"u must be (N, 6) for {p.shape[0]} grasps, got shape {u.shape}")
+    out = np.empty((p.shape[0], 6))
+    internal_wrenches_into(np.ascontiguousarray(p), np.ascontiguousarray(u), out)
+    return out
+
+
 # ---------------------------------------------------------------------------- compiled helpers
 @kernel
 def matrix_to_rpy_into(R, eta):
@@ -204,3 +240,50 @@ def agent_wrench_into(eta, p_local, w, out):
     out[3] = m0 - (p1 * f2 - p2 * f1)
     out[4] = m1 - (p2 * f0 - p0 * f2)
     out[5] = m2 - (p0 * f1 - p1 * f0)
+
+
+@kernel
+def internal_wrenches_into(p, u, out):
+    """:func:`internal_wrenches` compiled: ``out`` (N, 6) gets u - G^+ G u for grasp offsets ``p``
+    (N, 3) and wrenches ``u`` (N, 6), through the 6 x 6 system G G^T lambda = G u."""
+    n = p.shape[0]
+    net = np.zeros(6)
+    gg = np.zeros((6, 6))
+    c0 = c1 = c2 = 0.0
+    for i in range(n):
+        px, py, pz = p[i, 0], p[i, 1], p[i, 2]
+        fx, fy, fz = u[i, 0], u[i, 1], u[i, 2]
+        net[0] += fx
+        net[1] += fy
+        net[2] += fz
+        net[3] += u[i, 3] + py * fz - pz * fy
+        net[4] += u[i, 4] + pz * fx - px * fz
+        net[5] += u[i, 5] + px * fy - py * fx
+        c0 += px
+        c1 += py
+        c2 += pz
+        # S S^T = |p|^2 I - p p^T
+        sq = px * px + py * py + pz * pz
+        for a in range(3):
+            for b in range(3):
+                gg[3 + a, 3 + b] -= p[i, a] * p[i, b]
+            gg[3 + a, 3 + a] += sq + 1.0
+    for a in range(3):
+        gg[a, a] = n
+    # lower-left S(c), upper-right S(c)^T = -S(c)
+    gg[3, 1], gg[3, 2] = -c2, c1
+    gg[4, 0], gg[4, 2] = c2, -c0
+    gg[5, 0], gg[5, 1] = -c1, c0
+    for a in range(3):
+        for b in range(3):
+            gg[a, 3 + b] = gg[3 + b, a]
+    lam = np.linalg.solve(gg, net)
+    for i in range(n):
+        px, py, pz = p[i, 0], p[i, 1], p[i, 2]
+        # G_i^T lambda = [lambda_f + lambda_m x p_i; lambda_m]
+        out[i, 0] = u[i, 0] - (lam[0] + lam[4] * pz - lam[5] * py)
+        out[i, 1] = u[i, 1] - (lam[1] + lam[5] * px - lam[3] * pz)
+        out[i, 2] = u[i, 2] - (lam[2] + lam[3] * py - lam[4] * px)
+        out[i, 3] = u[i, 3] - lam[3]
+        out[i, 4] = u[i, 4] - lam[4]
+        out[i, 5] = u[i, 5] - lam[5]

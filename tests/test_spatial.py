@@ -100,3 +100,33 @@ def test_wrap_angle(a):
 @given(eta_ok, vec3)
 def test_rotate_rpy_is_the_rotation_matrix_applied(eta, x):
     np.testing.assert_allclose(spatial.rotate_rpy(eta, x), spatial.rpy_to_matrix(eta) @ x, atol=1e-12)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 5), st.integers(0, 2**31 - 1))
+def test_internal_wrenches_are_the_null_space_part_of_the_grasp_map(n, seed):
+    """u - G^+ G u, computed without G^+: equal to the pseudo-inverse's, with no net wrench, and
+    the rest of u is the least-norm split of u's net wrench."""
+    from coopenv.spatial import grasp_matrix, internal_wrenches
+
+    rng = np.random.default_rng(seed)
+    p, u = rng.normal(0, 0.5, (n, 3)), rng.normal(0, 5.0, (n, 6))
+    G = grasp_matrix(p)
+    internal = internal_wrenches(p, u)
+    expected = u.reshape(-1) - np.linalg.pinv(G) @ (G @ u.reshape(-1))
+    np.testing.assert_allclose(internal.reshape(-1), expected, atol=1e-9)
+    np.testing.assert_allclose(G @ internal.reshape(-1), 0.0, atol=1e-9)
+
+
+def test_a_squeeze_is_internal_and_a_shared_lift_is_not():
+    from coopenv.spatial import internal_wrenches
+
+    p = np.array([[0.3, 0.0, 0.0], [-0.3, 0.0, 0.0]])
+    squeeze = np.array([[-2.0, 0, 0, 0, 0, 0], [2.0, 0, 0, 0, 0, 0]])
+    np.testing.assert_allclose(internal_wrenches(p, squeeze), squeeze, atol=1e-12)
+    lift = np.array([[0, 0, 1.0, 0, 0, 0], [0, 0, 1.0, 0, 0, 0]])
+    np.testing.assert_allclose(internal_wrenches(p, lift), 0.0, atol=1e-12)
+    with pytest.raises(ValueError, match="u must be"):
+        internal_wrenches(p, np.zeros((3, 6)))
+    with pytest.raises(ValueError, match="p_io"):
+        internal_wrenches(np.full((2, 3), np.nan), lift)

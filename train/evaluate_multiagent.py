@@ -11,8 +11,13 @@ what the paper asks of them:
 * ``release_speed`` / ``release_drift_m``: after the task's horizon the leader lets go (zero
   wrench) and the followers alone hold the object for 20 s: its speed at the end and how far it
   moved (Theorem 1: it comes to rest);
-* ``load_share``: the followers' summed vertical force over the object's weight, averaged over
-  the last 5 s of the task (the paper's followers carry ~1: the weight is theirs).
+* ``load_share``: each follower's vertical force over its share of the weight (m_o g / N_f),
+  averaged over the last 5 s of the task (the paper's followers carry ~1 each: the weight is
+  theirs); ``load_share`` is the followers' mean, ``load_share_min`` / ``_max`` the extremes over
+  followers and episodes (per-episode values in results.json);
+* ``internal_force_N``: the internal wrench's force (the part of the grasp wrenches that cancels
+  in the object's net wrench, :func:`coopenv.spatial.internal_wrenches`), all robots stacked,
+  averaged over the task: how hard the team squeezes the object.
 
 Writes results.json and results.csv into --out (default the run's folder, eval/).
 """
@@ -59,73 +64,65 @@ def parse_args(argv=None):
 
 
 def run_episode(env_config: dict, seed: int, learned: dict | None) -> dict:
-    """One held-out episode; ``learned`` maps roles to policies (None: the paper's controllers)."""
+    """One held-out episode; ``learned`` maps roles to policies (None: the paper's controllers).
+    The env runs on past the task's horizon in a release phase of RELEASE_SECONDS (the leader
+    idle), the one the role sets train with (:class:`coopenv.envs.ReleaseConfig`)."""
     import coopenv
     from coopenv.envs import baseline_policies
 
-    penv = coopenv.parallel_env(task_seed=seed, **env_config)
+    config = {**env_config, "release": {"probability": 1.0, "seconds": (RELEASE_SECONDS, RELEASE_SECONDS)}}
+    penv = coopenv.parallel_env(task_seed=seed, **config)
     obs, _ = penv.reset(seed=seed)
     ep = penv.episode
     sim = ep.sim
     base = baseline_policies(penv)
     policy = {a: (learned[a.split("_")[0]] if learned and a.split("_")[0] in learned else base[a])
               for a in penv.possible_agents}
-    weight = ep.mass * sim.config.world.gravity
     nf = sim.n_followers
     t0 = time.perf_counter()
-    ratios, shares, efforts = [], [], []
+    ratios, shares, efforts, squeeze = [], [], [], []
     last_seconds = 5.0
+    task_info, p_release, info = None, None, {}
     while penv.agents:
+        idle = ep.leader_idle
+        if idle and p_release is None:
+            p_release = sim.scene.payload.state.p.copy()
         actions = {a: policy[a](obs[a]) for a in penv.agents}
-        efforts.append(np.mean([np.linalg.norm(np.clip(actions[a], -1, 1)[:3]) for a in penv.agents]))
+        if not idle:
+            efforts.append(np.mean([np.linalg.norm(np.clip(actions[a], -1, 1)[:3]) for a in penv.agents]))
         obs, _, _, _, infos = penv.step(actions)
+        info = infos[penv.possible_agents[0]]
+        if idle:
+            continue
+        task_info = info
         t = sim.time
         if ep.schedule is not None:
             err = np.abs(sim.scene.payload.state.p - ep.schedule.target(t))
             gamma = ep.schedule.gamma(t)
             ratios.append(float(err.max() / gamma) if gamma > 0 else 0.0)
-        if nf and t > ep.task.horizon - last_seconds:
-            shares.append(float(sim.follower_wrenches[:, 2].sum() / weight))
-    info = infos[penv.possible_agents[0]]
+        if nf and "internal_force_N" in info:
+            squeeze.append(info["internal_force_N"])
+            if t > ep.task.horizon - last_seconds:
+                shares.append(info["load_share"])
     wall = time.perf_counter() - t0
-    failed = info["termination_reason"] is not None
-    rho = min(float(info["robustness"]), 0.0) if failed else float(info["robustness"])
+    failed = task_info["termination_reason"] is not None
+    rho = min(float(task_info["robustness"]), 0.0) if failed else float(task_info["robustness"])
+    share = np.mean(shares, axis=0) if shares else np.full(nf, math.nan)
     row = {
-        "seed": seed, "robustness": rho, "satisfied": bool(info["robustness_final"] and not failed and rho > 0),
-        "termination": info["termination_reason"], "violation_rate": float(np.mean(np.array(ratios) >= 1.0)),
+        "seed": seed, "robustness": rho,
+        "satisfied": bool(task_info["robustness_final"] and not failed and rho > 0),
+        "termination": task_info["termination_reason"], "violation_rate": float(np.mean(np.array(ratios) >= 1.0)),
         "effort": float(np.mean(efforts)), "wall_seconds": wall,
-        "load_share": float(np.mean(shares)) if shares else math.nan,
+        "load_share": float(np.sum(share) / nf) if nf else math.nan,
+        "load_share_per_follower": share.tolist(),
+        "internal_force_N": float(np.mean(squeeze)) if squeeze else math.nan,
     }
-    if nf and not failed:
-        row.update(_release(penv, policy))
+    if nf and not failed and p_release is not None:
+        ps = sim.scene.payload.state
+        row.update(release_speed=float(np.linalg.norm(ps.v[:3])),
+                   release_drift_m=float(np.linalg.norm(ps.p - p_release)), release_failure=info["termination_reason"])
     penv.close()
     return row
-
-
-def _release(penv, policy) -> dict:
-    """The leader lets go; the followers (learned or the paper's) hold the object alone."""
-    from coopenv.envs.common import action_to_wrench
-
-    ep = penv.episode
-    sim = ep.sim
-    nf = sim.n_followers
-    followers = [a for a in penv.possible_agents if a.startswith("follower")]
-    substeps = penv.config.control_substeps
-    p0 = sim.scene.payload.state.p.copy()
-    reason = None
-    for _ in range(int(round(RELEASE_SECONDS / (substeps * sim.dt)))):
-        residuals = np.zeros((nf, 6))
-        for a in followers:
-            i = penv.robot_index(a)
-            residuals[i] = action_to_wrench(policy[a](ep.observation(i)), penv.residual_limits, a)
-        sim.set_follower_residuals(residuals)
-        result = sim.rollout(substeps, wrenches=np.zeros((sim.scene.config.n_robots - nf, 6)), check_every=substeps)
-        if result.reason is not None:
-            reason = result.reason
-            break
-    ps = sim.scene.payload.state
-    return {"release_speed": float(np.linalg.norm(ps.v[:3])), "release_drift_m": float(np.linalg.norm(ps.p - p0)),
-            "release_failure": reason}
 
 
 def summarise(name: str, eps: list[dict]) -> dict:
@@ -142,7 +139,10 @@ def summarise(name: str, eps: list[dict]) -> dict:
         "robustness_mean": float(rho.mean()), "robustness_min": float(rho.min()),
         "violation_rate": mean("violation_rate"), "effort": mean("effort"),
         "failures": int(sum(e["termination"] is not None for e in eps)),
-        "load_share": mean("load_share"), "release_speed": mean("release_speed"),
+        "load_share": mean("load_share"),
+        "load_share_min": float(np.nanmin([min(e["load_share_per_follower"], default=math.nan) for e in eps])),
+        "load_share_max": float(np.nanmax([max(e["load_share_per_follower"], default=math.nan) for e in eps])),
+        "internal_force_N": mean("internal_force_N"), "release_speed": mean("release_speed"),
         "release_drift_m": mean("release_drift_m"),
         "release_failures": int(sum(e.get("release_failure") is not None for e in eps)),
         "wall_seconds_per_episode": mean("wall_seconds"),
@@ -165,7 +165,8 @@ def main(argv=None) -> int:
               f"(Wilson {rows[-1]['satisfaction_ci95'][0]:.2f}-{rows[-1]['satisfaction_ci95'][1]:.2f}), "
               f"mean robustness {rows[-1]['robustness_mean']:.4f}", flush=True)
     cols = ["controllers", "episodes", "satisfaction_rate", "robustness_mean", "robustness_min", "violation_rate",
-            "effort", "failures", "load_share", "release_speed", "release_drift_m", "wall_seconds_per_episode"]
+            "effort", "failures", "load_share", "load_share_min", "load_share_max", "internal_force_N",
+            "release_speed", "release_drift_m", "release_failures", "wall_seconds_per_episode"]
     out = Path(args.out or Path(args.run) / "eval")
     out.mkdir(parents=True, exist_ok=True)
     report_table(rows, cols, out, width=16)

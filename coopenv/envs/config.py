@@ -12,7 +12,8 @@ from ..team import TerminationConfig
 from ..team.capacity import check_payload
 from ..validation import check_int, check_non_negative, check_number, check_positive, is_number
 
-__all__ = ["RandomizationConfig", "EnvConfig", "ROLES", "FOLLOWER_ACTIONS", "FOLLOWER_LAWS", "PHYSICS_RATES"]
+__all__ = ["RandomizationConfig", "FollowerRoleConfig", "ReleaseConfig", "EnvConfig", "ROLES", "FOLLOWER_ACTIONS",
+           "FOLLOWER_LAWS", "PHYSICS_RATES"]
 
 #: the agents' roles, as agent names begin
 ROLES = ("follower", "leader")
@@ -49,6 +50,74 @@ class RandomizationConfig:
             check_non_negative(name, getattr(self, name))
         if self.grasp_radius_noise >= 0.2:
             raise ValueError(f"grasp_radius_noise must be below 0.2 m, got {self.grasp_radius_noise!r}")
+
+
+@dataclass(frozen=True)
+class FollowerRoleConfig:
+    """The role term of a follower agent's reward in the ParallelEnv (off by default): what the
+    paper asks of a follower (:mod:`coopenv.team.roles`), added to the team's STL reward.
+
+    Per env step, follower i gets ``- weight * dt * (load * |s_i - 1| + internal * |f_int,i| /
+    internal_scale + rest * idle * |pdot_o| / rest_speed)``, dt the control period (so the term
+    is a rate, per second, whatever the control rate): s_i its load share, f_int,i the force of its
+    internal wrench, idle whether the leader is idle (a release phase, :class:`ReleaseConfig`).
+    The paper's followers score near zero on the first and third and low on the second. Leaders'
+    rewards never include it: the leader's objective stays the task's robustness alone.
+
+    Attributes:
+        weight: the term's weight (0: off, the default; the multi-agent configs use 0.2).
+        load: weight of the load-share error |s_i - 1|.
+        internal: weight of the internal force over ``internal_scale``.
+        rest: weight of the object's speed over ``rest_speed`` while the leader is idle.
+        internal_scale: the force (N) that counts as one unit of squeeze (default 1 N).
+        rest_speed: the speed (m/s) that counts as one unit while idle (default 0.05 m/s).
+    """
+
+    weight: float = 0.0
+    load: float = 1.0
+    internal: float = 1.0
+    rest: float = 1.0
+    internal_scale: float = 1.0
+    rest_speed: float = 0.05
+
+    def __post_init__(self):
+        for name in ("weight", "load", "internal", "rest"):
+            check_non_negative(f"follower_role.{name}", getattr(self, name))
+        for name in ("internal_scale", "rest_speed"):
+            check_positive(f"follower_role.{name}", getattr(self, name))
+
+
+@dataclass(frozen=True)
+class ReleaseConfig:
+    """Release phases (off by default): with ``probability`` an episode runs on past the task's
+    horizon for a window drawn uniformly from ``seconds`` during which the leader is idle (zero
+    wrench, whoever drives it), so that followers learn what they are evaluated on: bringing the
+    object to rest alone (Theorem 1). The STL reward is final by then; ``info["leader_idle"]``
+    marks the window.
+
+    Attributes:
+        probability: the chance that an episode has a release phase (default 0).
+        seconds: (low, high) of the window's length (default 5-20 s).
+    """
+
+    probability: float = 0.0
+    seconds: tuple[float, float] = (5.0, 20.0)
+
+    def __post_init__(self):
+        check_number("release.probability", self.probability, low=0.0, high=1.0)
+        lo, hi = self.seconds if isinstance(self.seconds, (tuple, list)) and len(self.seconds) == 2 else (None, None)
+        if not (is_number(lo) and is_number(hi) and 0 < lo <= hi):
+            raise ValueError(f"release.seconds must be (low, high) with 0 < low <= high, got {self.seconds!r}")
+        object.__setattr__(self, "seconds", (float(lo), float(hi)))
+
+
+def _nested(value, cls, name: str):
+    """A nested config given as itself or as a mapping of its fields (YAML, RLlib env configs)."""
+    if isinstance(value, cls):
+        return value
+    if isinstance(value, dict):
+        return cls(**value)
+    raise TypeError(f"{name} must be a {cls.__name__} or a mapping of its fields, got {type(value).__name__}")
 
 
 @dataclass(frozen=True)
@@ -92,7 +161,15 @@ class EnvConfig:
             robustness) with ``potential_discount=1``, and of the learner's discounted return when
             it is the learner's discount (:mod:`coopenv.stl.shaping`). Needs a task in the paper's
             fragment.
-        potential_discount: that gamma (default 0.99).
+        potential_discount: that gamma (default 0.99), for this shaping and the next.
+        conjunct_potential: w, or 0 (default, off): the shaping gamma psi(s') - psi(s) with psi =
+            w times the sum of the top-level conjuncts' held robustness (each clipped to the
+            observation's robustness clip), for any formula: each conjunct's loss (an obstacle
+            entered, a corridor left) is felt at the step that causes it, where the robustness's
+            min hides it behind the unreached target. psi is kept at the end, so with
+            ``potential_discount=1`` the return is the robustness plus w times the sum of the
+            conjuncts' final robustness, less a start value
+            (:class:`~coopenv.stl.shaping.ConjunctPotential` says why).
         follower_law: the followers' weight estimate: ``band`` (default, ours: (13) projected onto
             a band around its settled value, :class:`~coopenv.control.FollowerConfig`: the
             estimate converges to m_o / N_f and the leader can lift and lower the object),
@@ -116,6 +193,11 @@ class EnvConfig:
             each predicate of the task its margin, gradient, window and role
             (:mod:`coopenv.stl.features`), so that one policy architecture serves any formula. A
             task with more predicate occurrences is refused at reset. The ParallelEnv refuses it.
+        follower_role: the role term of the followers' rewards in the ParallelEnv
+            (:class:`FollowerRoleConfig`, or a mapping of its fields; default off).
+        release: release phases after the task's horizon, the leader idle
+            (:class:`ReleaseConfig`, or a mapping; default off). The ParallelEnv's: CoopManip-v0
+            refuses them.
     """
 
     task: str = "paper"
@@ -139,15 +221,21 @@ class EnvConfig:
     failure_penalty: float = 1.0
     target_potential: float = 0.0
     potential_discount: float = 0.99
+    conjunct_potential: float = 0.0
     follower_law: str = "band"
     follower_action: str = "residual"
     residual_force_limit: float = 4.0
     residual_moment_limit: float = 0.5
     baseline_roles: tuple[str, ...] = ()
     predicate_features: int = 0
+    follower_role: FollowerRoleConfig = field(default_factory=FollowerRoleConfig)
+    release: ReleaseConfig = field(default_factory=ReleaseConfig)
 
     def __post_init__(self):
+        object.__setattr__(self, "follower_role", _nested(self.follower_role, FollowerRoleConfig, "follower_role"))
+        object.__setattr__(self, "release", _nested(self.release, ReleaseConfig, "release"))
         check_non_negative("target_potential", self.target_potential)
+        check_non_negative("conjunct_potential", self.conjunct_potential)
         check_number("potential_discount", self.potential_discount, low=0.0, high=1.0, low_open=True)
         if self.follower_law not in FOLLOWER_LAWS:
             raise ValueError(f"follower_law must be one of {FOLLOWER_LAWS}, got {self.follower_law!r}")

@@ -15,8 +15,9 @@ from ..stl import EVAL_SEED_START, RobustnessReward, Task, make_task, paper_funn
 from ..stl.features import PredicateFeatures
 from ..stl.funnels import FragmentError, FunnelSchedule
 from ..stl.planning import Plan, PlanConfig
-from ..stl.shaping import TargetPotential
+from ..stl.shaping import ConjunctPotential, TargetPotential
 from ..team import CoopSimulation, SimulationConfig, targets_outside_workspace
+from ..team.roles import FollowerSignals, follower_signals
 from ..teleop.overlay import TaskOverlay
 from .config import EnvConfig
 
@@ -82,6 +83,12 @@ class Episode:
                 raise ValueError(f"target_potential needs a task in the paper's fragment, got {self.task.text!r}")
             self.potential = TargetPotential(self.schedule, float(config.target_potential), config.potential_discount)
             self.potential.reset(self.sim.time, self.sim.scene.payload.state.p)
+        self.conjunct_potential: ConjunctPotential | None = None
+        if config.conjunct_potential > 0:
+            self.conjunct_potential = ConjunctPotential(self.task.formula, config.control_dt,
+                                                        float(config.conjunct_potential),
+                                                        config.potential_discount, ROBUSTNESS_CLIP)
+            self.conjunct_potential.reset(self.sample())
         #: the formula-generic task block of the leader's observation (None: not asked for)
         self.predicate_features = (PredicateFeatures(self.task.formula, config.predicate_features)
                                    if config.predicate_features else None)
@@ -89,6 +96,14 @@ class Episode:
         self.leader_tracking = self.plan is not None and self.plan.via_points > 0
         self._overlay: TaskOverlay | None = None
         self.horizon_steps = int(math.ceil(self.task.horizon / config.control_dt - 1e-9))
+        #: env steps of a release phase after the horizon (ReleaseConfig; 0: none). Drawn last, and
+        #: only when asked for, so that every other draw of a seed stays as it was
+        self.release_steps = 0
+        if config.release.probability > 0 and rng.uniform() < config.release.probability:
+            seconds = float(rng.uniform(*config.release.seconds))
+            self.release_steps = int(math.ceil(seconds / config.control_dt - 1e-9))
+        #: the episode's last env step: the horizon, or the end of its release phase
+        self.end_steps = self.horizon_steps + self.release_steps
         self.env_steps = 0
         self.termination_reason: str | None = None
         self.mass = mass
@@ -138,14 +153,17 @@ class Episode:
         """After the physics substeps of one env step: reward, termination, truncation, info."""
         self.env_steps += 1
         reason = self.sim.health()
-        truncated = reason is None and self.env_steps >= self.horizon_steps
+        truncated = reason is None and self.env_steps >= self.end_steps
         over = reason is not None or truncated
         if reason == "physics_failed":
             reward = 0.0
         else:
-            reward = self.reward.step(self.sample(), episode_over=over)
-        if self.potential is not None and reason != "physics_failed":
-            reward += self.potential.step(self.sim.time, self.sim.scene.payload.state.p, episode_over=over)
+            sample = self.sample()
+            reward = self.reward.step(sample, episode_over=over)
+            if self.potential is not None:
+                reward += self.potential.step(self.sim.time, self.sim.scene.payload.state.p, episode_over=over)
+            if self.conjunct_potential is not None:
+                reward += self.conjunct_potential.step(sample, episode_over=over)
         if reason is not None:
             reward -= self.config.failure_penalty
         self.termination_reason = reason
@@ -156,13 +174,24 @@ class Episode:
         return {
             "t": self.sim.time,
             "termination_reason": self.termination_reason,
-            "truncated_by_horizon": self.termination_reason is None and self.env_steps >= self.horizon_steps,
+            "truncated_by_horizon": self.termination_reason is None and self.env_steps >= self.end_steps,
+            "leader_idle": self.leader_idle,
             "robustness": self.reward.value,
             "robustness_interval": (mon.lower, mon.upper),
             "robustness_final": mon.done,
             "task": self.task.text,
             "object_mass": self.mass,
         }
+
+    @property
+    def leader_idle(self) -> bool:
+        """Whether the leader is idle now: the release phase after the horizon (ReleaseConfig)."""
+        return self.release_steps > 0 and self.env_steps >= self.horizon_steps
+
+    def follower_signals(self) -> FollowerSignals:
+        """Load shares, internal forces and the object's speed after the last step
+        (:mod:`coopenv.team.roles`), with the episode's true mass."""
+        return follower_signals(self.sim, self.mass)
 
     # ------------------------------------------------------------------------- rendering
     def show_task(self) -> TaskOverlay:

@@ -112,6 +112,9 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
             raise ValueError(f"CoopManip-v0 has one learned leader, got n_leaders={config.n_leaders}")
         if "leader" in config.baseline_roles:
             raise ValueError("baseline_roles: CoopManip-v0's leader is the learner; use the ParallelEnv for that")
+        if config.release.probability > 0:
+            raise ValueError(f"release.probability={config.release.probability}: release phases idle the leader, "
+                             "which is CoopManip-v0's learner; they are the ParallelEnv's (followers as agents)")
         self.config = config
         self.render_mode = render_mode
         self.follower_config = follower_config or config.follower_config()

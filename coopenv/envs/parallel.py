@@ -195,22 +195,40 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
             raise ValueError(f"actions for agents that are not alive: {unknown} (alive: {self.agents})")
         ep = self._episode
         sim = ep.sim
+        cfg = self.config
+        idle = ep.leader_idle  # a release phase: the leaders hold zero, whoever drives them
+        inside_leader = None if idle else self._inside_leader
         if self._laws_inside:
-            residuals = np.zeros((self.config.n_followers, 6))
+            residuals = np.zeros((cfg.n_followers, 6))
             for a in self._follower_agents:
                 residuals[self._index[a]] = action_to_wrench(actions[a], self._residual_limits, a)
             sim.set_follower_residuals(residuals)
             held = self._leader_agents  # an inside PPC leader is not an agent
         else:
             held = self.agents
-        wrenches = [action_to_wrench(actions[a], self._limits(a), a) for a in held]
-        substeps = self.config.control_substeps
-        sim.rollout(substeps, wrenches=np.array(wrenches).reshape(len(held), 6), leader=self._inside_leader,
+        wrenches = [action_to_wrench(actions[a], self._limits(a), a) for a in held]  # checked even when idle
+        if idle:  # every leader robot (an inside PPC leader's too) holds zero
+            wrenches = [w for a, w in zip(held, wrenches) if not a.startswith("leader")]
+            wrenches += [np.zeros(6)] * cfg.n_leaders
+        substeps = cfg.control_substeps
+        sim.rollout(substeps, wrenches=np.array(wrenches).reshape(-1, 6), leader=inside_leader,
                     check_every=substeps)
         reward, terminated, truncated, info = ep.finish_step()
         agents = self.agents
         obs = {a: ep.observation(self._index[a]) for a in agents}
         rewards = {a: reward for a in agents}
+        if cfg.n_followers and ep.termination_reason != "physics_failed":
+            signals = ep.follower_signals()
+            info.update(load_share=signals.load_share.tolist(), internal_force_N=signals.internal_force_total,
+                        object_speed=signals.object_speed)
+            role = cfg.follower_role
+            if role.weight > 0:
+                for a in self._follower_agents:
+                    i = self._index[a]
+                    rewards[a] = reward - role.weight * cfg.control_dt * (
+                        role.load * abs(signals.load_share[i] - 1.0)
+                        + role.internal * signals.internal_force[i] / role.internal_scale
+                        + (role.rest * signals.object_speed / role.rest_speed if idle else 0.0))
         terms = {a: terminated for a in agents}
         truncs = {a: truncated for a in agents}
         infos = {a: dict(info) for a in agents}

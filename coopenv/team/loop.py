@@ -34,6 +34,7 @@ from ..control.observation import FOLLOWER_LAYOUT
 from ..jit import entry_point
 from ..sim import Scene, build_scene
 from ..sim.payload import Packed
+from ..spatial import rpy_to_matrix
 from .config import SimulationConfig, TerminationConfig
 from .kernel import (
     LIMITS_SIZE,
@@ -154,6 +155,11 @@ class CoopSimulation:
     def mass_estimates(self) -> np.ndarray:
         """m_hat of each attached follower (a copy)."""
         return self._fstate[:, FollowerState.M_HAT].copy()
+
+    @property
+    def grasp_offsets(self) -> np.ndarray:
+        """p_io: each grasp point's offset from the object's centre of mass, world frame (N, 3)."""
+        return self._offsets @ rpy_to_matrix(self.scene.payload.state.eta).T
 
     @property
     def follower_wrenches(self) -> np.ndarray:

@@ -172,3 +172,55 @@ def test_target_potential_telescopes_in_the_discounted_return(seed, gamma, ends)
     end = 0.0 if ends else shaping.potential(times[-1], p[-1])
     assert total == pytest.approx(gamma ** (len(times) - 1) * end - psi0, abs=1e-9)
     assert shaping.potential(times[5], task.schedule().target(times[5])) == 0.0
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.floats(0.9, 1.0), st.sampled_from(["avoid", "until", "either", "sequence"]))
+def test_conjunct_potential_sums_to_the_conjuncts_final_robustness(seed, gamma, family):
+    """sum_k gamma^k F_k = gamma^T psi_T - psi_0 for any trace, on formulas beyond the fragment
+    too: psi_0 from the start alone, psi_T = w sum_j clip(rho_j) once the horizon has passed."""
+    from coopenv.stl.shaping import ConjunctPotential, top_level_conjuncts
+
+    task = make_task(family, seed=seed % 1000)
+    dt = 0.5
+    n = int(np.ceil(task.formula.horizon / dt)) + 2
+    shaping = ConjunctPotential(task.formula, dt, weight=1.5, gamma=gamma, clip=10.0)
+    rng = np.random.default_rng(seed)
+    p = np.cumsum(rng.normal(0.0, 0.1, (n, 3)), axis=0) + task.start
+
+    def psi(k):
+        holds = []
+        for c in top_level_conjuncts(task.formula):
+            m = OnlineMonitor(c, dt)
+            for row in p[: k + 1]:
+                m.update({"p": row})
+            holds.append(min(max(m.hold, -10.0), 10.0))
+        return 1.5 * sum(holds)
+
+    shaping.reset({"p": p[0]})
+    total = sum(gamma ** (k - 1) * shaping.step({"p": p[k]}, episode_over=k == n - 1) for k in range(1, n))
+    assert total == pytest.approx(gamma ** (n - 1) * psi(n - 1) - psi(0), abs=1e-9)
+    times = np.arange(n) * dt
+    final = [c.robustness(times, {"p": p}) for c in top_level_conjuncts(task.formula)]
+    assert psi(n - 1) == pytest.approx(1.5 * sum(np.clip(final, -10, 10)))
+
+
+def test_conjunct_potential_charges_the_step_that_enters_an_obstacle():
+    """Reach a target past an obstacle: the step into the obstacle costs nothing under ``dense``
+    (the far target binds the min) and costs its depth under the conjunct potential."""
+    from coopenv.stl.shaping import ConjunctPotential
+
+    f = parse("F[0,10](norm(p - [1,0,0]) <= 0.1) & G[0,10](norm(p - [0.5,0,0]) >= 0.2)")
+    start, inside = {"p": np.zeros(3)}, {"p": np.array([0.45, 0.0, 0.0])}
+    dense = RobustnessReward(f, 1.0, "dense")
+    dense.reset(start)
+    shaping = ConjunctPotential(f, 1.0, weight=1.0, gamma=1.0, clip=10.0)
+    shaping.reset(start)
+    r_dense, r_shaped = dense.step(inside), shaping.step(inside)
+    assert r_dense == pytest.approx(0.45)  # the target's margin grew by 0.45, the obstacle is not the min
+    # the target conjunct gains 0.45, the obstacle conjunct falls from 0.3 to -0.15
+    assert r_shaped == pytest.approx(0.45 - 0.45)
+    leave = {"p": np.array([1.0, 0.0, 0.0])}
+    assert shaping.step(leave) == pytest.approx(0.55)  # the obstacle's min is kept: no refund for leaving it
+    with pytest.raises(ValueError, match="conjunct_potential"):
+        ConjunctPotential(f, 1.0, weight=-1.0, gamma=1.0, clip=10.0)
