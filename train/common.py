@@ -42,9 +42,11 @@ def load_config(algo: str, task: str, path: str | None = None) -> dict:
     return cfg
 
 
-def make_env_fn(env_id: str, env_kwargs: dict | None = None, wrapper: str | None = None):
+def make_env_fn(env_id: str, env_kwargs: dict | None = None, wrapper: str | None = None,
+                horizon_terminal: bool = False):
     """A factory of Monitor-wrapped envs (SubprocVecEnv takes factories), with an optional
-    observation wrapper from :data:`coopenv.envs.wrappers.WRAPPERS`."""
+    observation wrapper from :data:`coopenv.envs.wrappers.WRAPPERS` and, with
+    ``horizon_terminal``, :class:`~coopenv.envs.wrappers.HorizonIsTerminal`."""
 
     def make():
         import signal
@@ -60,6 +62,10 @@ def make_env_fn(env_id: str, env_kwargs: dict | None = None, wrapper: str | None
             from coopenv.envs.wrappers import WRAPPERS
 
             env = WRAPPERS[wrapper](env)
+        if horizon_terminal:
+            from coopenv.envs.wrappers import HorizonIsTerminal
+
+            env = HorizonIsTerminal(env)
         return Monitor(env)
 
     return make

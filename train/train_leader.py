@@ -161,6 +161,7 @@ class Plan:
     policy: str
     hyperparameters: dict
     after: dict  # warmup.after: the hyperparameters that change once the main env takes over
+    horizon_terminal: bool = False  # the end at the formula's horizon is terminal (no bootstrap)
 
     @classmethod
     def from_config(cls, cfg: dict) -> Plan:
@@ -185,9 +186,13 @@ class Plan:
                 raise ValueError(f"warmup.after: only learning_rate can change after the warm-up, got {key!r}")
             if not (isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0):
                 raise ValueError(f"warmup.after.learning_rate must be a positive number, got {value!r}")
+        horizon_terminal = cfg.pop("horizon_terminal", False)
+        if not isinstance(horizon_terminal, bool):
+            raise ValueError(f"horizon_terminal must be true or false, got {horizon_terminal!r}")
         return cls(env_id=cfg.pop("env_id"), env_kwargs=cfg.pop("env_kwargs", None) or {}, timesteps=timesteps,
                    warmup=warmup, wrapper=cfg.pop("wrapper", None), normalize=cfg.pop("normalize", None),
-                   sampling=sampling, policy=cfg.pop("policy", "MlpPolicy"), hyperparameters=cfg, after=after)
+                   sampling=sampling, policy=cfg.pop("policy", "MlpPolicy"), hyperparameters=cfg, after=after,
+                   horizon_terminal=horizon_terminal)
 
 
 
@@ -229,7 +234,8 @@ class Run:
         from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
         args = self.args
-        fns = [make_env_fn(env_id, env_kwargs, self.plan.wrapper) for _ in range(args.n_envs)]
+        fns = [make_env_fn(env_id, env_kwargs, self.plan.wrapper, self.plan.horizon_terminal)
+               for _ in range(args.n_envs)]
         if self.plan.sampling is not None:
             k = self.plan.sampling.get("envs_per_worker", 1)
             if args.n_envs % k:
@@ -365,7 +371,8 @@ class Run:
         steps = int(self.model.num_timesteps)
         return {
             "algo": args.algo, "task": args.task, "env_id": plan.env_id, "env_kwargs": plan.env_kwargs,
-            "wrapper": plan.wrapper, "warmup": plan.warmup, "config_file": args.config,
+            "wrapper": plan.wrapper, "warmup": plan.warmup, "horizon_terminal": plan.horizon_terminal,
+            "config_file": args.config,
             "timesteps": steps, "timesteps_asked": args.timesteps, "n_envs": args.n_envs, "seed": args.seed,
             "wall_seconds": total_wall, "steps_per_second": steps / total_wall if total_wall > 0 else 0.0,
             "raw_step_us": self.raw_step_us,

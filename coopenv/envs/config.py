@@ -159,8 +159,10 @@ class EnvConfig:
             gamma psi(s') - psi(s), psi = -w |p_o - active funnel target| (0 at the episode's end),
             to the reward. It keeps the maximiser of the undiscounted return (the formula's
             robustness) with ``potential_discount=1``, and of the learner's discounted return when
-            it is the learner's discount (:mod:`coopenv.stl.shaping`). Needs a task in the paper's
-            fragment.
+            it is the learner's discount (:mod:`coopenv.stl.shaping`). Needs a task with a sound
+            plan: the paper's fragment, or the extended compiler's (:mod:`coopenv.stl.planning`:
+            the active target is then its active via-point, round obstacles and along corridors).
+            The plan shapes the reward only; no observation shows it.
         potential_discount: that gamma (default 0.99), for this shaping and the next.
         conjunct_potential: w, or 0 (default, off): the shaping gamma psi(s') - psi(s) with psi =
             w times the sum of the top-level conjuncts' held robustness (each clipped to the

@@ -80,7 +80,8 @@ class Episode:
         self.potential: TargetPotential | None = None
         if config.target_potential > 0:
             if self.schedule is None:
-                raise ValueError(f"target_potential needs a task in the paper's fragment, got {self.task.text!r}")
+                raise ValueError(f"target_potential needs a task with a sound plan, got {self.task.text!r}: "
+                                 f"{self.schedule_error}")
             self.potential = TargetPotential(self.schedule, float(config.target_potential), config.potential_discount)
             self.potential.reset(self.sim.time, self.sim.scene.payload.state.p)
         self.conjunct_potential: ConjunctPotential | None = None

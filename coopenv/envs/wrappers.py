@@ -43,7 +43,7 @@ from gymnasium import spaces
 from ..control.observation import LEADER_LAYOUT
 from ..stl.features import PREDICATE_SIZE, PREDICATE_SLICES
 
-__all__ = ["TargetRelativeObservation", "PredicateObservation", "WRAPPERS"]
+__all__ = ["TargetRelativeObservation", "PredicateObservation", "HorizonIsTerminal", "WRAPPERS"]
 
 _L = LEADER_LAYOUT
 
@@ -131,3 +131,22 @@ class PredicateObservation(_FeatureObservation):
 
 #: name -> wrapper, as training configs and run.json name them
 WRAPPERS = {"target_relative": TargetRelativeObservation, "predicates": PredicateObservation}
+
+
+class HorizonIsTerminal(gym.Wrapper):
+    """Report the end at the formula's horizon (and at the end of a release phase) as a
+    termination, not a truncation.
+
+    The envs call that end a truncation, the Gymnasium reading of a time limit. For a learner it is
+    terminal: the robustness is final and nothing after it is rewarded, and its observation carries
+    the time left. The difference matters to a learner that bootstraps gamma V(s_T) at a truncation
+    (SB3's PPO does) when the reward holds a potential-based shaping with its refund of -psi at the
+    last step (:mod:`coopenv.stl.shaping`): V(s_T) is learnt from V(s_{T-1}), which holds that
+    refund, so the refund is paid twice and ending far from the target pays. Dynamics, rewards and
+    observations are unchanged; failures stay terminations."""
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if truncated and info.get("truncated_by_horizon"):
+            terminated, truncated = True, False
+        return obs, reward, terminated, truncated, info

@@ -1,7 +1,10 @@
 # PPO on CoopManipAvoid-v0 (reach and hold round an obstacle), on the formula-generic observation.
-# A first, untuned configuration: the reach config's hyperparameters and step budget.
+# The reach config's hyperparameters and step budget, each conjunct's loss charged when it happens.
 env_id: CoopManipAvoid-v0
 wrapper: predicates   # coopenv.envs.wrappers.PredicateObservation: the predicate block, no funnel target
+env_kwargs:
+  conjunct_potential: 1.0  # shaping by the sum of the conjuncts' held robustness (coopenv.stl.shaping) ...
+  potential_discount: 1.0  # ... undiscounted, kept at the end: a bonus on every conjunct's final robustness
 n_timesteps: 550000   # the run's env steps (--timesteps overrides)
 sampling:             # train/sampling.py: each worker runs the policy itself and collects whole segments
   envs_per_worker: 1

@@ -17,4 +17,11 @@ model:                         # DefaultModelConfig
   fcnet_hiddens: [128, 128]
   fcnet_activation: tanh
   vf_share_layers: false
-env_kwargs: {}                 # extra coopenv.parallel_env keywords (EnvConfig fields)
+env_kwargs:                    # extra coopenv.parallel_env keywords (EnvConfig fields)
+  follower_role:               # the followers' role term (coopenv.envs.FollowerRoleConfig): load share,
+    weight: 0.2                # internal wrench, rest while the leader is idle; leaders never get it
+  release:                     # release phases after the horizon, the leader idle (ReleaseConfig);
+    probability: 0.5           # train_multiagent.py keeps them only where followers learn
+    seconds: [5.0, 20.0]
+  residual_force_limit: 1.0    # a follower's residual: 1 N / 0.125 N m an action unit (the env's
+  residual_moment_limit: 0.125 # default 4 N is 16 times a follower's share of the slab's weight)
