@@ -51,6 +51,13 @@ def parse_args(argv=None):
     ap.add_argument("--checkpoint", default=None, help="checkpoint folder (default the run's final one)")
     ap.add_argument("--episodes", type=positive_int, default=50)
     ap.add_argument("--seed-start", type=nonnegative_int, default=10_000, help="first held-out task seed")
+    ap.add_argument("--n-followers", type=positive_int, default=None,
+                    help="evaluate with this many followers (default the run's; a follower's observation does "
+                         "not depend on the team size, so a follower policy runs on any)")
+    ap.add_argument("--no-baseline", action="store_true", help="leave the paper's controllers' row out")
+    ap.add_argument("--curve", action="store_true",
+                    help="a learning curve: every checkpoints/iter_N of the run on the held-out seeds, "
+                         "against env steps and wall minutes (curve.json in --out)")
     ap.add_argument("--out", default=None)
     args = ap.parse_args(argv)
     run = Path(args.run)
@@ -149,15 +156,78 @@ def summarise(name: str, eps: list[dict]) -> dict:
     }
 
 
+def _env_config(args) -> dict:
+    env_config = {k: v for k, v in args.meta["env_config"].items() if k != "task_seed"}
+    if args.n_followers is not None:
+        env_config["n_followers"] = args.n_followers
+    return env_config
+
+
+def learning_curve(args) -> dict:
+    """Each saved iteration's checkpoint on the held-out seeds: satisfaction and the follower
+    metrics against the env steps and wall minutes the run's run.json logged for it."""
+    meta, run = args.meta, Path(args.run)
+    env_config = _env_config(args)
+    seeds = list(range(args.seed_start, args.seed_start + args.episodes))
+    logged = {row["iteration"]: row for row in meta["iterations"]}
+    points = []
+    for ckpt in sorted((run / "checkpoints").glob("iter_*"), key=lambda d: int(d.name.split("_")[1])):
+        it = int(ckpt.name.split("_")[1])
+        row = summarise(ckpt.name, [run_episode(env_config, s, load_policies(ckpt)) for s in seeds])
+        row.update(iteration=it, env_steps=logged.get(it, {}).get("env_steps"),
+                   wall_minutes=logged.get(it, {}).get("wall_seconds", math.nan) / 60.0)
+        points.append(row)
+        print(f"{ckpt.name}: env steps {row['env_steps']}, {row['wall_minutes']:.1f} min, satisfied "
+              f"{row['satisfaction_rate']:.0%}, load share {row['load_share']:.2f}, internal "
+              f"{row['internal_force_N']:.2f} N, release {row['release_speed']:.3g} m/s", flush=True)
+    return {"run": str(run), "seeds": seeds, "env_config": env_config, "points": points}
+
+
+def plot_curve(curve: dict, path: Path) -> None:
+    """Satisfaction, load share, internal force and release speed against env steps (top axis:
+    wall minutes)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pts = [p for p in curve["points"] if p["env_steps"] is not None]
+    steps = np.array([p["env_steps"] for p in pts], dtype=float)
+    panels = [("satisfaction_rate", "satisfied (held-out)", None), ("load_share", "load share", (0.8, 1.2)),
+              ("internal_force_N", "internal force [N]", None),
+              ("release_speed", "speed after release [m/s]", (0, 0.01))]
+    fig, axes = plt.subplots(1, 4, figsize=(14, 3))
+    for ax, (key, label, band) in zip(axes, panels):
+        ax.plot(steps, [p[key] for p in pts], "o-")
+        if band is not None:
+            ax.axhspan(*band, color="tab:green", alpha=0.15, label="target")
+        ax.set_xlabel("env steps")
+        ax.set_title(label, fontsize=9)
+    axes[0].set_ylim(-0.05, 1.05)
+    name = Path(curve["run"]).name
+    fig.suptitle(f"{name}: {pts[-1]['wall_minutes']:.0f} min of training at the last point" if pts else name,
+                 fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
 def main(argv=None) -> int:
     args = parse_args(argv)
-    meta = args.meta
-    env_config = {k: v for k, v in meta["env_config"].items() if k != "task_seed"}
+    out = Path(args.out or Path(args.run) / "eval")
+    out.mkdir(parents=True, exist_ok=True)
+    if args.curve:
+        curve = learning_curve(args)
+        (out / "curve.json").write_text(json.dumps(curve, indent=2, default=str))
+        plot_curve(curve, out / "curve.png")
+        return 0
+    env_config = _env_config(args)
     learned = load_policies(args.checkpoint)
     seeds = list(range(args.seed_start, args.seed_start + args.episodes))
     roles = "+".join(sorted(learned))
     rows, episodes = [], {}
-    for name, policies in ((f"learned {roles}", learned), ("paper's controllers", None)):
+    sets = [(f"learned {roles}", learned)] + ([] if args.no_baseline else [("paper's controllers", None)])
+    for name, policies in sets:
         eps = [run_episode(env_config, s, policies) for s in seeds]
         episodes[name] = eps
         rows.append(summarise(name, eps))
@@ -167,8 +237,6 @@ def main(argv=None) -> int:
     cols = ["controllers", "episodes", "satisfaction_rate", "robustness_mean", "robustness_min", "violation_rate",
             "effort", "failures", "load_share", "load_share_min", "load_share_max", "internal_force_N",
             "release_speed", "release_drift_m", "release_failures", "wall_seconds_per_episode"]
-    out = Path(args.out or Path(args.run) / "eval")
-    out.mkdir(parents=True, exist_ok=True)
     report_table(rows, cols, out, width=16)
     (out / "results.json").write_text(json.dumps(
         {"run": str(args.run), "checkpoint": str(args.checkpoint), "env_config": env_config, "seeds": seeds,

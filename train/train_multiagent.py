@@ -62,9 +62,14 @@ def make_env(env_config: dict):
 
 
 def env_config_for(task: str, n_followers: int, roles, extra: dict | None = None) -> dict:
-    """The ParallelEnv's keywords: the roles that do not learn are driven inside it."""
+    """The ParallelEnv's keywords: the roles that do not learn are driven inside it. Release
+    phases (``release`` in ``extra``) are kept only where followers learn: they are what the
+    phases teach, and a learned leader would spend those steps idle."""
     baseline = tuple(r for r in ROLES if r not in roles)
-    return {"task": task, "n_followers": n_followers, "baseline_roles": list(baseline), **(extra or {})}
+    extra = dict(extra or {})
+    if "follower" not in roles:
+        extra.pop("release", None)
+    return {"task": task, "n_followers": n_followers, "baseline_roles": list(baseline), **extra}
 
 
 def build_config(args, cfg: dict):
@@ -115,7 +120,8 @@ def parse_args(argv=None):
         args.cfg = load_config(args.task, args.config)
         import coopenv
 
-        coopenv.parallel_env(**env_config_for(args.task, args.n_followers, args.roles)).close()
+        extra = args.cfg.get("env_kwargs")
+        coopenv.parallel_env(**env_config_for(args.task, args.n_followers, args.roles, extra)).close()
     except ValueError as exc:
         ap.error(str(exc))
     return args

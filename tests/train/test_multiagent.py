@@ -37,9 +37,16 @@ def test_one_iteration_checkpoint_restore_and_act(tmp_path):
     assert set(policies) == {"follower"}
     action = policies["follower"](np.zeros(28))
     assert action.shape == (6,) and np.all(np.abs(action) <= 1)
+    assert meta["env_config"]["follower_role"]["weight"] > 0 and meta["env_config"]["release"]["probability"] > 0
     row = evaluate_multiagent.run_episode(meta["env_config"], 10000, policies)  # a held-out seed
     assert np.isfinite(row["robustness"]) and 0.0 <= row["violation_rate"] <= 1.0
-    assert np.isfinite(row["load_share"])
+    assert np.isfinite(row["load_share"]) and len(row["load_share_per_follower"]) == 2
+    assert row["internal_force_N"] > 0 and "release_speed" in row
+    # the follower policy on a larger team: its observation does not depend on N
+    row3 = evaluate_multiagent.run_episode({**meta["env_config"], "n_followers": 3}, 10001, policies)
+    assert len(row3["load_share_per_follower"]) == 3 and np.isfinite(row3["robustness"])
+    leader_only = train_multiagent.env_config_for("reach", 2, ["leader"], cfg["env_kwargs"])
+    assert "release" not in leader_only and leader_only["baseline_roles"] == ["follower"]
 
 
 def test_rllibs_wrapper_renders_the_parallel_env():
