@@ -115,9 +115,21 @@ def parse_args(argv=None):
     ap.add_argument("--seed", type=nonnegative_int, default=0)
     ap.add_argument("--config", default=None, help="hyperparameter file (default train/configs/rllib_{task}.yml)")
     ap.add_argument("--out", default=None, help="output folder (default runs/rllib_{task}_{roles})")
+    ap.add_argument("--resume", metavar="DIR", default=None,
+                    help="continue the run saved in DIR from its final checkpoint (its task, team, roles, seed and "
+                         "hyperparameters; --iterations and --max-minutes count the whole run)")
     args = ap.parse_args(argv)
+    args.previous = None
+    if args.resume is not None:
+        run_file = Path(args.resume) / "run.json"
+        if not run_file.is_file() or not (Path(args.resume) / "checkpoints" / "final").is_dir():
+            ap.error(f"--resume: no run.json and checkpoints/final in {args.resume!r}")
+        args.previous = json.loads(run_file.read_text())
+        for key in ("task", "n_followers", "roles", "seed"):
+            setattr(args, key, args.previous[key])
+        args.out = args.resume
     try:
-        args.cfg = load_config(args.task, args.config)
+        args.cfg = args.previous["hyperparameters"] if args.previous else load_config(args.task, args.config)
         import coopenv
 
         extra = args.cfg.get("env_kwargs")
@@ -150,25 +162,38 @@ def main(argv=None) -> int:
     else:
         ray.init(num_cpus=args.num_cpus, include_dashboard=False, log_to_driver=False)
     config = build_config(args, args.cfg)
-    meta = {
-        "command": "python " + " ".join([sys.argv[0], *(argv if argv is not None else sys.argv[1:])]),
-        "task": args.task, "n_followers": args.n_followers, "roles": sorted(set(args.roles)),
-        "env_config": config.env_config, "hyperparameters": args.cfg, "seed": args.seed,
-        "num_env_runners": args.num_env_runners, "address": args.address, "iterations": [],
-    }
-    algo = config.build_algo()
-    start = time.perf_counter()
+    command = "python " + " ".join([sys.argv[0], *(argv if argv is not None else sys.argv[1:])])
+    if args.previous is not None:  # the saved run goes on: its iterations, wall time and env steps carry over
+        from ray.rllib.algorithms.algorithm import Algorithm
+
+        meta = args.previous
+        meta.setdefault("resumed_by", []).append(command)
+        algo = Algorithm.from_checkpoint(str((out / "checkpoints" / "final").resolve()))
+        done = meta["iterations"][-1] if meta["iterations"] else {"iteration": 0, "wall_seconds": 0.0, "env_steps": 0}
+    else:
+        meta = {
+            "command": command,
+            "task": args.task, "n_followers": args.n_followers, "roles": sorted(set(args.roles)),
+            "env_config": config.env_config, "hyperparameters": args.cfg, "seed": args.seed,
+            "num_env_runners": args.num_env_runners, "address": args.address, "iterations": [],
+        }
+        algo = config.build_algo()
+        done = {"iteration": 0, "wall_seconds": 0.0, "env_steps": 0}
+    start = time.perf_counter() - done["wall_seconds"]
+    steps_offset = None
     stop = {}
     previous = {sig: signal.signal(sig, lambda signum, _f: stop.setdefault("signal", signal.Signals(signum).name))
                 for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        for it in range(1, args.iterations + 1):
+        for it in range(done["iteration"] + 1, args.iterations + 1):
             result = algo.train()
+            steps = _metric(result, "env_runners/num_env_steps_sampled_lifetime", "num_env_steps_sampled_lifetime")
+            if steps_offset is None:  # a restored algorithm may count its env steps from zero again
+                steps_offset = done["env_steps"] if steps < done["env_steps"] else 0
             row = {
                 "iteration": it,
                 "wall_seconds": time.perf_counter() - start,
-                "env_steps": _metric(result, "env_runners/num_env_steps_sampled_lifetime",
-                                     "num_env_steps_sampled_lifetime"),
+                "env_steps": steps + steps_offset,
                 "episode_return_mean": _metric(result, "env_runners/episode_return_mean"),
                 "episode_len_mean": _metric(result, "env_runners/episode_len_mean"),
             }

@@ -45,6 +45,12 @@ def test_one_iteration_checkpoint_restore_and_act(tmp_path):
     # the follower policy on a larger team: its observation does not depend on N
     row3 = evaluate_multiagent.run_episode({**meta["env_config"], "n_followers": 3}, 10001, policies)
     assert len(row3["load_share_per_follower"]) == 3 and np.isfinite(row3["robustness"])
+    # resumed from its final checkpoint: the iterations, wall time and env steps carry on
+    assert train_multiagent.main(["--resume", str(out), "--iterations", "2", "--num-cpus", "1"]) == 0
+    resumed = json.loads((out / "run.json").read_text())
+    assert [r["iteration"] for r in resumed["iterations"]] == [1, 2] and len(resumed["resumed_by"]) == 1
+    assert resumed["iterations"][1]["env_steps"] > resumed["iterations"][0]["env_steps"]
+    assert resumed["iterations"][1]["wall_seconds"] > resumed["iterations"][0]["wall_seconds"]
     leader_only = train_multiagent.env_config_for("reach", 2, ["leader"], cfg["env_kwargs"])
     assert "release" not in leader_only and leader_only["baseline_roles"] == ["follower"]
 
