@@ -86,6 +86,14 @@ class FollowerRoleConfig:
         for name in ("internal_scale", "rest_speed"):
             check_positive(f"follower_role.{name}", getattr(self, name))
 
+    def cost(self, signals, i: int, idle: bool, dt: float) -> float:
+        """The term follower ``i`` loses in one env step of ``dt`` s, from the team's
+        :class:`~coopenv.team.roles.FollowerSignals` after it (see the class)."""
+        rate = (self.load * abs(signals.load_share[i] - 1.0)
+                + self.internal * signals.internal_force[i] / self.internal_scale
+                + (self.rest * signals.object_speed / self.rest_speed if idle else 0.0))
+        return self.weight * dt * rate
+
 
 @dataclass(frozen=True)
 class ReleaseConfig:

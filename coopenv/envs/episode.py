@@ -162,7 +162,7 @@ class Episode:
             sample = self.sample()
             reward = self.reward.step(sample, episode_over=over)
             if self.potential is not None:
-                reward += self.potential.step(self.sim.time, self.sim.scene.payload.state.p, episode_over=over)
+                reward += self.potential.step(self.sim.time, sample["p"], episode_over=over)
             if self.conjunct_potential is not None:
                 reward += self.conjunct_potential.step(sample, episode_over=over)
         if reason is not None:

@@ -221,14 +221,9 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
             signals = ep.follower_signals()
             info.update(load_share=signals.load_share.tolist(), internal_force_N=signals.internal_force_total,
                         object_speed=signals.object_speed)
-            role = cfg.follower_role
-            if role.weight > 0:
+            if cfg.follower_role.weight > 0:
                 for a in self._follower_agents:
-                    i = self._index[a]
-                    rewards[a] = reward - role.weight * cfg.control_dt * (
-                        role.load * abs(signals.load_share[i] - 1.0)
-                        + role.internal * signals.internal_force[i] / role.internal_scale
-                        + (role.rest * signals.object_speed / role.rest_speed if idle else 0.0))
+                    rewards[a] = reward - cfg.follower_role.cost(signals, self._index[a], idle, cfg.control_dt)
         terms = {a: terminated for a in agents}
         truncs = {a: truncated for a in agents}
         infos = {a: dict(info) for a in agents}
