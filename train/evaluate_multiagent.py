@@ -78,13 +78,19 @@ def run_episode(env_config: dict, seed: int, learned: dict | None) -> dict:
     from coopenv.envs import baseline_policies
 
     config = {**env_config, "release": {"probability": 1.0, "seconds": (RELEASE_SECONDS, RELEASE_SECONDS)}}
+    leader_wrapper = config.pop("leader_wrapper", None)  # the features a learned leader was trained on
     penv = coopenv.parallel_env(task_seed=seed, **config)
     obs, _ = penv.reset(seed=seed)
     ep = penv.episode
     sim = ep.sim
     base = baseline_policies(penv)
-    policy = {a: (learned[a.split("_")[0]] if learned and a.split("_")[0] in learned else base[a])
-              for a in penv.possible_agents}
+    learned = dict(learned or {})
+    if leader_wrapper is not None and "leader" in learned:
+        from coopenv.envs.wrappers import LeaderFeatures
+
+        features, predict = LeaderFeatures.CHOICES[leader_wrapper].features, learned["leader"]
+        learned["leader"] = lambda o: predict(features(o))
+    policy = {a: (learned[a.split("_")[0]] if a.split("_")[0] in learned else base[a]) for a in penv.possible_agents}
     nf = sim.n_followers
     t0 = time.perf_counter()
     ratios, shares, efforts, squeeze = [], [], [], []

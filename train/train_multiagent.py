@@ -58,17 +58,28 @@ def make_env(env_config: dict):
 
     import coopenv
 
-    return ParallelPettingZooEnv(coopenv.parallel_env(**env_config))
+    config = dict(env_config)
+    leader_wrapper = config.pop("leader_wrapper", None)
+    penv = coopenv.parallel_env(**config)
+    if leader_wrapper is not None:
+        from coopenv.envs.wrappers import LeaderFeatures
+
+        penv = LeaderFeatures(penv, leader_wrapper)
+    return ParallelPettingZooEnv(penv)
 
 
 def env_config_for(task: str, n_followers: int, roles, extra: dict | None = None) -> dict:
     """The ParallelEnv's keywords: the roles that do not learn are driven inside it. Release
     phases (``release`` in ``extra``) are kept only where followers learn: they are what the
-    phases teach, and a learned leader would spend those steps idle."""
+    phases teach, and a learned leader would spend those steps idle. ``leader_wrapper`` (the
+    features a learned leader observes, :class:`coopenv.envs.wrappers.LeaderFeatures`) is kept only
+    where the leader learns."""
     baseline = tuple(r for r in ROLES if r not in roles)
     extra = dict(extra or {})
     if "follower" not in roles:
         extra.pop("release", None)
+    if "leader" not in roles:
+        extra.pop("leader_wrapper", None)  # features for a learned leader only
     return {"task": task, "n_followers": n_followers, "baseline_roles": list(baseline), **extra}
 
 

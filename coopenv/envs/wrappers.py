@@ -43,7 +43,7 @@ from gymnasium import spaces
 from ..control.observation import LEADER_LAYOUT
 from ..stl.features import PREDICATE_SIZE, PREDICATE_SLICES
 
-__all__ = ["TargetRelativeObservation", "PredicateObservation", "HorizonIsTerminal", "WRAPPERS"]
+__all__ = ["TargetRelativeObservation", "PredicateObservation", "HorizonIsTerminal", "LeaderFeatures", "WRAPPERS"]
 
 _L = LEADER_LAYOUT
 
@@ -150,3 +150,56 @@ class HorizonIsTerminal(gym.Wrapper):
         if truncated and info.get("truncated_by_horizon"):
             terminated, truncated = True, False
         return obs, reward, terminated, truncated, info
+
+
+class LeaderFeatures:
+    """A ParallelEnv whose leaders observe ``CHOICES[wrapper].features`` of their LEADER_LAYOUT
+    observation (``"target_relative"``: the 17 features a CoopManip-v0 leader learns on), float32;
+    followers' observations, rewards, infos and ``state()`` pass through unchanged. What RLlib's
+    leaders train on (``leader_wrapper`` in train/configs/rllib_*.yml): a learned leader sees the
+    same features whichever library trains it."""
+
+    #: the wrappers whose features a ParallelEnv leader's observation has (not ``predicates``: the
+    #: ParallelEnv's leaders observe no predicate block)
+    CHOICES = {"target_relative": TargetRelativeObservation}
+
+    def __init__(self, env, wrapper: str = "target_relative"):
+        if wrapper not in self.CHOICES:
+            raise ValueError(f"wrapper: expected one of {sorted(self.CHOICES)} for a ParallelEnv's leaders, "
+                             f"got {wrapper!r}")
+        self.env, self.wrapper = env, wrapper
+        self.features = self.CHOICES[wrapper].features
+        self._size = self.CHOICES[wrapper].size
+        self.observation_spaces = {a: self._space(a) for a in env.possible_agents}
+
+    def __getattr__(self, name):  # possible_agents, agents, action_space, state, render, metadata ...
+        if name.startswith("_"):
+            raise AttributeError(name)
+        return getattr(self.env, name)
+
+    @property
+    def unwrapped(self):
+        return self.env.unwrapped
+
+    @staticmethod
+    def _is_leader(agent: str) -> bool:
+        return agent.startswith("leader")
+
+    def _space(self, agent: str):
+        if self._is_leader(agent):
+            return spaces.Box(-np.inf, np.inf, (self._size,), np.float32)
+        return self.env.observation_space(agent)
+
+    def observation_space(self, agent: str):
+        return self.observation_spaces[agent]
+
+    def _map(self, obs: dict) -> dict:
+        return {a: self.features(o) if self._is_leader(a) else o for a, o in obs.items()}
+
+    def reset(self, seed=None, options=None):
+        obs, infos = self.env.reset(seed=seed, options=options)
+        return self._map(obs), infos
+
+    def step(self, actions: dict):
+        obs, rewards, terminations, truncations, infos = self.env.step(actions)
+        return self._map(obs), rewards, terminations, truncations, infos

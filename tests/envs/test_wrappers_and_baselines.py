@@ -81,3 +81,28 @@ def test_the_predicate_block_follows_the_observation_and_changes_nothing_else():
         coopenv.parallel_env(task="avoid", predicate_features=12)
     for env in (with_block, plain, wrapped):
         env.close()
+
+
+def test_leader_features_recast_only_the_parallel_envs_leaders():
+    """LeaderFeatures: a learned leader in the ParallelEnv sees CoopManip-v0's target-relative
+    features of its own observation; followers, rewards and the dynamics are the plain env's."""
+    from coopenv.envs.wrappers import LeaderFeatures
+
+    plain = coopenv.parallel_env(task="reach", task_seed=4)
+    wrapped = LeaderFeatures(coopenv.parallel_env(task="reach", task_seed=4))
+    assert wrapped.observation_space("leader_0").shape == (TargetRelativeObservation.size,)
+    assert wrapped.observation_space("follower_0") == plain.observation_space("follower_0")
+    obs_p, _ = plain.reset(seed=4)
+    obs_w, _ = wrapped.reset(seed=4)
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        assert wrapped.observation_space("leader_0").contains(obs_w["leader_0"])
+        np.testing.assert_array_equal(obs_w["leader_0"], TargetRelativeObservation.features(obs_p["leader_0"]))
+        np.testing.assert_array_equal(obs_w["follower_1"], obs_p["follower_1"])
+        actions = {a: rng.uniform(-0.2, 0.2, 6) for a in plain.agents}
+        obs_p, r_p, *_ = plain.step(actions)
+        obs_w, r_w, *_ = wrapped.step(actions)
+        assert r_w == r_p
+    assert wrapped.state().shape == plain.state().shape and wrapped.unwrapped is wrapped.env
+    with pytest.raises(ValueError, match="predicates"):
+        LeaderFeatures(plain, "predicates")

@@ -53,6 +53,31 @@ def test_one_iteration_checkpoint_restore_and_act(tmp_path):
     assert resumed["iterations"][1]["wall_seconds"] > resumed["iterations"][0]["wall_seconds"]
     leader_only = train_multiagent.env_config_for("reach", 2, ["leader"], cfg["env_kwargs"])
     assert "release" not in leader_only and leader_only["baseline_roles"] == ["follower"]
+    assert leader_only["leader_wrapper"] == "target_relative" and "leader_wrapper" not in meta["env_config"]
+
+
+def test_a_learned_leader_observes_the_target_relative_features():
+    """The config's leader_wrapper: RLlib's check passes on the wrapped env, the leader's space is
+    the 17 features, and evaluation feeds a learned leader the same features."""
+    from ray.rllib.utils.pre_checks.env import check_multiagent_environments
+
+    from coopenv.envs.wrappers import TargetRelativeObservation
+
+    cfg = yaml.safe_load(open(train_multiagent.CONFIG_DIR / "rllib_reach.yml"))
+    env_config = train_multiagent.env_config_for("reach", 2, ["leader"], cfg["env_kwargs"])
+    env = train_multiagent.make_env(env_config)
+    check_multiagent_environments(env)
+    assert env.observation_space["leader_0"].shape == (TargetRelativeObservation.size,)
+    env.close()
+    seen = []
+
+    def leader(obs):
+        seen.append(np.asarray(obs))
+        return np.zeros(6)
+
+    row = evaluate_multiagent.run_episode(env_config, 10002, {"leader": leader})
+    assert seen and all(o.shape == (TargetRelativeObservation.size,) for o in seen)
+    assert np.isfinite(row["robustness"])
 
 
 def test_rllibs_wrapper_renders_the_parallel_env():

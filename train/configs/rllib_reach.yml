@@ -17,7 +17,9 @@ model:                         # DefaultModelConfig
   fcnet_hiddens: [128, 128]
   fcnet_activation: tanh
   vf_share_layers: false
-env_kwargs:                    # extra coopenv.parallel_env keywords (EnvConfig fields)
+env_kwargs:                    # extra coopenv.parallel_env keywords (EnvConfig fields), and
+  leader_wrapper: target_relative  # a learned leader's features (coopenv.envs.wrappers.LeaderFeatures),
+                                   # as CoopManip-v0's PPO leaders; kept only where the leader learns
   follower_role:               # the followers' role term (coopenv.envs.FollowerRoleConfig): load share,
     weight: 0.2                # internal wrench, rest while the leader is idle; leaders never get it
   release:                     # release phases after the horizon, the leader idle (ReleaseConfig);
