@@ -7,7 +7,8 @@ clone, into the same SB3 policy (network, observation wrapper, normalisation) as
 
 The demonstrations are a Minari dataset (``coopenv.datasets``): ``--dataset ID`` reads one,
 ``--collect N`` first collects N PPC episodes (reset seeds from ``--seed-start``, training seeds
-below 10000) into ``coopenv/{task}-ppc-imitate-s{seed}-v0``; the wall time reported includes it.
+below 10000) into ``coopenv/{task}-ppc-imitate-{out}-v0`` (``{out}``: the output folder's name);
+the wall time reported includes it.
 
 - ``bc``: the policy's mean regressed on the expert's actions (mean squared error on the
   normalised wrench, the features and normalisation of ``train/configs/ppo_{task}.yml``); the
@@ -17,7 +18,8 @@ below 10000) into ``coopenv/{task}-ppc-imitate-s{seed}-v0``; the wall time repor
   clone (the expert's action taken instead with probability 0.5^round), every visited observation
   labelled with PPC's action for it, the clone retrained on all of them (Ross et al. 2011).
 - ``bc-ppo``: BC, then ``--ppo-steps`` env steps of PPO from it (the config's hyperparameters and
-  worker pool, learning rate ``--ppo-learning-rate``).
+  worker pool, learning rate ``--ppo-learning-rate``, exploration noise ``--ppo-log-std``).
+- ``dagger-ppo``: DAgger, then PPO from its clone as ``bc-ppo``.
 
 The output folder is a train_leader.py run (model.zip, vecnormalize.pkl, run.json): evaluate.py,
 curves.py and ``coopenv.envs.learned.load_leader`` take it as they take a PPO run.
@@ -32,6 +34,7 @@ import argparse
 import json
 import multiprocessing
 import pickle
+import shutil
 import sys
 import tempfile
 import time
@@ -50,7 +53,7 @@ else:  # python train/imitate.py: this folder is on sys.path
     from sampling import SegmentPPO, WorkerPool
     from train_leader import Plan
 
-METHODS = ("bc", "dagger", "bc-ppo")
+METHODS = ("bc", "dagger", "bc-ppo", "dagger-ppo")
 FINE_TUNE_ENVS = 2  # bc-ppo: PPO's workers, as train_leader.py's --n-envs 2
 
 
@@ -68,11 +71,22 @@ def parse_args(argv=None):
     ap.add_argument("--batch-size", type=positive_int, default=256)
     ap.add_argument("--learning-rate", type=positive_float, default=1e-3)
     ap.add_argument("--rounds", type=positive_int, default=3, help="dagger: rounds after BC (default 3)")
+    ap.add_argument("--round-epochs", type=positive_int, default=None,
+                    help="dagger: passes over the aggregated data after each round (default --epochs / 3)")
+    ap.add_argument("--net-arch", type=positive_int, nargs="+", default=None,
+                    help="the policy's hidden layer sizes (default the task's PPO config)")
     ap.add_argument("--dagger-episodes", type=positive_int, default=40, help="dagger: episodes a round (default 40)")
-    ap.add_argument("--ppo-steps", type=positive_int, default=100_000, help="bc-ppo: env steps of PPO")
+    ap.add_argument("--ppo-steps", type=positive_int, default=100_000, help="bc-ppo, dagger-ppo: env steps of PPO")
+    ap.add_argument("--ppo-log-std", type=float, default=None,
+                    help="bc-ppo, dagger-ppo: the Gaussian's log std (per action entry) PPO starts from (default "
+                         "the config's log_std_init); a smaller one keeps the clone's precision while it explores")
     ap.add_argument("--ppo-learning-rate", type=positive_float, default=1e-4)
+    ap.add_argument("--checkpoints", action="store_true",
+                    help="save the clone after BC and after each DAgger round (checkpoints/, for train/curves.py)")
     ap.add_argument("--out", default=None, help="output folder (default runs/{method}_{task}_s{seed})")
     args = ap.parse_args(argv)
+    if args.round_epochs is None:
+        args.round_epochs = max(args.epochs // 3, 1)
     if args.task not in TASK_ENV_IDS:
         ap.error(f"--task: expected one of {sorted(TASK_ENV_IDS)}, got {args.task!r}")
     try:
@@ -101,11 +115,13 @@ class Clone:
     """The SB3 PPO model (train_leader.py's, from the task's config) and its VecNormalize, trained
     by supervision."""
 
-    def __init__(self, task: str, seed: int):
+    def __init__(self, task: str, seed: int, net_arch: list[int] | None = None):
         from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
         self.task, self.seed = task, seed
         self.config = load_config("ppo", task)
+        if net_arch is not None:  # the policy's hidden layers, in place of the config's
+            self.config["policy_kwargs"] = {**self.config.get("policy_kwargs", {}), "net_arch": list(net_arch)}
         self.plan = Plan.from_config(self.config)
         env_fn = make_env_fn(self.plan.env_id, self.plan.env_kwargs, self.plan.wrapper)
         self.venv = DummyVecEnv([env_fn] * FINE_TUNE_ENVS)  # (its spaces; PPO fine-tuning swaps in workers)
@@ -193,6 +209,22 @@ class Clone:
         if self.plan.normalize:
             self.venv.save(str(out / "vecnormalize.pkl"))
 
+    def checkpoint(self, out: Path, steps: int, wall_seconds: float) -> None:
+        """The clone as train_leader.py's checkpoints are laid out (``checkpoints/model_<steps>_steps.zip``,
+        its statistics, a row of ``clock.csv``), so that train/curves.py draws its learning curve;
+        ``steps``: the env steps behind it so far (demonstrations and DAgger's rollouts)."""
+        folder = out / "checkpoints"
+        folder.mkdir(parents=True, exist_ok=True)
+        self.model.save(folder / f"model_{steps}_steps.zip")
+        if self.plan.normalize:
+            self.venv.save(str(folder / f"model_vecnormalize_{steps}_steps.pkl"))
+        clock = folder / "clock.csv"
+        new = not clock.is_file()
+        with open(clock, "a") as fh:
+            if new:
+                fh.write("timesteps,wall_seconds\n")
+            fh.write(f"{steps},{wall_seconds:.3f}\n")
+
     def meta(self) -> dict:
         return {"algo": "ppo", "task": self.task, "env_id": self.plan.env_id, "env_kwargs": self.plan.env_kwargs,
                 "wrapper": self.plan.wrapper, "seed": self.seed}
@@ -259,9 +291,11 @@ def imitate(args) -> dict:
     torch.manual_seed(args.seed)
     t0 = time.perf_counter()
     out = Path(args.out or f"runs/{args.method.replace('-', '_')}_{args.task}_s{args.seed}")
-    clone = Clone(args.task, args.seed)
+    if args.checkpoints and (out / "checkpoints").is_dir():
+        shutil.rmtree(out / "checkpoints")  # a rerun's curve is its own
+    clone = Clone(args.task, args.seed, args.net_arch)
     if args.collect:
-        dataset_id = f"coopenv/{args.task}-ppc-imitate-s{args.seed}-v0"
+        dataset_id = f"coopenv/{args.task}-ppc-imitate-{out.name.replace('_', '-')}-v0"  # one per run
         if dataset_id in minari.list_local_datasets():
             minari.delete_dataset(dataset_id)
         dataset = datasets.collect("ppc", args.task, args.collect, dataset_id, seed_start=args.seed_start,
@@ -274,8 +308,11 @@ def imitate(args) -> dict:
     clone.fit_statistics(x, rewards)
     rng = np.random.default_rng(args.seed)
     fit = clone.fit(x, y, rewards, args.epochs, args.batch_size, args.learning_rate, rng)
+    steps = len(x)  # env steps behind the clone so far
+    if args.checkpoints:
+        clone.checkpoint(out, steps, time.perf_counter() - t0)
     rounds = []
-    if args.method == "dagger":
+    if args.method in ("dagger", "dagger-ppo"):
         used = set(datasets.episode_seeds(dataset))
         next_seed = max(used) + 1
         for k in range(1, args.rounds + 1):
@@ -284,10 +321,13 @@ def imitate(args) -> dict:
             xk, yk = dagger_round(clone, seeds, 0.5 ** k, args.jobs)
             x, y = np.concatenate([x, xk]), np.concatenate([y, yk])
             rounds.append({"round": k, "beta": 0.5 ** k, "episodes": args.dagger_episodes, "new_samples": len(xk),
-                           **clone.fit(x, y, None, max(args.epochs // 3, 1), args.batch_size, args.learning_rate,
+                           **clone.fit(x, y, None, args.round_epochs, args.batch_size, args.learning_rate,
                                        rng)})
+            steps += len(xk)
+            if args.checkpoints:
+                clone.checkpoint(out, steps, time.perf_counter() - t0)
     ppo_steps = 0
-    if args.method == "bc-ppo":
+    if args.method in ("bc-ppo", "dagger-ppo"):
         ppo_steps = fine_tune(clone, args)
     clone.save(out)
     wall = time.perf_counter() - t0
@@ -321,6 +361,11 @@ def fine_tune(clone: Clone, args) -> int:
         venv = VecNormalize(venv, gamma=clone.venv.gamma, **plan.normalize)
         venv.obs_rms, venv.ret_rms = stats.obs_rms, stats.ret_rms
     model = clone.model
+    if args.ppo_log_std is not None:
+        import torch as th
+
+        with th.no_grad():
+            model.policy.log_std.fill_(args.ppo_log_std)
     model.overlap = bool((plan.sampling or {}).get("overlap", False))
     model.set_env(venv)
     model.learning_rate = args.ppo_learning_rate

@@ -50,6 +50,35 @@ def test_dagger_adds_the_expert_labels_of_the_clones_own_states(tmp_path, demos)
     assert rounds[1]["samples"] == run["fit"]["samples"] + rounds[0]["new_samples"] + rounds[1]["new_samples"]
 
 
+def test_dagger_checkpoints_each_round_for_the_learning_curve(tmp_path, demos):
+    """--checkpoints: the clone after BC and after each round, at the env steps behind it, laid out
+    as train_leader.py's checkpoints (what train/curves.py reads); --net-arch sizes the policy."""
+    import csv
+
+    from train.common import load_leader
+
+    run = _run(tmp_path, "--method", "dagger", "--task", "reach", "--dataset", demos, "--epochs", "2",
+               "--round-epochs", "1", "--rounds", "2", "--dagger-episodes", "2", "--checkpoints",
+               "--net-arch", "32", "32")
+    folder = tmp_path / "out" / "checkpoints"
+    with open(folder / "clock.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    steps = [int(r["timesteps"]) for r in rows]
+    assert steps == [run["fit"]["samples"], run["dagger_rounds"][0]["samples"], run["dagger_rounds"][1]["samples"]]
+    walls = [float(r["wall_seconds"]) for r in rows]
+    assert walls == sorted(walls) and walls[-1] <= run["wall_seconds"]
+    for k in steps:
+        assert (folder / f"model_{k}_steps.zip").is_file() and (folder / f"model_vecnormalize_{k}_steps.pkl").is_file()
+    assert run["hyperparameters"]["policy_kwargs"]["net_arch"] == [32, 32]
+    from stable_baselines3 import PPO
+
+    policy = PPO.load(tmp_path / "out" / "model.zip", device="cpu").policy
+    assert [m.out_features for m in policy.mlp_extractor.policy_net if hasattr(m, "out_features")] == [32, 32]
+    predict, _ = load_leader(tmp_path / "out")
+    ep = next(minari.load_dataset(demos).iterate_episodes())
+    assert predict(ep.observations[10]).shape == (6,)
+
+
 def test_bc_then_ppo_trains_on_from_the_clone(tmp_path, demos):
     run = _run(tmp_path, "--method", "bc-ppo", "--task", "reach", "--dataset", demos, "--epochs", "2",
                "--ppo-steps", "1024")
