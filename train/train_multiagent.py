@@ -52,10 +52,9 @@ def policy_for(agent_id: str, *args, **kwargs) -> str:
     return role
 
 
-def make_env(env_config: dict):
-    """RLlib's view of the ParallelEnv (registered as ``coopmanip_parallel``)."""
-    from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
-
+def parallel_env_for(env_config: dict):
+    """The ParallelEnv of an env config: ``coopenv.parallel_env``'s keywords, and
+    ``leader_wrapper`` (the features a learned leader observes, :class:`LeaderFeatures`)."""
     import coopenv
 
     config = dict(env_config)
@@ -65,7 +64,14 @@ def make_env(env_config: dict):
         from coopenv.envs.wrappers import LeaderFeatures
 
         penv = LeaderFeatures(penv, leader_wrapper)
-    return ParallelPettingZooEnv(penv)
+    return penv
+
+
+def make_env(env_config: dict):
+    """RLlib's view of the ParallelEnv (registered as ``coopmanip_parallel``)."""
+    from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
+
+    return ParallelPettingZooEnv(parallel_env_for(env_config))
 
 
 def env_config_for(task: str, n_followers: int, roles, extra: dict | None = None) -> dict:
@@ -141,10 +147,8 @@ def parse_args(argv=None):
         args.out = args.resume
     try:
         args.cfg = args.previous["hyperparameters"] if args.previous else load_config(args.task, args.config)
-        import coopenv
-
         extra = args.cfg.get("env_kwargs")
-        coopenv.parallel_env(**env_config_for(args.task, args.n_followers, args.roles, extra)).close()
+        parallel_env_for(env_config_for(args.task, args.n_followers, args.roles, extra)).close()
     except ValueError as exc:
         ap.error(str(exc))
     return args

@@ -80,6 +80,20 @@ def test_a_learned_leader_observes_the_target_relative_features():
     assert np.isfinite(row["robustness"])
 
 
+def test_the_command_line_takes_the_leader_roles_and_refuses_a_bad_leader_wrapper(tmp_path):
+    """parse_args builds the env it will train on (the leader's wrapper included) before Ray starts."""
+    import pytest
+
+    for roles in (["leader"], ["follower", "leader"]):
+        args = train_multiagent.parse_args(["--roles", *roles, "--out", str(tmp_path / "run")])
+        assert args.cfg["env_kwargs"]["leader_wrapper"] == "target_relative"
+    cfg = yaml.safe_load(open(train_multiagent.CONFIG_DIR / "rllib_reach.yml"))
+    cfg["env_kwargs"]["leader_wrapper"] = "predicates"
+    (tmp_path / "bad.yml").write_text(yaml.safe_dump(cfg))
+    with pytest.raises(SystemExit):
+        train_multiagent.parse_args(["--roles", "leader", "--config", str(tmp_path / "bad.yml")])
+
+
 def test_rllibs_wrapper_renders_the_parallel_env():
     """ParallelPettingZooEnv.render() calls render(render_mode): coopenv accepts its own mode."""
     import pytest
