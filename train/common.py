@@ -42,6 +42,17 @@ def load_config(algo: str, task: str, path: str | None = None) -> dict:
     return cfg
 
 
+def append_clock(path: Path, timesteps: int, wall_seconds: float) -> None:
+    """A row of a run's ``checkpoints/clock.csv`` (timesteps, wall seconds at that checkpoint; the
+    header written first), which train/curves.py reads to draw a curve against wall-clock time."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    new = not path.is_file()
+    with open(path, "a") as fh:
+        if new:
+            fh.write("timesteps,wall_seconds\n")
+        fh.write(f"{timesteps},{wall_seconds:.3f}\n")
+
+
 def make_env_fn(env_id: str, env_kwargs: dict | None = None, wrapper: str | None = None,
                 horizon_terminal: bool = False):
     """A factory of Monitor-wrapped envs (SubprocVecEnv takes factories), with an optional

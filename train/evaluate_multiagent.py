@@ -179,7 +179,8 @@ def learning_curve(args) -> dict:
     points = []
     for ckpt in sorted((run / "checkpoints").glob("iter_*"), key=lambda d: int(d.name.split("_")[1])):
         it = int(ckpt.name.split("_")[1])
-        row = summarise(ckpt.name, [run_episode(env_config, s, load_policies(ckpt)) for s in seeds])
+        policies = load_policies(ckpt)  # once per checkpoint, not per seed
+        row = summarise(ckpt.name, [run_episode(env_config, s, policies) for s in seeds])
         row.update(iteration=it, env_steps=logged.get(it, {}).get("env_steps"),
                    wall_minutes=logged.get(it, {}).get("wall_seconds", math.nan) / 60.0)
         points.append(row)

@@ -45,11 +45,11 @@ import numpy as np
 from coopenv.cli import nonnegative_int, positive_float, positive_int
 
 if __package__:  # python -m train.imitate
-    from .common import TASK_ENV_IDS, load_config, make_env_fn
+    from .common import TASK_ENV_IDS, append_clock, load_config, make_env_fn
     from .sampling import SegmentPPO, WorkerPool
     from .train_leader import Plan
 else:  # python train/imitate.py: this folder is on sys.path
-    from common import TASK_ENV_IDS, load_config, make_env_fn
+    from common import TASK_ENV_IDS, append_clock, load_config, make_env_fn
     from sampling import SegmentPPO, WorkerPool
     from train_leader import Plan
 
@@ -218,12 +218,7 @@ class Clone:
         self.model.save(folder / f"model_{steps}_steps.zip")
         if self.plan.normalize:
             self.venv.save(str(folder / f"model_vecnormalize_{steps}_steps.pkl"))
-        clock = folder / "clock.csv"
-        new = not clock.is_file()
-        with open(clock, "a") as fh:
-            if new:
-                fh.write("timesteps,wall_seconds\n")
-            fh.write(f"{steps},{wall_seconds:.3f}\n")
+        append_clock(folder / "clock.csv", steps, wall_seconds)
 
     def meta(self) -> dict:
         return {"algo": "ppo", "task": self.task, "env_id": self.plan.env_id, "env_kwargs": self.plan.env_kwargs,

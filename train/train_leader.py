@@ -26,10 +26,10 @@ from coopenv.sim import PHYSICS_RATES
 from coopenv.validation import check_int
 
 if __package__:  # python -m train.train_leader
-    from .common import TASK_ENV_IDS, algo_class, load_config, make_env_fn
+    from .common import TASK_ENV_IDS, algo_class, append_clock, load_config, make_env_fn
     from .sampling import SegmentPPO, WorkerPool
 else:  # python train/train_leader.py: this folder is on sys.path
-    from common import TASK_ENV_IDS, algo_class, load_config, make_env_fn
+    from common import TASK_ENV_IDS, algo_class, append_clock, load_config, make_env_fn
     from sampling import SegmentPPO, WorkerPool
 
 
@@ -117,14 +117,10 @@ def _callback_classes():
 
         def _on_training_start(self) -> None:
             self.t0 = time.perf_counter()
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            if not self.path.is_file():
-                self.path.write_text("timesteps,wall_seconds\n")
 
         def _on_step(self) -> bool:
             if self.n_calls % self.every == 0:
-                with open(self.path, "a") as fh:
-                    fh.write(f"{self.num_timesteps},{self.offset + time.perf_counter() - self.t0:.1f}\n")
+                append_clock(self.path, self.num_timesteps, self.offset + time.perf_counter() - self.t0)
             return True
 
     return WallClockBudget, StopOnSignal, CheckpointClock
