@@ -22,6 +22,9 @@ What changes against SB3's own loop, and why it is sound:
 - **Exploration noise** comes from one generator per environment, seeded from the env's seed, so a
   run gives the same leader for any split of its envs over workers (a test checks 1 x 2 against
   2 x 1) and on any machine, whatever its speed.
+- Each worker limits BLAS (and OpenMP) to one thread (threadpoolctl): with one worker per core, a
+  library's helper threads only take time from the other workers (measured: ~0.6 s of spinning a
+  worker per 10 segments, ``python train/throughput.py``).
 - With ``overlap=True`` the workers collect the next segment while the learner trains on the last
   one, so the behaviour policy lags the learner by one update (as in APPO or Sample Factory; PPO's
   ratio is then taken against the policy that acted, whose log-probabilities the segment carries).
@@ -233,8 +236,12 @@ class _Segments:
 
 def _worker(remote, parent_remote, env_fns_wrapper) -> None:
     from stable_baselines3.common.env_util import is_wrapped
+    from threadpoolctl import threadpool_limits
 
     parent_remote.close()
+    # One thread per worker: a segment's batched value pass (n_steps rows) is large enough for
+    # OpenBLAS to start its helper threads, which then spin on the core the other worker needs.
+    threadpool_limits(limits=1)
     worker = _Segments(env_fns_wrapper.var)
     envs = worker.envs
     try:
