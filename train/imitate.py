@@ -17,6 +17,9 @@ the wall time reported includes it.
 - ``dagger``: BC, then ``--rounds`` rounds of ``--dagger-episodes`` episodes acted by the current
   clone (the expert's action taken instead with probability 0.5^round), every visited observation
   labelled with PPC's action for it, the clone retrained on all of them (Ross et al. 2011).
+  ``--expert replan`` labels with PPC planned again from a visited state outside the plan's
+  funnel (:class:`coopenv.envs.ReplanningLeader`), so that a state on the other side of an
+  obstacle than the first plan's is labelled with the way round from there.
 - ``bc-ppo``: BC, then ``--ppo-steps`` env steps of PPO from it (the config's hyperparameters and
   worker pool, learning rate ``--ppo-learning-rate``, exploration noise ``--ppo-log-std``).
 - ``dagger-ppo``: DAgger, then PPO from its clone as ``bc-ppo``.
@@ -54,6 +57,7 @@ else:  # python train/imitate.py: this folder is on sys.path
     from train_leader import Plan
 
 METHODS = ("bc", "dagger", "bc-ppo", "dagger-ppo")
+EXPERTS = ("plan", "replan")
 FINE_TUNE_ENVS = 2  # bc-ppo: PPO's workers, as train_leader.py's --n-envs 2
 
 
@@ -76,6 +80,11 @@ def parse_args(argv=None):
     ap.add_argument("--net-arch", type=positive_int, nargs="+", default=None,
                     help="the policy's hidden layer sizes (default the task's PPO config)")
     ap.add_argument("--dagger-episodes", type=positive_int, default=40, help="dagger: episodes a round (default 40)")
+    ap.add_argument("--expert", choices=EXPERTS, default="plan",
+                    help="dagger: the labels' PPC: 'plan' the episode's plan from t = 0, 'replan' planned again "
+                         "from a state outside the plan's funnel (coopenv.envs.ReplanningLeader; default plan)")
+    ap.add_argument("--off-plan", type=positive_float, default=1.0,
+                    help="dagger --expert replan: plan again beyond this fraction of the funnel (default 1.0)")
     ap.add_argument("--ppo-steps", type=positive_int, default=100_000, help="bc-ppo, dagger-ppo: env steps of PPO")
     ap.add_argument("--ppo-log-std", type=float, default=None,
                     help="bc-ppo, dagger-ppo: the Gaussian's log std (per action entry) PPO starts from (default "
@@ -235,10 +244,10 @@ def _dagger_episode(request):
     every visited observation with PPC's action for it."""
     import gymnasium as gym
 
-    from coopenv.envs import baseline_leader
+    from coopenv.envs import ReplanningLeader, baseline_leader
     from coopenv.envs.learned import leader_from_files
 
-    env_id, env_kwargs, model_dir, seed, beta = request
+    env_id, env_kwargs, model_dir, seed, beta, off_plan = request
     if _ROLLOUT.get("key") != (env_id, model_dir):
         import torch
 
@@ -250,7 +259,7 @@ def _dagger_episode(request):
     env, predict = _ROLLOUT["env"], _ROLLOUT["predict"]
     rng = np.random.default_rng([seed, 7])
     obs, _ = env.reset(seed=seed)
-    expert = baseline_leader(env)
+    expert = baseline_leader(env) if off_plan is None else ReplanningLeader(env, off_plan)
     observations, labels, done = [], [], False
     while not done:
         label = np.clip(expert(obs), -1.0, 1.0)
@@ -262,11 +271,14 @@ def _dagger_episode(request):
     return np.array(observations), np.array(labels, dtype=np.float32)
 
 
-def dagger_round(clone: Clone, seeds, beta: float, jobs: int) -> tuple[np.ndarray, np.ndarray]:
+def dagger_round(clone: Clone, seeds, beta: float, jobs: int,
+                 off_plan: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """One DAgger round's (features, labels); ``off_plan``: label with a
+    :class:`~coopenv.envs.ReplanningLeader` of that threshold (None: the episode's plan)."""
     with tempfile.TemporaryDirectory() as tmp:
         clone.save(Path(tmp))
         (Path(tmp) / "run.json").write_text(json.dumps(clone.meta()))
-        requests = [(clone.plan.env_id, clone.plan.env_kwargs, tmp, int(s), beta) for s in seeds]
+        requests = [(clone.plan.env_id, clone.plan.env_kwargs, tmp, int(s), beta, off_plan) for s in seeds]
         with multiprocessing.get_context("fork").Pool(min(jobs, len(requests))) as pool:
             results = pool.map(_dagger_episode, requests, chunksize=1)
     features = clone.features
@@ -313,7 +325,8 @@ def imitate(args) -> dict:
         for k in range(1, args.rounds + 1):
             seeds = range(next_seed, next_seed + args.dagger_episodes)
             next_seed += args.dagger_episodes
-            xk, yk = dagger_round(clone, seeds, 0.5 ** k, args.jobs)
+            xk, yk = dagger_round(clone, seeds, 0.5 ** k, args.jobs,
+                                  args.off_plan if args.expert == "replan" else None)
             x, y = np.concatenate([x, xk]), np.concatenate([y, yk])
             rounds.append({"round": k, "beta": 0.5 ** k, "episodes": args.dagger_episodes, "new_samples": len(xk),
                            **clone.fit(x, y, None, args.round_epochs, args.batch_size, args.learning_rate,
@@ -328,7 +341,8 @@ def imitate(args) -> dict:
     wall = time.perf_counter() - t0
     run = {**clone.meta(), "method": args.method, "dataset": dataset.spec.dataset_id,
            "demonstration_episodes": dataset.total_episodes, "demonstration_steps": int(dataset.total_steps),
-           "fit": fit, "dagger_rounds": rounds, "timesteps": ppo_steps, "wall_seconds": wall,
+           "fit": fit, "dagger_rounds": rounds, "expert": args.expert,
+           "off_plan": args.off_plan if args.expert == "replan" else None, "timesteps": ppo_steps, "wall_seconds": wall,
            "collection_seconds": collected, "n_envs": FINE_TUNE_ENVS,
            "steps_per_second": ppo_steps / wall if ppo_steps else 0.0,
            "hyperparameters": clone.plan.hyperparameters, "normalize": clone.plan.normalize,

@@ -19,12 +19,15 @@ from gymnasium import spaces
 from ..control import FollowerConfig
 from ..control.observation import LEADER_LAYOUT
 from ..stl.features import PREDICATE_SIZE
+from ..stl.funnels import FragmentError
+from ..stl.planning import PlanConfig, compile_plan
+from ..validation import check_number
 from .common import BaselineAgent, action_to_wrench, make_follower, make_leader
 from .config import EnvConfig
 from .episode import Episode
 from .scaffold import EpisodeOwner, resolve_config, with_observation_table
 
-__all__ = ["CoopManipEnv", "baseline_leader"]
+__all__ = ["CoopManipEnv", "ReplanningLeader", "baseline_leader"]
 
 
 @with_observation_table
@@ -189,3 +192,56 @@ def baseline_leader(env: gym.Env, leader_config=None, plan=None) -> BaselineAgen
         raise ValueError(f"no PPC baseline for the task {ep.task.text!r}: {ep.schedule_error}")
     leader = make_leader(schedule, leader_config, ep.uses_paper_funnels, ep.leader_limits, tracking)
     return BaselineAgent(leader, ep.leader_limits, obs_size=LEADER_LAYOUT.size)
+
+
+class ReplanningLeader:
+    """The PPC leader of :func:`baseline_leader` that plans again (:func:`coopenv.stl.compile_plan`
+    with ``start_time``) from wherever the object is once it has left its plan's funnel: the
+    position error beyond ``off_plan`` x gamma(t) on an axis (1.0: outside the funnel, where PPC's
+    guarantee no longer holds) on the way to a goal. Inside the funnel it is PPC itself; outside,
+    its action is the one of PPC planning from that state, not a correction back to a plan made
+    for somewhere else. In a goal's own funnel (the last leg) nothing is planned again: a plan
+    from there would ask the object to converge in what is left of the window, at any cost.
+
+    An expert to label a learner's states with (DAgger): the first plan commits to one side of an
+    obstacle at t = 0, and its action on the other side points back through the obstacle;
+    planned again, it goes round the side the object is on. Where no plan can start (inside a
+    goal's window, too near an obstacle, a branch without obstacle or corridor) the last plan is
+    kept; the held orientation (eq. (16)'s eta_d) carries over.
+
+    ``policy(obs)`` gives a normalised action, as :func:`baseline_leader`'s. Make one after each
+    reset; :attr:`replans` counts the plans adopted."""
+
+    def __init__(self, env: gym.Env, off_plan: float = 1.0, leader_config=None):
+        check_number("off_plan", off_plan, low=0.0, low_open=True)
+        self.env, self.off_plan, self.leader_config = env, float(off_plan), leader_config
+        ep = env.unwrapped.episode
+        self.schedule = ep.schedule
+        self.agent = baseline_leader(env, leader_config)
+        self.replans = 0
+
+    @staticmethod
+    def _goals(ep: Episode) -> tuple:
+        return ep.plan.goals if ep.plan is not None else ()
+
+    def _replan(self, ep: Episode, p: np.ndarray, t: float) -> None:
+        try:
+            plan = compile_plan(ep.task.formula, p, PlanConfig(margin=ep.config.margin), start_time=t)
+        except FragmentError:
+            return
+        held = self.agent.policy.state[:4].copy()
+        self.agent = baseline_leader(self.env, self.leader_config, plan=plan)
+        self.agent.policy.state[:4] = held
+        self.schedule = plan.schedule
+        self.replans += 1
+
+    def act(self, obs) -> np.ndarray:
+        ep = self.env.unwrapped.episode
+        t, p = ep.sim.time, ep.sim.scene.payload.state.p
+        target = self.schedule.target(t)
+        if (t > 0.0 and np.max(np.abs(p - target)) > self.off_plan * self.schedule.gamma(t)
+                and not any(np.allclose(target, g[2]) for g in self._goals(ep))):
+            self._replan(ep, p, t)
+        return self.agent(obs)
+
+    __call__ = act

@@ -339,10 +339,22 @@ def _leg_route(a, b, keep_outs, stay, config: PlanConfig) -> list[np.ndarray]:
     return points
 
 
-def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: int) -> Plan:
+def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: int,
+                 start_time: float = 0.0) -> Plan:
     goals, keep_outs, stay_ins = branch_constraints(branch)
     if config.ignore_keep_outs:
         keep_outs = []
+    if start_time > 0.0:
+        if not keep_outs and not stay_ins:
+            raise NoSoundPlanError(f"compile_plan: start_time {start_time}: only a branch with an obstacle or a "
+                                   f"corridor is planned again mid-episode (compile_funnels starts at 0): {branch}")
+        goals = [g for g in goals if g[1] >= start_time]  # windows already over cannot be changed
+        if not goals:
+            raise NoSoundPlanError(f"compile_plan: at t={start_time} every goal's window of {branch} is over")
+        held = [g[4] for g in goals if g[0] <= start_time]
+        if held:
+            raise NoSoundPlanError(f"compile_plan: at t={start_time} {held[0]} is being held: a plan starts on the "
+                                   "way to a goal, not inside its window")
     if not keep_outs and not stay_ins:  # the paper's fragment: compile_funnels' schedule, unchanged
         conjuncts = branch.operands if isinstance(branch, And) else (branch,)
         goals_only = [c for c in conjuncts if isinstance(c, (Eventually, Always)) and _inside_ball(c.operand)]
@@ -352,7 +364,7 @@ def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: 
         return Plan(sched, index, str(branch), tuple(goals), demand=_demand(sched))
     margin = config.margin
     segments: list[FunnelSegment] = []
-    t_switch, here = 0.0, np.asarray(start, dtype=float)
+    t_switch, here = float(start_time), np.asarray(start, dtype=float)
     vias = 0
     for need, end, center, radius, texts in group_by_centre(goals):
         text = " & ".join(texts)
@@ -368,11 +380,11 @@ def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: 
         if len(stay) > 1:
             raise NoSoundPlanError(f"compile_plan: two untils overlap in time: {stay[0].text} and {stay[1].text}")
         route = _leg_route(here, center, active, stay[0] if stay else None, config)
-        if not segments and config.start_delay > 0:  # nobody pushes before the leader starts: hold the start
-            if span <= config.start_delay:
+        if not segments and config.start_delay > t_switch:  # nobody pushes before the leader starts: hold
+            if need <= config.start_delay:
                 raise NoSoundPlanError(f"compile_plan: {text} is needed at t={need}, before the leader starts "
                                        f"(start_delay {config.start_delay} s)")
-            segments.append(FunnelSegment(0.0, tuple(here), config.slack, config.slack, 0.0, settle=1.0))
+            segments.append(FunnelSegment(t_switch, tuple(here), config.slack, config.slack, 0.0, settle=1.0))
             t_switch, span = config.start_delay, need - config.start_delay
         points = _resample(route, config.spacing)
         # time shared out along the route's length; each funnel's gamma_0 is the worst error it can
@@ -445,21 +457,30 @@ def _verify(sched, goals, keep_outs, stay_ins, margin, branch) -> None:
                 raise NoSoundPlanError(f"compile_plan: another funnel is active while {text} must hold")
 
 
-def compile_plan(formula: Formula, start_position, config: PlanConfig | None = None) -> Plan:
+def compile_plan(formula: Formula, start_position, config: PlanConfig | None = None,
+                 start_time: float = 0.0) -> Plan:
     """Funnels that imply ``formula`` with robustness >= ``config.margin`` (see the module).
 
     A top-level disjunction commits to the branch with the least :attr:`Plan.demand` among those
     that compile; NoSoundPlanError (a FragmentError) when none does, with each branch's reason.
-    A formula of the paper's fragment gets :func:`compile_funnels`' schedule unchanged."""
+    A formula of the paper's fragment gets :func:`compile_funnels`' schedule unchanged.
+
+    ``start_time`` > 0 plans again from ``start_position`` at that time (the object's position
+    mid-episode; say, to label a learner's states with the expert's action from where the learner
+    is, not from where the first plan went): the schedule starts then, goals whose windows are
+    over are left out, and the soundness checks are those of a plan from that state. Only a
+    branch with an obstacle or a corridor is planned again, and only on the way to a goal:
+    NoSoundPlanError inside a goal's window, or when the position is too near an obstacle."""
     config = config if config is not None else PlanConfig()
     p0 = np.asarray(start_position, dtype=float)
     if p0.shape != (3,) or not np.all(np.isfinite(p0)):
         raise ValueError(f"start_position must be 3 finite numbers, got {start_position!r}")
+    check_number("start_time", start_time, low=0.0)
     branches = formula.operands if isinstance(formula, Or) else (formula,)
     plans, reasons = [], []
     for i, b in enumerate(branches):
         try:
-            plans.append(_plan_branch(b, p0, config, i))
+            plans.append(_plan_branch(b, p0, config, i, float(start_time)))
         except FragmentError as err:
             if len(branches) == 1:
                 raise NoSoundPlanError(str(err)) from None

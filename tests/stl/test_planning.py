@@ -118,3 +118,66 @@ def test_plan_config_refuses_a_tube_with_no_room():
         PlanConfig(tube=0.04, via_bound=0.03, slack=0.02)
     with pytest.raises(ValueError, match="margin"):
         PlanConfig(margin=0.0)
+
+
+def _side(a, b, p) -> float:
+    """Which side of the line a -> b the point p lies on (the sign of the planar cross product)."""
+    return float(np.sign((b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(("avoid", "until")), st.integers(0, 20_000), st.floats(0.1, 0.6), st.floats(-0.15, 0.15))
+def test_a_plan_from_a_later_state_keeps_the_guarantee_from_then_on(family, seed, fraction, offset):
+    """compile_plan(..., start_time=t) from a point off the first plan: the point lies inside the
+    new plan's first funnel, the schedule starts at t, and any trajectory that followed the first
+    plan's targets before t and keeps inside the new funnels after satisfies the formula with the
+    margin."""
+    task = make_task(family, seed=seed)
+    first = task.plan()
+    need = min(g[0] for g in first.goals)
+    t = round(fraction * need, 2)
+    rng = np.random.default_rng(seed)
+    p = first.schedule.target(t) + np.array([offset, -offset, 0.0]) * rng.uniform(0.2, 1.0)
+    try:
+        plan = compile_plan(task.formula, p, start_time=t)
+    except NoSoundPlanError as err:  # too near the obstacle, or outside the corridor, from there
+        assert "obstacle" in str(err) or "corridor" in str(err)
+        return
+    assert plan.schedule.segments[0].t_start == t
+    assert np.all(np.abs(p - plan.schedule.target(t)) < plan.schedule.gamma(t))
+    dt = 0.05
+    times = np.arange(0.0, task.horizon + dt / 2, dt)
+    later = _adversarial_trajectory(plan, times, rng)
+    earlier = first.schedule.sample(times)[0]
+    traj = np.where((times < t)[:, None], earlier, later)
+    traj[np.searchsorted(times, t - 1e-9)] = p
+    assert task.formula.robustness(times, {"p": traj}) >= PlanConfig().margin - 1e-9
+
+
+def test_a_plan_from_the_obstacles_other_side_goes_round_that_side():
+    for seed in range(10):
+        task = make_task("avoid", seed=seed)
+        first = task.plan()
+        start, goal = np.asarray(task.start), np.asarray(first.goals[0][2])
+        o = np.asarray(first.keep_outs[0].center)
+        vias = [np.asarray(s.target) for s in first.schedule.segments[1:-1]]
+        side = _side(start, goal, vias[len(vias) // 2])
+        # 0.35 m out of the start towards the obstacle, 0.45 m to the side the first plan did not take
+        along = (o - start) / np.linalg.norm(o - start)
+        normal = side * np.array([-along[1], along[0], 0.0])
+        p = start + 0.35 * along - 0.45 * normal
+        plan = compile_plan(task.formula, p, start_time=4.0)
+        middle = [np.asarray(s.target) for s in plan.schedule.segments[:-1]]
+        assert _side(start, goal, middle[len(middle) // 2]) == -side
+
+
+def test_start_time_zero_is_the_plan_of_the_start_and_bad_start_times_are_refused():
+    task = make_task("avoid", seed=2)
+    assert compile_plan(task.formula, task.start, start_time=0.0).schedule == task.plan().schedule
+    need = task.plan().goals[0][0]
+    with pytest.raises(NoSoundPlanError, match="being held"):
+        compile_plan(task.formula, task.plan().goals[0][2], start_time=need + 1.0)
+    with pytest.raises(NoSoundPlanError, match="mid-episode"):
+        compile_plan(make_task("reach", seed=2).formula, task.start, start_time=3.0)
+    with pytest.raises(ValueError, match="start_time"):
+        compile_plan(task.formula, task.start, start_time=-1.0)

@@ -50,6 +50,17 @@ def test_dagger_adds_the_expert_labels_of_the_clones_own_states(tmp_path, demos)
     assert rounds[1]["samples"] == run["fit"]["samples"] + rounds[0]["new_samples"] + rounds[1]["new_samples"]
 
 
+def test_dagger_with_the_replanning_expert_records_it(tmp_path, demos):
+    """--expert replan labels with coopenv.envs.ReplanningLeader (on reach, a fragment task, it never
+    plans again: the labels are PPC's); the run says which expert and threshold it used."""
+    run = _run(tmp_path, "--method", "dagger", "--task", "reach", "--dataset", demos, "--epochs", "2",
+               "--round-epochs", "1", "--rounds", "1", "--dagger-episodes", "2", "--expert", "replan",
+               "--off-plan", "0.5")
+    saved = json.loads((tmp_path / "out" / "run.json").read_text())
+    assert saved["expert"] == run["expert"] == "replan" and saved["off_plan"] == 0.5
+    assert run["dagger_rounds"][0]["new_samples"] > 0
+
+
 def test_dagger_checkpoints_each_round_for_the_learning_curve(tmp_path, demos):
     """--checkpoints: the clone after BC and after each round, at the env steps behind it, laid out
     as train_leader.py's checkpoints (what train/curves.py reads); --net-arch sizes the policy."""
