@@ -199,9 +199,11 @@ class ReplanningLeader:
     with ``start_time``) from wherever the object is once it has left its plan's funnel: the
     position error beyond ``off_plan`` x gamma(t) on an axis (1.0: outside the funnel, where PPC's
     guarantee no longer holds) on the way to a goal. Inside the funnel it is PPC itself; outside,
-    its action is the one of PPC planning from that state, not a correction back to a plan made
-    for somewhere else. In a goal's own funnel (the last leg) nothing is planned again: a plan
-    from there would ask the object to converge in what is left of the window, at any cost.
+    its action is the one of PPC planning from that state (a disjunction's branch chosen again
+    from there), not a correction back to a plan made for somewhere else. Nothing is planned
+    again within ``min_lead`` seconds of the next goal's deadline, nor in the goal's own funnel at
+    the end of a via-point route: a plan from there would ask the object to converge in what is
+    left of the window, at any cost.
 
     An expert to label a learner's states with (DAgger): the first plan commits to one side of an
     obstacle at t = 0, and its action on the other side points back through the obstacle;
@@ -212,17 +214,24 @@ class ReplanningLeader:
     ``policy(obs)`` gives a normalised action, as :func:`baseline_leader`'s. Make one after each
     reset; :attr:`replans` counts the plans adopted."""
 
-    def __init__(self, env: gym.Env, off_plan: float = 1.0, leader_config=None):
+    def __init__(self, env: gym.Env, off_plan: float = 1.0, min_lead: float = 2.0, leader_config=None):
         check_number("off_plan", off_plan, low=0.0, low_open=True)
-        self.env, self.off_plan, self.leader_config = env, float(off_plan), leader_config
+        check_number("min_lead", min_lead, low=0.0)
+        self.env, self.leader_config = env, leader_config
+        self.off_plan, self.min_lead = float(off_plan), float(min_lead)
         ep = env.unwrapped.episode
         self.schedule = ep.schedule
+        self.via_points = ep.plan.via_points if ep.plan is not None else 0
         self.agent = baseline_leader(env, leader_config)
         self.replans = 0
 
-    @staticmethod
-    def _goals(ep: Episode) -> tuple:
-        return ep.plan.goals if ep.plan is not None else ()
+    def _may_replan(self, ep: Episode, t: float) -> bool:
+        goals = ep.plan.goals if ep.plan is not None else ()
+        ahead = [g[0] for g in goals if g[0] > t]
+        if not ahead or min(ahead) - t < self.min_lead:
+            return False
+        target = self.schedule.target(t)
+        return not (self.via_points and any(np.allclose(target, g[2]) for g in goals))
 
     def _replan(self, ep: Episode, p: np.ndarray, t: float) -> None:
         try:
@@ -232,15 +241,14 @@ class ReplanningLeader:
         held = self.agent.policy.state[:4].copy()
         self.agent = baseline_leader(self.env, self.leader_config, plan=plan)
         self.agent.policy.state[:4] = held
-        self.schedule = plan.schedule
+        self.schedule, self.via_points = plan.schedule, plan.via_points
         self.replans += 1
 
     def act(self, obs) -> np.ndarray:
         ep = self.env.unwrapped.episode
         t, p = ep.sim.time, ep.sim.scene.payload.state.p
         target = self.schedule.target(t)
-        if (t > 0.0 and np.max(np.abs(p - target)) > self.off_plan * self.schedule.gamma(t)
-                and not any(np.allclose(target, g[2]) for g in self._goals(ep))):
+        if t > 0.0 and np.max(np.abs(p - target)) > self.off_plan * self.schedule.gamma(t) and self._may_replan(ep, t):
             self._replan(ep, p, t)
         return self.agent(obs)
 

@@ -345,9 +345,6 @@ def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: 
     if config.ignore_keep_outs:
         keep_outs = []
     if start_time > 0.0:
-        if not keep_outs and not stay_ins:
-            raise NoSoundPlanError(f"compile_plan: start_time {start_time}: only a branch with an obstacle or a "
-                                   f"corridor is planned again mid-episode (compile_funnels starts at 0): {branch}")
         goals = [g for g in goals if g[1] >= start_time]  # windows already over cannot be changed
         if not goals:
             raise NoSoundPlanError(f"compile_plan: at t={start_time} every goal's window of {branch} is over")
@@ -355,7 +352,7 @@ def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: 
         if held:
             raise NoSoundPlanError(f"compile_plan: at t={start_time} {held[0]} is being held: a plan starts on the "
                                    "way to a goal, not inside its window")
-    if not keep_outs and not stay_ins:  # the paper's fragment: compile_funnels' schedule, unchanged
+    if not keep_outs and not stay_ins and start_time == 0.0:  # the fragment: compile_funnels' schedule
         conjuncts = branch.operands if isinstance(branch, And) else (branch,)
         goals_only = [c for c in conjuncts if isinstance(c, (Eventually, Always)) and _inside_ball(c.operand)]
         fragment = branch if len(goals_only) == len(conjuncts) else (
@@ -468,9 +465,10 @@ def compile_plan(formula: Formula, start_position, config: PlanConfig | None = N
     ``start_time`` > 0 plans again from ``start_position`` at that time (the object's position
     mid-episode; say, to label a learner's states with the expert's action from where the learner
     is, not from where the first plan went): the schedule starts then, goals whose windows are
-    over are left out, and the soundness checks are those of a plan from that state. Only a
-    branch with an obstacle or a corridor is planned again, and only on the way to a goal:
-    NoSoundPlanError inside a goal's window, or when the position is too near an obstacle."""
+    over are left out, and the soundness checks are those of a plan from that state. Every branch
+    is then planned as via-point funnels (compile_funnels' schedule starts at t = 0), a branch of
+    the fragment too, and only on the way to a goal: NoSoundPlanError inside a goal's window, or
+    when the position is too near an obstacle."""
     config = config if config is not None else PlanConfig()
     p0 = np.asarray(start_position, dtype=float)
     if p0.shape != (3,) or not np.all(np.isfinite(p0)):

@@ -126,7 +126,8 @@ def _side(a, b, p) -> float:
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.sampled_from(("avoid", "until")), st.integers(0, 20_000), st.floats(0.1, 0.6), st.floats(-0.15, 0.15))
+@given(st.sampled_from(("avoid", "until", "reach", "either")), st.integers(0, 20_000), st.floats(0.1, 0.6),
+       st.floats(-0.15, 0.15))
 def test_a_plan_from_a_later_state_keeps_the_guarantee_from_then_on(family, seed, fraction, offset):
     """compile_plan(..., start_time=t) from a point off the first plan: the point lies inside the
     new plan's first funnel, the schedule starts at t, and any trajectory that followed the first
@@ -177,7 +178,9 @@ def test_start_time_zero_is_the_plan_of_the_start_and_bad_start_times_are_refuse
     need = task.plan().goals[0][0]
     with pytest.raises(NoSoundPlanError, match="being held"):
         compile_plan(task.formula, task.plan().goals[0][2], start_time=need + 1.0)
-    with pytest.raises(NoSoundPlanError, match="mid-episode"):
-        compile_plan(make_task("reach", seed=2).formula, task.start, start_time=3.0)
+    reach = make_task("reach", seed=2)  # the fragment, planned from a later time: via-point funnels
+    later = compile_plan(reach.formula, reach.start, start_time=3.0)
+    assert later.via_points > 0 and later.schedule.segments[0].t_start == 3.0
+    assert np.allclose(later.schedule.target(reach.horizon), compile_plan(reach.formula, reach.start).goals[0][2])
     with pytest.raises(ValueError, match="start_time"):
         compile_plan(task.formula, task.start, start_time=-1.0)
