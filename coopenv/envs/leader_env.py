@@ -201,9 +201,10 @@ class ReplanningLeader:
     guarantee no longer holds) on the way to a goal. Inside the funnel it is PPC itself; outside,
     its action is the one of PPC planning from that state (a disjunction's branch chosen again
     from there), not a correction back to a plan made for somewhere else. Nothing is planned
-    again within ``min_lead`` seconds of the next goal's deadline, nor in the goal's own funnel at
-    the end of a via-point route: a plan from there would ask the object to converge in what is
-    left of the window, at any cost.
+    again in the goal's own funnel at the end of a via-point route (a plan from there would ask
+    the object to converge in what is left of the window, at any cost), nor within ``min_lead``
+    seconds of the next goal's deadline (default 0; 2 s cost DAgger on avoid 27 points: the late
+    clone's states are then labelled with the old plan's catch-up).
 
     An expert to label a learner's states with (DAgger): the first plan commits to one side of an
     obstacle at t = 0, and its action on the other side points back through the obstacle;
@@ -214,7 +215,7 @@ class ReplanningLeader:
     ``policy(obs)`` gives a normalised action, as :func:`baseline_leader`'s. Make one after each
     reset; :attr:`replans` counts the plans adopted."""
 
-    def __init__(self, env: gym.Env, off_plan: float = 1.0, min_lead: float = 2.0, leader_config=None):
+    def __init__(self, env: gym.Env, off_plan: float = 1.0, min_lead: float = 0.0, leader_config=None):
         check_number("off_plan", off_plan, low=0.0, low_open=True)
         check_number("min_lead", min_lead, low=0.0)
         self.env, self.leader_config = env, leader_config

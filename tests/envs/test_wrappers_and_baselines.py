@@ -154,6 +154,8 @@ def test_the_replanning_leader_is_ppc_while_the_object_keeps_to_the_plan():
     assert replanning.replans == 0 and info["robustness"] > 0.0
     with pytest.raises(ValueError, match="off_plan"):
         ReplanningLeader(env, off_plan=0.0)
+    with pytest.raises(ValueError, match="min_lead"):
+        ReplanningLeader(env, min_lead=-1.0)
 
 
 @pytest.mark.parametrize("seed", [0, 4])
