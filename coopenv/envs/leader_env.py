@@ -201,8 +201,9 @@ class ReplanningLeader:
     guarantee no longer holds) on the way to a goal. Inside the funnel it is PPC itself; outside,
     its action is the one of PPC planning from that state (a disjunction's branch chosen again
     from there), not a correction back to a plan made for somewhere else. Nothing is planned
-    again in the goal's own funnel at the end of a via-point route (a plan from there would ask
-    the object to converge in what is left of the window, at any cost), nor within ``min_lead``
+    again in a goal's own funnel (a plan from there would ask the object to converge in what is
+    left of the window, at any cost; only the episode's own plan of the fragment, one funnel a
+    goal from t = 0, is left from inside one), nor within ``min_lead``
     seconds of the next goal's deadline (default 0; 2 s cost DAgger on avoid 27 points: the late
     clone's states are then labelled with the old plan's catch-up).
 
@@ -232,7 +233,9 @@ class ReplanningLeader:
         if not ahead or min(ahead) - t < self.min_lead:
             return False
         target = self.schedule.target(t)
-        return not (self.via_points and any(np.allclose(target, g[2]) for g in goals))
+        # in a goal's funnel only while on the episode's own plan of the fragment (one funnel a goal)
+        in_goal_funnel = any(np.allclose(target, g[2]) for g in goals)
+        return not (in_goal_funnel and (self.replans > 0 or self.via_points > 0))
 
     def _replan(self, ep: Episode, p: np.ndarray, t: float) -> None:
         try:
