@@ -108,34 +108,17 @@ def test_leader_features_recast_only_the_parallel_envs_leaders():
         LeaderFeatures(plain, "predicates")
 
 
-def _avoid_episode(seed: int, replanning: bool, push_until: float = 5.0):
-    """An avoid episode whose leader is pushed (0.6 s to ``push_until``) towards the other side of
-    the obstacle than its plan's, then handed back; (robustness, least obstacle margin, replans)."""
-    from coopenv.envs import ReplanningLeader
-    from coopenv.stl.planning import constraint_margins
+def _pushed_episode(family: str, seed: int, replanning: bool) -> dict:
+    """docs/replanning.py's episode: the leader pushed (0.6-5 s) away from its plan (the obstacle's
+    other side, the other target), then handed back."""
+    import importlib.util
+    from pathlib import Path
 
-    env = gym.make("CoopManipAvoid-v0")
-    obs, _ = env.reset(seed=seed)
-    ep = env.unwrapped.episode
-    start, goal = np.asarray(ep.task.start), np.asarray(ep.plan.goals[0][2])
-    vias = [np.asarray(s.target) for s in ep.plan.schedule.segments[1:-1]]
-    along = (goal - start) / np.linalg.norm(goal - start)
-    normal = np.array([-along[1], along[0], 0.0])
-    side = np.sign(normal @ (vias[len(vias) // 2] - start))
-    push = np.concatenate((0.25 * along - 0.35 * side * normal, np.zeros(3)))
-    leader = ReplanningLeader(env) if replanning else baseline_leader(env)
-    done, times, path = False, [], []
-    while not done:
-        action = leader(obs)
-        if 0.6 < ep.sim.time < push_until:
-            action = push
-        obs, _, terminated, truncated, info = env.step(action)
-        done = terminated or truncated
-        times.append(ep.sim.time)
-        path.append(ep.sim.scene.payload.state.p.copy())
-    env.close()
-    margin = min(constraint_margins(ep.task.formula, times, np.array(path)).values())
-    return info["robustness"], margin, getattr(leader, "replans", 0)
+    path = Path(__file__).resolve().parents[2] / "docs" / "replanning.py"
+    spec = importlib.util.spec_from_file_location("replanning_doc", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.pushed_episode(family, seed, replanning, push_until=5.0)
 
 
 def test_the_replanning_leader_is_ppc_while_the_object_keeps_to_the_plan():
@@ -162,7 +145,7 @@ def test_the_replanning_leader_is_ppc_while_the_object_keeps_to_the_plan():
 def test_pushed_round_the_other_side_the_replanning_leader_goes_round_that_side(seed):
     """The plan from t = 0 steers back to its own side, through the obstacle; planned again from
     where the push left it, PPC goes round the side the object is on and meets the task."""
-    robustness, margin, _ = _avoid_episode(seed, replanning=False)
-    assert margin < 0.0 and robustness < 0.0
-    robustness, margin, replans = _avoid_episode(seed, replanning=True)
-    assert replans > 0 and margin > 0.1 and robustness > 0.05
+    plain = _pushed_episode("avoid", seed, replanning=False)
+    assert plain["obstacle_margin"] < 0.0 and not plain["satisfied"]
+    again = _pushed_episode("avoid", seed, replanning=True)
+    assert again["replans"] > 0 and again["obstacle_margin"] > 0.1 and again["robustness"] > 0.05
