@@ -70,7 +70,8 @@ class PlanConfig:
             to converge while nobody pushes it.
         ramp: along a constrained leg the time per via-point follows a speed profile that
             rises from a quarter of its top over the first ``ramp`` metres and falls again over
-            the last (m; default 0.2), so that the team is not asked to start or stop at once.
+            the last (m; default 0.2), so that the team is not asked to start or stop at once
+            (a plan made mid-episode, ``start_time`` > 0, starts at the top: the object is moving).
     """
 
     margin: float = 0.02
@@ -377,6 +378,8 @@ def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: 
         if len(stay) > 1:
             raise NoSoundPlanError(f"compile_plan: two untils overlap in time: {stay[0].text} and {stay[1].text}")
         route = _leg_route(here, center, active, stay[0] if stay else None, config)
+        # a plan made mid-episode starts on the move: its first leg does not ramp up from rest
+        in_motion = not segments and start_time > 0.0 and config.start_delay <= t_switch
         if not segments and config.start_delay > t_switch:  # nobody pushes before the leader starts: hold
             if need <= config.start_delay:
                 raise NoSoundPlanError(f"compile_plan: {text} is needed at t={need}, before the leader starts "
@@ -389,7 +392,8 @@ def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: 
         steps = np.array([np.linalg.norm(q - p) for p, q in zip([here, *points[:-1]], points)])
         # a speed profile that ramps up from rest and down to the goal over ``ramp`` of length
         along = np.cumsum(steps) - 0.5 * steps
-        speed = np.clip(np.minimum(along, along[-1] + 0.5 * steps[-1] - along) / config.ramp, 0.25, 1.0)
+        rise = np.full_like(along, np.inf) if in_motion else along
+        speed = np.clip(np.minimum(rise, along[-1] + 0.5 * steps[-1] - along) / config.ramp, 0.25, 1.0)
         cost = steps / speed
         durations = span * cost / cost.sum() if cost.sum() > 0 else np.full(len(points), span / len(points))
         previous = here if not segments else np.asarray(segments[-1].target)
