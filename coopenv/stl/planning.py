@@ -349,7 +349,7 @@ def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: 
         goals = [g for g in goals if g[1] >= start_time]  # windows already over cannot be changed
         if not goals:
             raise NoSoundPlanError(f"compile_plan: at t={start_time} every goal's window of {branch} is over")
-        held = [g[4] for g in goals if g[0] <= start_time]
+        held = [g[4] for g in goals if g[0] <= start_time + 1e-9]  # (the clock's rounding: 13.2999... is 13.3)
         if held:
             raise NoSoundPlanError(f"compile_plan: at t={start_time} {held[0]} is being held: a plan starts on the "
                                    "way to a goal, not inside its window")
@@ -396,6 +396,9 @@ def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: 
         speed = np.clip(np.minimum(rise, along[-1] + 0.5 * steps[-1] - along) / config.ramp, 0.25, 1.0)
         cost = steps / speed
         durations = span * cost / cost.sum() if cost.sum() > 0 else np.full(len(points), span / len(points))
+        if np.any(durations <= 1e-9):
+            raise NoSoundPlanError(f"compile_plan: {span:.3g} s to reach {text} from t={t_switch:.3f} is too short for "
+                                   f"its {len(points)} via-points")
         previous = here if not segments else np.asarray(segments[-1].target)
         t = t_switch
         for k, (p, tau) in enumerate(zip(points, durations)):

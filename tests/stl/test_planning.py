@@ -184,3 +184,15 @@ def test_start_time_zero_is_the_plan_of_the_start_and_bad_start_times_are_refuse
     assert np.allclose(later.schedule.target(reach.horizon), compile_plan(reach.formula, reach.start).goals[0][2])
     with pytest.raises(ValueError, match="start_time"):
         compile_plan(task.formula, task.start, start_time=-1.0)
+
+
+@pytest.mark.parametrize("family", ["sequence", "avoid", "until", "either"])
+def test_a_plan_from_just_before_a_deadline_is_refused_not_broken(family):
+    """Mid-episode, the clock's rounding puts t a hair before a deadline (13.2999... for 13.3): a
+    plan from there is refused as NoSoundPlanError (the window is gone), never a schedule error."""
+    for seed in range(10):
+        task = make_task(family, seed=seed)
+        for need, _, center, _, _ in task.plan().goals:
+            for t in (need - 1e-15, need - 1e-12):
+                with pytest.raises(NoSoundPlanError):
+                    compile_plan(task.formula, np.asarray(center) + 0.3, start_time=float(t))
