@@ -203,15 +203,15 @@ class ReplanningLeader:
     from there), not a correction back to a plan made for somewhere else. Nothing is planned
     again in a goal's own funnel (a plan from there would ask the object to converge in what is
     left of the window, at any cost; only the episode's own plan of the fragment, one funnel a
-    goal from t = 0, is left from inside one), nor within ``min_lead``
-    seconds of the next goal's deadline (default 0; 2 s cost DAgger on avoid 27 points: the late
-    clone's states are then labelled with the old plan's catch-up).
+    goal from t = 0, is left from inside one), nor within ``min_lead`` seconds of the next goal's
+    deadline (default 0: a late clone's states are then labelled with the old plan's catch-up,
+    which cost DAgger on avoid). The goals are those of the current plan's branch.
 
     An expert to label a learner's states with (DAgger): the first plan commits to one side of an
-    obstacle at t = 0, and its action on the other side points back through the obstacle;
-    planned again, it goes round the side the object is on. Where no plan can start (inside a
-    goal's window, too near an obstacle, a branch without obstacle or corridor) the last plan is
-    kept; the held orientation (eq. (16)'s eta_d) carries over.
+    obstacle and to one branch at t = 0, and its action elsewhere points back to its own plan,
+    through the obstacle if need be; planned again, it goes round the side the object is on.
+    Where no plan can start (inside a goal's window, too near an obstacle, too little time left)
+    the last plan is kept; the held orientation (eq. (16)'s eta_d) carries over.
 
     ``policy(obs)`` gives a normalised action, as :func:`baseline_leader`'s. Make one after each
     reset; :attr:`replans` counts the plans adopted."""
@@ -224,11 +224,12 @@ class ReplanningLeader:
         ep = env.unwrapped.episode
         self.schedule = ep.schedule
         self.via_points = ep.plan.via_points if ep.plan is not None else 0
+        self.goals = ep.plan.goals if ep.plan is not None else ()  # the current plan's (its branch's)
         self.agent = baseline_leader(env, leader_config)
         self.replans = 0
 
-    def _may_replan(self, ep: Episode, t: float) -> bool:
-        goals = ep.plan.goals if ep.plan is not None else ()
+    def _may_replan(self, t: float) -> bool:
+        goals = self.goals
         ahead = [g[0] for g in goals if g[0] > t]
         if not ahead or min(ahead) - t < self.min_lead:
             return False
@@ -245,14 +246,14 @@ class ReplanningLeader:
         held = self.agent.policy.state[:4].copy()
         self.agent = baseline_leader(self.env, self.leader_config, plan=plan)
         self.agent.policy.state[:4] = held
-        self.schedule, self.via_points = plan.schedule, plan.via_points
+        self.schedule, self.via_points, self.goals = plan.schedule, plan.via_points, plan.goals
         self.replans += 1
 
     def act(self, obs) -> np.ndarray:
         ep = self.env.unwrapped.episode
         t, p = ep.sim.time, ep.sim.scene.payload.state.p
         target = self.schedule.target(t)
-        if t > 0.0 and np.max(np.abs(p - target)) > self.off_plan * self.schedule.gamma(t) and self._may_replan(ep, t):
+        if t > 0.0 and np.max(np.abs(p - target)) > self.off_plan * self.schedule.gamma(t) and self._may_replan(t):
             self._replan(ep, p, t)
         return self.agent(obs)
 
