@@ -51,8 +51,9 @@ def test_dagger_adds_the_expert_labels_of_the_clones_own_states(tmp_path, demos)
 
 
 def test_dagger_with_the_replanning_expert_records_it(tmp_path, demos):
-    """--expert replan labels with coopenv.envs.ReplanningLeader (on reach, a fragment task, it never
-    plans again: the labels are PPC's); the run says which expert and threshold it used."""
+    """--expert replan labels with coopenv.envs.ReplanningLeader (PPC planned again, as via-point
+    funnels, from a clone's state outside the funnel); the run says which expert and threshold it
+    used."""
     run = _run(tmp_path, "--method", "dagger", "--task", "reach", "--dataset", demos, "--epochs", "2",
                "--round-epochs", "1", "--rounds", "1", "--dagger-episodes", "2", "--expert", "replan",
                "--off-plan", "0.5")
