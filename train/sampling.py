@@ -28,7 +28,10 @@ What changes against SB3's own loop, and why it is sound:
 - With ``overlap=True`` the workers collect the next segment while the learner trains on the last
   one, so the behaviour policy lags the learner by one update (as in APPO or Sample Factory; PPO's
   ratio is then taken against the policy that acted, whose log-probabilities the segment carries).
-  Off by default: the committed configs use on-policy segments.
+  Each worker starts its next segment as soon as it has handed in the last, not when the slowest
+  worker has: the next segment's request (the weights, and the observation statistics as they were
+  before the last segment came in, so one segment older than without overlap) is made before the
+  last segment is gathered. Off by default in :class:`SegmentPPO`; the committed configs turn it on.
 
 :class:`WorkerPool` is also an ordinary SB3 ``VecEnv`` (``step``, ``reset``, ``env_method``...), so
 evaluation and callbacks see nothing unusual; :class:`SegmentPPO` is PPO with
@@ -40,6 +43,7 @@ from __future__ import annotations
 import multiprocessing as mp
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from multiprocessing.connection import wait as wait_for_any
 
 import numpy as np
 
@@ -400,12 +404,20 @@ class WorkerPool(_vec_env_base()):
             remote.send(("collect", (policy, normalize, n_steps, gamma, return_gamma)))
         self._pending = True
 
-    def finish_collect(self) -> dict:
-        """The segment started by :meth:`start_collect`, every array (n_steps, num_envs, ...)."""
+    def finish_collect(self, next_request: tuple | None = None) -> dict:
+        """The segment started by :meth:`start_collect`, every array (n_steps, num_envs, ...).
+        ``next_request``: :meth:`start_collect`'s arguments for the next segment, which each worker
+        then starts as soon as its part of this one has come in (rather than wait for the slowest)."""
         if not self._pending:
             raise RuntimeError("no segment under way: start_collect() first")
-        parts = [remote.recv() for remote in self.remotes]
-        self._pending = False
+        parts: list = [None] * self.n_workers
+        waiting = {remote: w for w, remote in enumerate(self.remotes)}
+        while waiting:
+            for remote in wait_for_any(list(waiting)):
+                parts[waiting.pop(remote)] = remote.recv()
+                if next_request is not None:
+                    remote.send(("collect", next_request))
+        self._pending = next_request is not None
         per_env = ("last_obs", "last_values")
         seg = {key: np.concatenate([p[key] for p in parts], axis=1) for key in parts[0]
                if key not in ("infos", *per_env)}
@@ -478,16 +490,19 @@ class SegmentPPO(_ppo_base()):
         if not pool._pending:
             policy, frozen, return_gamma = self._segment_request(norm)
             pool.start_collect(policy, frozen, n_rollout_steps, self.gamma, return_gamma)
-        seg = pool.finish_collect()
+        # overlap: the next segment, with these weights and statistics, started by each worker as
+        # soon as it hands in this one, and collected while this one trains
+        request = None
+        if self.overlap:
+            policy, frozen, return_gamma = self._segment_request(norm)
+            request = (policy, frozen, n_rollout_steps, self.gamma, return_gamma)
+        seg = pool.finish_collect(request)
         n_envs = pool.num_envs
         if norm is not None and norm.training:
             if norm.norm_obs:
                 norm.obs_rms.update(seg["raw_obs"].reshape(-1, *seg["raw_obs"].shape[2:]))
             if norm.norm_reward:
                 norm.ret_rms.update(seg["returns"].reshape(-1))
-        if self.overlap:  # the next segment, with these weights, while this one trains
-            policy, frozen, return_gamma = self._segment_request(norm)
-            pool.start_collect(policy, frozen, n_rollout_steps, self.gamma, return_gamma)
         rewards_all = norm.normalize_reward(seg["rewards"]) if norm is not None else seg["rewards"].copy()
         rewards_all = rewards_all + seg["bootstrap"]
         if norm is not None:

@@ -113,6 +113,35 @@ def test_a_segment_does_not_depend_on_how_the_envs_are_split_over_workers(ppo_po
     assert episodes(one) == episodes(two) and any(episodes(one))
 
 
+def test_a_worker_starts_the_next_segment_when_it_hands_in_its_last(ppo_policy):
+    """finish_collect(next_request): each worker goes on with the next segment as soon as its part
+    of the last is in; the two segments are those of two collect() calls one after the other."""
+    policy = NumpyGaussianPolicy.from_sb3(ppo_policy)
+    first = ObsNormalizer(np.array([0.5, 0.0, 0.1]), np.array([0.3, 0.2, 4.0]), 10.0, 1e-8)
+    second = ObsNormalizer(np.array([0.0, 0.2, 0.0]), np.array([1.0, 0.5, 2.0]), 10.0, 1e-8)
+    segments = []
+    for eager in (False, True):
+        pool = WorkerPool([pendulum] * 3, envs_per_worker=1)
+        try:
+            pool.seed(5)
+            pool.reset()
+            if eager:
+                pool.start_collect(policy, first, 50, 0.99, 0.99)
+                a = pool.finish_collect((policy, second, 50, 0.99, 0.99))
+                assert pool._pending
+                b = pool.finish_collect()
+            else:
+                a = pool.collect(policy, first, 50, 0.99, 0.99)
+                b = pool.collect(policy, second, 50, 0.99, 0.99)
+            assert not pool._pending
+            segments.append((a, b))
+        finally:
+            pool.close()
+    for one, other in zip(*segments):
+        for key in ("raw_obs", "obs", "actions", "values", "log_probs", "rewards", "returns", "last_obs"):
+            np.testing.assert_array_equal(one[key], other[key], err_msg=key)
+
+
 def test_a_segment_carries_what_ppo_needs(ppo_policy):
     policy = NumpyGaussianPolicy.from_sb3(ppo_policy)
     seg = _segment(2, 1, policy)
