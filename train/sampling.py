@@ -487,16 +487,13 @@ class SegmentPPO(_ppo_base()):
         self.policy.set_training_mode(False)
         rollout_buffer.reset()
         callback.on_rollout_start()
+        policy, frozen, return_gamma = self._segment_request(norm)
+        request = (policy, frozen, n_rollout_steps, self.gamma, return_gamma)
         if not pool._pending:
-            policy, frozen, return_gamma = self._segment_request(norm)
-            pool.start_collect(policy, frozen, n_rollout_steps, self.gamma, return_gamma)
+            pool.start_collect(*request)
         # overlap: the next segment, with these weights and statistics, started by each worker as
         # soon as it hands in this one, and collected while this one trains
-        request = None
-        if self.overlap:
-            policy, frozen, return_gamma = self._segment_request(norm)
-            request = (policy, frozen, n_rollout_steps, self.gamma, return_gamma)
-        seg = pool.finish_collect(request)
+        seg = pool.finish_collect(request if self.overlap else None)
         n_envs = pool.num_envs
         if norm is not None and norm.training:
             if norm.norm_obs:

@@ -228,12 +228,11 @@ class ReplanningLeader:
         self.agent = baseline_leader(env, leader_config)
         self.replans = 0
 
-    def _may_replan(self, t: float) -> bool:
+    def _may_replan(self, t: float, target: np.ndarray) -> bool:
         goals = self.goals
         ahead = [g[0] for g in goals if g[0] > t]
         if not ahead or min(ahead) - t < self.min_lead:
             return False
-        target = self.schedule.target(t)
         # in a goal's funnel only while on the episode's own plan of the fragment (one funnel a goal)
         in_goal_funnel = any(np.allclose(target, g[2]) for g in goals)
         return not (in_goal_funnel and (self.replans > 0 or self.via_points > 0))
@@ -253,7 +252,8 @@ class ReplanningLeader:
         ep = self.env.unwrapped.episode
         t, p = ep.sim.time, ep.sim.scene.payload.state.p
         target = self.schedule.target(t)
-        if t > 0.0 and np.max(np.abs(p - target)) > self.off_plan * self.schedule.gamma(t) and self._may_replan(t):
+        off = np.max(np.abs(p - target)) > self.off_plan * self.schedule.gamma(t)
+        if t > 0.0 and off and self._may_replan(t, target):
             self._replan(ep, p, t)
         return self.agent(obs)
 
