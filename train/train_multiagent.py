@@ -10,7 +10,13 @@ followers + PPC leader" (``--roles follower``), "PPC followers + learned leader"
 leader``) and "both learned" (``--roles follower leader``) are one flag. Followers act through
 residual wrenches added to the paper's law at every physics step (the env's default action mode).
 
-Hyperparameters come from ``train/configs/rllib_{task}.yml`` (or ``--config``). Sampling scales
+Hyperparameters come from ``train/configs/rllib_{task}.yml`` (or ``--config``); besides PPOConfig's
+sections it may hold ``observation_filter`` (RLlib's MeanStdFilter connector on every env runner:
+each agent's observation standardised by running statistics, as SB3's VecNormalize does for the
+single-agent leaders; the statistics travel in the checkpoint and :func:`load_policies` applies
+them) and ``log_std_init`` (a state-independent log standard deviation of the Gaussian policy,
+started at this value as SB3's ``log_std_init``: RLlib's default starts at 0, a standard deviation
+of one full action unit). Sampling scales
 with ``--num-env-runners`` (Ray actors, one CPU each, on this machine or on a cluster given by
 ``--address``: start it with ``ray start --head`` and join machines with ``ray start --address``).
 Writes into ``--out``: run.json (command, config, per-iteration progress), checkpoints/iter_N
@@ -89,6 +95,39 @@ def env_config_for(task: str, n_followers: int, roles, extra: dict | None = None
     return {"task": task, "n_followers": n_followers, "baseline_roles": list(baseline), **extra}
 
 
+def mean_std_filter(clip: float):
+    """The env-to-module connector factory of ``observation_filter``: a MeanStdFilter per agent."""
+    def make(env, spaces, device):
+        from ray.rllib.connectors.env_to_module.mean_std_filter import MeanStdFilter
+
+        return MeanStdFilter(multi_agent=True, clip_by_value=clip)
+
+    return make
+
+
+def observation_filter_clip(cfg: dict) -> float | None:
+    """``observation_filter.clip`` of a hyperparameter dict (None: no filter); a ValueError names
+    a bad value."""
+    section = cfg.get("observation_filter")
+    if section is None:
+        return None
+    clip = section.get("clip", 10.0) if isinstance(section, dict) else None
+    if not isinstance(clip, (int, float)) or isinstance(clip, bool) or not clip > 0:
+        raise ValueError(f"observation_filter.clip must be a positive number, got {clip!r}")
+    return float(clip)
+
+
+def set_log_std(algo, roles, value: float) -> None:
+    """Start the learning roles' free log standard deviations at ``value`` (``log_std_init``) on
+    the learner, then send the weights to the env runners."""
+    def fill(learner):
+        for role in roles:
+            learner.module[role].pi.log_std.data.fill_(value)
+
+    algo.learner_group.foreach_learner(fill)
+    algo.env_runner_group.sync_weights(from_worker_or_learner_group=algo.learner_group, inference_only=True)
+
+
 def build_config(args, cfg: dict):
     """The PPOConfig for these arguments and hyperparameters (new API stack)."""
     from ray.rllib.algorithms.ppo import PPOConfig
@@ -100,8 +139,13 @@ def build_config(args, cfg: dict):
     register_env(ENV_NAME, make_env)
     roles = list(dict.fromkeys(args.roles))
     env_config = env_config_for(args.task, args.n_followers, roles, cfg.get("env_kwargs"))
-    sampling = cfg.get("env_runners", {})
-    model = cfg.get("model", {})
+    sampling = dict(cfg.get("env_runners", {}))
+    clip = observation_filter_clip(cfg)
+    if clip is not None:
+        sampling["env_to_module_connector"] = mean_std_filter(clip)
+    model = dict(cfg.get("model", {}))
+    if cfg.get("log_std_init") is not None:
+        model["free_log_std"] = True  # one parameter per action dimension, as SB3's Gaussian
     return (
         PPOConfig()
         .environment(ENV_NAME, env_config=env_config)
@@ -147,6 +191,10 @@ def parse_args(argv=None):
         args.out = args.resume
     try:
         args.cfg = args.previous["hyperparameters"] if args.previous else load_config(args.task, args.config)
+        observation_filter_clip(args.cfg)
+        log_std_init = args.cfg.get("log_std_init")
+        if log_std_init is not None and (isinstance(log_std_init, bool) or not isinstance(log_std_init, (int, float))):
+            raise ValueError(f"log_std_init must be a number, got {log_std_init!r}")
         extra = args.cfg.get("env_kwargs")
         parallel_env_for(env_config_for(args.task, args.n_followers, args.roles, extra)).close()
     except ValueError as exc:
@@ -193,6 +241,8 @@ def main(argv=None) -> int:
             "num_env_runners": args.num_env_runners, "address": args.address, "iterations": [],
         }
         algo = config.build_algo()
+        if args.cfg.get("log_std_init") is not None:
+            set_log_std(algo, meta["roles"], float(args.cfg["log_std_init"]))
         done = {"iteration": 0, "wall_seconds": 0.0, "env_steps": 0}
     start = time.perf_counter() - done["wall_seconds"]
     steps_offset = None
@@ -238,9 +288,41 @@ def main(argv=None) -> int:
     return 0
 
 
+def observation_filters(checkpoint: str | Path) -> dict:
+    """``{role: (mean, std, clip)}``: the MeanStdFilter statistics saved in an RLlib checkpoint
+    (``observation_filter``), the agents of one role pooled (followers share one policy, so a
+    team of another size reads the same statistics); ``{}`` for a run without the filter."""
+    import pickle
+
+    import numpy as np
+    from ray.rllib.utils.filter import RunningStat
+
+    file = Path(checkpoint) / "env_runner" / "env_to_module_connector" / "MeanStdFilter" / "state.pkl"
+    if not file.is_file():
+        return {}
+    with open(file, "rb") as fh:
+        state = pickle.load(fh)
+    by_role: dict[str, list] = {}
+    for agent_id, agent_state in state.items():
+        by_role.setdefault(policy_for(agent_id), []).append(agent_state)
+    out = {}
+    for role, states in by_role.items():
+        stats = [RunningStat.from_state(s["running_stats"][0]) for s in states]
+        n = np.array([float(st.n) for st in stats])
+        if n.sum() < 2:
+            raise ValueError(f"checkpoint: the {role} observation filter has seen {int(n.sum())} observations")
+        means = np.stack([st.mean for st in stats])
+        mean = (n[:, None] * means).sum(axis=0) / n.sum()  # pooled (Chan et al.): the stats of all the role's steps
+        sum_sq = sum(st.sum_sq_diff_array for st in stats) + (n[:, None] * (means - mean) ** 2).sum(axis=0)
+        std = np.sqrt(np.maximum(sum_sq / (n.sum() - 1.0), 0.0))
+        out[role] = (mean, std, float(states[0]["clip_by_value"]))
+    return out
+
+
 def load_policies(checkpoint: str | Path) -> dict:
     """``{role: predict(obs) -> action}`` from an RLlib checkpoint's RLModules, without Ray: the
-    deterministic action (the Gaussian's mean, clipped to [-1, 1])."""
+    deterministic action (the Gaussian's mean, clipped to [-1, 1]) of the observation standardised
+    as the env runners did (:func:`observation_filters`), where the run filtered observations."""
     import numpy as np
     import torch
     from ray.rllib.core import COMPONENT_LEARNER, COMPONENT_LEARNER_GROUP, COMPONENT_RL_MODULE
@@ -250,16 +332,21 @@ def load_policies(checkpoint: str | Path) -> dict:
     base = Path(checkpoint).resolve() / COMPONENT_LEARNER_GROUP / COMPONENT_LEARNER / COMPONENT_RL_MODULE
     if not base.is_dir():
         raise ValueError(f"checkpoint: no RLModules under {base}")
+    filters = observation_filters(Path(checkpoint).resolve())
     out = {}
     for module_dir in sorted(p for p in base.iterdir() if p.is_dir() and p.name in ROLES):
         module = RLModule.from_checkpoint(module_dir)
+        standardise = filters.get(module_dir.name)
 
-        def predict(obs, module=module):
+        def predict(obs, module=module, standardise=standardise):
+            x = np.asarray(obs, dtype=np.float32)
+            if standardise is not None:  # as RLlib's MeanStdFilter (1e-6 its SMALL_NUMBER)
+                mean, std, clip = standardise
+                x = np.clip((x - mean) / (std + 1e-6), -clip, clip).astype(np.float32)
             with torch.no_grad():
-                x = torch.as_tensor(np.asarray(obs, dtype=np.float32))[None]
-                dist = module.forward_inference({"obs": x})["action_dist_inputs"][0].numpy()
-            mean = dist[: dist.shape[0] // 2]
-            return np.clip(mean.astype(np.float64), -1.0, 1.0)
+                dist = module.forward_inference({"obs": torch.as_tensor(x)[None]})["action_dist_inputs"][0].numpy()
+            mean_action = dist[: dist.shape[0] // 2]
+            return np.clip(mean_action.astype(np.float64), -1.0, 1.0)
 
         out[module_dir.name] = predict
     if not out:

@@ -108,3 +108,53 @@ def test_rllibs_wrapper_renders_the_parallel_env():
     with pytest.raises(ValueError, match="render_mode"):
         env.par_env.render("human")
     env.close()
+
+
+def test_observation_filter_and_initial_log_std_travel_in_the_checkpoint(tmp_path):
+    """``observation_filter``: RLlib's MeanStdFilter on the env runner, its statistics in the
+    checkpoint, and load_policies standardising as the connector does; ``log_std_init``: a free
+    log standard deviation started there."""
+    import pickle
+
+    from ray.rllib.utils.filter import MeanStdFilter, RunningStat
+
+    cfg = yaml.safe_load(open(train_multiagent.CONFIG_DIR / "rllib_reach.yml"))
+    cfg["training"].update(train_batch_size_per_learner=256, minibatch_size=128, num_epochs=1, lr=1e-6)
+    cfg["env_runners"]["rollout_fragment_length"] = 256
+    cfg["observation_filter"] = {"clip": 5.0}
+    cfg["log_std_init"] = -1.5
+    (tmp_path / "tiny.yml").write_text(yaml.safe_dump(cfg))
+    out = tmp_path / "run"
+    assert train_multiagent.main(["--roles", "leader", "--iterations", "1", "--num-env-runners", "0",
+                                  "--num-cpus", "1", "--config", str(tmp_path / "tiny.yml"), "--out", str(out)]) == 0
+    final = out / "checkpoints" / "final"
+    modules = final / "learner_group" / "learner" / "rl_module"
+    module_state = pickle.load(open(modules / "leader" / "module_state.pkl", "rb"))
+    np.testing.assert_allclose(module_state["pi.log_std"], -1.5, atol=1e-3)  # lr 1e-6: barely moved
+    filters = train_multiagent.observation_filters(final)
+    assert set(filters) == {"leader"}
+    mean, std, clip = filters["leader"]
+    assert mean.shape == (17,) and clip == 5.0 and np.all(std >= 0)
+    # RLlib's own filter, restored from the same state, maps an observation as load_policies does
+    state = pickle.load(open(final / "env_runner" / "env_to_module_connector" / "MeanStdFilter" / "state.pkl", "rb"))
+    assert state["leader_0"]["running_stats"][0]["num_pushes"] >= 256
+    reference = MeanStdFilter((17,), clip=5.0)
+    reference.running_stats = RunningStat.from_state(state["leader_0"]["running_stats"][0])
+    obs = np.random.default_rng(0).normal(size=17).astype(np.float32) * 3.0
+    expected = reference(obs, update=False)
+    np.testing.assert_allclose(np.clip((obs - mean) / (std + 1e-6), -clip, clip), expected, rtol=1e-5, atol=1e-5)
+    policies = train_multiagent.load_policies(final)
+    assert policies["leader"](obs).shape == (6,)
+
+
+def test_bad_filter_and_log_std_settings_are_refused_naming_the_field(tmp_path, capsys):
+    import pytest
+
+    cfg = yaml.safe_load(open(train_multiagent.CONFIG_DIR / "rllib_reach.yml"))
+    for key, value, name in (("observation_filter", {"clip": -1.0}, "observation_filter.clip"),
+                             ("log_std_init", "small", "log_std_init")):
+        bad = {**cfg, key: value}
+        (tmp_path / "bad.yml").write_text(yaml.safe_dump(bad))
+        with pytest.raises(SystemExit):
+            train_multiagent.parse_args(["--roles", "leader", "--config", str(tmp_path / "bad.yml")])
+        assert name in capsys.readouterr().err
