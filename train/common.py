@@ -98,3 +98,21 @@ def report_table(rows: list[dict], cols: list[str], out: Path, width: int = 14) 
         w.writeheader()
         for r in rows:
             w.writerow({k: (json.dumps(v) if isinstance(v, list) else v) for k, v in r.items()})
+
+
+def one_thread() -> None:
+    """Batch-of-one inference wants one torch thread: more only contend with the simulation (with
+    two processes on two cores, torch's default made an episode 4x slower)."""
+    import torch
+
+    torch.set_num_threads(1)
+
+
+def map_episodes(run, requests: list, jobs: int = 1) -> list:
+    """``[run(r) for r in requests]``, in order; ``jobs > 1`` in that many forked processes (one
+    torch thread each). ``run`` is a module-level function, so that it reaches the workers."""
+    one_thread()
+    if jobs == 1 or len(requests) <= 1:
+        return [run(r) for r in requests]
+    with multiprocessing.get_context("fork").Pool(min(jobs, len(requests)), initializer=one_thread) as pool:
+        return pool.map(run, requests, chunksize=1)

@@ -30,9 +30,9 @@ from coopenv.stl.funnels import FragmentError
 from coopenv.stl.planning import PlanConfig, constraint_margins
 
 if __package__:  # python -m train.evaluate
-    from .common import TASK_ENV_IDS, leader_from_files, report_table
+    from .common import TASK_ENV_IDS, leader_from_files, map_episodes, report_table
 else:  # python train/evaluate.py: this folder is on sys.path
-    from common import TASK_ENV_IDS, leader_from_files, report_table
+    from common import TASK_ENV_IDS, leader_from_files, map_episodes, report_table
 
 
 def parse_args(argv=None):
@@ -133,14 +133,6 @@ def _goals(formula) -> list:
 _PREDICTORS: dict = {}  # (model, statistics) -> predict, per process
 
 
-def one_thread() -> None:
-    """Batch-of-one inference wants one torch thread: more only contend with the simulation (with
-    two processes on two cores, torch's default made an episode 4x slower)."""
-    import torch
-
-    torch.set_num_threads(1)
-
-
 def _run_request(request: tuple) -> dict:
     env_id, seed, leader, source, env_kwargs = request
     predict = None
@@ -163,13 +155,7 @@ def run_episodes(requests: list[tuple], jobs: int = 1) -> list[dict]:
     """:func:`run_episode` for each request ``(env_id, seed, leader, source, env_kwargs)``, in order;
     ``source`` is None for PPC or ``(run metadata, model path, VecNormalize path)``. ``jobs > 1``
     runs them in that many forked processes, each loading a model once."""
-    one_thread()
-    if jobs == 1 or len(requests) <= 1:
-        return [_run_request(r) for r in requests]
-    import multiprocessing
-
-    with multiprocessing.get_context("fork").Pool(min(jobs, len(requests)), initializer=one_thread) as pool:
-        return pool.map(_run_request, requests, chunksize=1)
+    return map_episodes(_run_request, requests, jobs)
 
 
 def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:

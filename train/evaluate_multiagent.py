@@ -38,7 +38,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from coopenv.cli import nonnegative_int, positive_int  # noqa: E402
-from train.common import report_table  # noqa: E402
+from train.common import map_episodes, report_table  # noqa: E402
 from train.evaluate import wilson  # noqa: E402
 from train.train_multiagent import load_policies  # noqa: E402
 
@@ -58,6 +58,7 @@ def parse_args(argv=None):
     ap.add_argument("--curve", action="store_true",
                     help="a learning curve: every checkpoints/iter_N of the run on the held-out seeds, "
                          "against env steps and wall minutes (curve.json in --out)")
+    ap.add_argument("--jobs", type=positive_int, default=1, help="episodes run in parallel processes (default 1)")
     ap.add_argument("--out", default=None)
     args = ap.parse_args(argv)
     run = Path(args.run)
@@ -138,6 +139,25 @@ def run_episode(env_config: dict, seed: int, learned: dict | None) -> dict:
     return row
 
 
+_POLICIES: dict = {}  # a worker's loaded checkpoints, by path
+
+
+def _run_request(request: tuple) -> dict:
+    env_config, seed, checkpoint = request
+    policies = None
+    if checkpoint is not None:
+        if str(checkpoint) not in _POLICIES:
+            _POLICIES[str(checkpoint)] = load_policies(checkpoint)
+        policies = _POLICIES[str(checkpoint)]
+    return run_episode(env_config, seed, policies)
+
+
+def run_episodes(env_config: dict, seeds, checkpoint, jobs: int = 1) -> list[dict]:
+    """:func:`run_episode` on each seed with the checkpoint's policies (None: the paper's
+    controllers), in order; ``jobs > 1`` in that many forked processes, each loading it once."""
+    return map_episodes(_run_request, [(env_config, int(s), checkpoint) for s in seeds], jobs)
+
+
 def summarise(name: str, eps: list[dict]) -> dict:
     n = len(eps)
     k = int(sum(e["satisfied"] for e in eps))
@@ -179,8 +199,7 @@ def learning_curve(args) -> dict:
     points = []
     for ckpt in sorted((run / "checkpoints").glob("iter_*"), key=lambda d: int(d.name.split("_")[1])):
         it = int(ckpt.name.split("_")[1])
-        policies = load_policies(ckpt)  # once per checkpoint, not per seed
-        row = summarise(ckpt.name, [run_episode(env_config, s, policies) for s in seeds])
+        row = summarise(ckpt.name, run_episodes(env_config, seeds, ckpt, args.jobs))
         row.update(iteration=it, env_steps=logged.get(it, {}).get("env_steps"),
                    wall_minutes=logged.get(it, {}).get("wall_seconds", math.nan) / 60.0)
         points.append(row)
@@ -233,9 +252,9 @@ def main(argv=None) -> int:
     seeds = list(range(args.seed_start, args.seed_start + args.episodes))
     roles = "+".join(sorted(learned))
     rows, episodes = [], {}
-    sets = [(f"learned {roles}", learned)] + ([] if args.no_baseline else [("paper's controllers", None)])
-    for name, policies in sets:
-        eps = [run_episode(env_config, s, policies) for s in seeds]
+    sets = [(f"learned {roles}", args.checkpoint)] + ([] if args.no_baseline else [("paper's controllers", None)])
+    for name, checkpoint in sets:
+        eps = run_episodes(env_config, seeds, checkpoint, args.jobs)
         episodes[name] = eps
         rows.append(summarise(name, eps))
         print(f"{name}: satisfied {rows[-1]['satisfaction_rate']:.2%} "

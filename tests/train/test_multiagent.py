@@ -145,6 +145,12 @@ def test_observation_filter_and_initial_log_std_travel_in_the_checkpoint(tmp_pat
     np.testing.assert_allclose(np.clip((obs - mean) / (std + 1e-6), -clip, clip), expected, rtol=1e-5, atol=1e-5)
     policies = train_multiagent.load_policies(final)
     assert policies["leader"](obs).shape == (6,)
+    # evaluated in two forked processes: the rows of one process, in the seeds' order
+    meta = json.loads((out / "run.json").read_text())
+    one, two = (evaluate_multiagent.run_episodes(meta["env_config"], [10003, 10004], final, jobs) for jobs in (1, 2))
+    strip = [{k: v for k, v in row.items() if k != "wall_seconds"} for row in one]
+    assert [r["seed"] for r in two] == [10003, 10004]
+    assert strip == [{k: v for k, v in row.items() if k != "wall_seconds"} for row in two]
 
 
 def test_bad_filter_and_log_std_settings_are_refused_naming_the_field(tmp_path, capsys):
