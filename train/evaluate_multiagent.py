@@ -58,6 +58,8 @@ def parse_args(argv=None):
     ap.add_argument("--curve", action="store_true",
                     help="a learning curve: every checkpoints/iter_N of the run on the held-out seeds, "
                          "against env steps and wall minutes (curve.json in --out)")
+    ap.add_argument("--every", type=positive_int, default=1,
+                    help="--curve: every this many saved checkpoints (the last one always)")
     ap.add_argument("--jobs", type=positive_int, default=1, help="episodes run in parallel processes (default 1)")
     ap.add_argument("--out", default=None)
     args = ap.parse_args(argv)
@@ -197,7 +199,8 @@ def learning_curve(args) -> dict:
     seeds = list(range(args.seed_start, args.seed_start + args.episodes))
     logged = {row["iteration"]: row for row in meta["iterations"]}
     points = []
-    for ckpt in sorted((run / "checkpoints").glob("iter_*"), key=lambda d: int(d.name.split("_")[1])):
+    saved = sorted((run / "checkpoints").glob("iter_*"), key=lambda d: int(d.name.split("_")[1]))
+    for ckpt in [c for i, c in enumerate(saved) if i % args.every == 0 or i == len(saved) - 1]:
         it = int(ckpt.name.split("_")[1])
         row = summarise(ckpt.name, run_episodes(env_config, seeds, ckpt, args.jobs))
         row.update(iteration=it, env_steps=logged.get(it, {}).get("env_steps"),

@@ -125,8 +125,9 @@ def test_observation_filter_and_initial_log_std_travel_in_the_checkpoint(tmp_pat
     cfg["log_std_init"] = -1.5
     (tmp_path / "tiny.yml").write_text(yaml.safe_dump(cfg))
     out = tmp_path / "run"
-    assert train_multiagent.main(["--roles", "leader", "--iterations", "1", "--num-env-runners", "0",
-                                  "--num-cpus", "1", "--config", str(tmp_path / "tiny.yml"), "--out", str(out)]) == 0
+    assert train_multiagent.main(["--roles", "leader", "--iterations", "3", "--num-env-runners", "0",
+                                  "--checkpoint-every", "1", "--num-cpus", "1",
+                                  "--config", str(tmp_path / "tiny.yml"), "--out", str(out)]) == 0
     final = out / "checkpoints" / "final"
     modules = final / "learner_group" / "learner" / "rl_module"
     module_state = pickle.load(open(modules / "leader" / "module_state.pkl", "rb"))
@@ -151,6 +152,13 @@ def test_observation_filter_and_initial_log_std_travel_in_the_checkpoint(tmp_pat
     strip = [{k: v for k, v in row.items() if k != "wall_seconds"} for row in one]
     assert [r["seed"] for r in two] == [10003, 10004]
     assert strip == [{k: v for k, v in row.items() if k != "wall_seconds"} for row in two]
+    # the learning curve over every second saved checkpoint, the last one always
+    assert evaluate_multiagent.main(["--run", str(out), "--curve", "--episodes", "1", "--every", "2",
+                                     "--out", str(tmp_path / "curve")]) == 0
+    curve = json.loads((tmp_path / "curve" / "curve.json").read_text())
+    assert [p["iteration"] for p in curve["points"]] == [1, 3]
+    assert curve["points"][1]["env_steps"] == meta["iterations"][2]["env_steps"]
+    assert (tmp_path / "curve" / "curve.png").is_file()
 
 
 def test_bad_filter_and_log_std_settings_are_refused_naming_the_field(tmp_path, capsys):
