@@ -109,9 +109,13 @@ def observation_filter_clip(cfg: dict) -> float | None:
     """``observation_filter.clip`` of a hyperparameter dict (None: no filter); a ValueError names
     a bad value."""
     section = cfg.get("observation_filter")
-    if section is None:
+    if section is None or section is False:
         return None
-    clip = section.get("clip", 10.0) if isinstance(section, dict) else None
+    if section is True:
+        section = {}
+    if not isinstance(section, dict):
+        raise ValueError(f"observation_filter must be true, false or a mapping with 'clip', got {section!r}")
+    clip = section.get("clip", 10.0)
     if not isinstance(clip, (int, float)) or isinstance(clip, bool) or not clip > 0:
         raise ValueError(f"observation_filter.clip must be a positive number, got {clip!r}")
     return float(clip)
