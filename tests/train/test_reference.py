@@ -9,10 +9,10 @@ REFERENCES = ROOT / "train" / "reference"
 
 
 #: (folder, task family, observation wrapper): PPO on the funnel fragment and on either, DAgger
-#: from the extended compiler's PPC on avoid and until (docs/stl-tasks.md); none yet for mix
+#: from the extended compiler's PPC on avoid, until and the mixture (docs/stl-tasks.md)
 LEADERS = [("ppo_reach", "reach", "target_relative"), ("ppo_sequence", "sequence", "target_relative"),
            ("dagger_avoid", "avoid", "predicates"), ("ppo_either", "either", "predicates"),
-           ("dagger_until", "until", "predicates")]
+           ("dagger_until", "until", "predicates"), ("dagger_mix", "mix", "predicates")]
 
 
 @pytest.mark.slow
