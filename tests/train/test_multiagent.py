@@ -172,3 +172,18 @@ def test_bad_filter_and_log_std_settings_are_refused_naming_the_field(tmp_path, 
         with pytest.raises(SystemExit):
             train_multiagent.parse_args(["--roles", "leader", "--config", str(tmp_path / "bad.yml")])
         assert name in capsys.readouterr().err
+
+
+def test_the_reference_rllib_leader_meets_most_held_out_tasks():
+    """train/reference/rllib_leader (the RLlib leader of docs/multi-agent.md, policies only: its
+    RLModule and observation filter) beside the paper's followers: >= 8 of 10 held-out seeds
+    never used in training, tuning or the docs' tables."""
+    from pathlib import Path
+
+    reference = Path(train_multiagent.__file__).resolve().parent / "reference" / "rllib_leader"
+    meta = json.loads((reference / "run.json").read_text())
+    assert meta["roles"] == ["leader"] and meta["env_config"]["baseline_roles"] == ["follower"]
+    assert set(train_multiagent.observation_filters(reference)) == {"leader"}
+    episodes = evaluate_multiagent.run_episodes(meta["env_config"], range(30_000, 30_010), reference, jobs=2)
+    satisfied = sum(e["satisfied"] for e in episodes)
+    assert satisfied >= 8, [(e["seed"], round(e["robustness"], 3), e["termination"]) for e in episodes]
