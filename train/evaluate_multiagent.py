@@ -252,6 +252,7 @@ def main(argv=None) -> int:
         return 0
     env_config = _env_config(args)
     learned = load_policies(args.checkpoint)
+    _POLICIES[str(args.checkpoint)] = learned  # loaded once: this process and forked workers reuse it
     seeds = list(range(args.seed_start, args.seed_start + args.episodes))
     roles = "+".join(sorted(learned))
     rows, episodes = [], {}
