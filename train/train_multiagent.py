@@ -8,7 +8,8 @@ agent's name (RLlib's wrapper does not keep the agents' order). ``--roles`` says
 the others are driven inside the env by the paper's controllers (``baseline_roles``), so "learned
 followers + PPC leader" (``--roles follower``), "PPC followers + learned leader" (``--roles
 leader``) and "both learned" (``--roles follower leader``) are one flag. Followers act through
-residual wrenches added to the paper's law at every physics step (the env's default action mode).
+residual wrenches added to the paper's law at every physics step (the env's default action mode) or,
+with ``follower_action: damping`` in ``env_kwargs``, by scaling the law's damping (a variable impedance).
 
 Hyperparameters come from ``train/configs/rllib_{task}.yml`` (or ``--config``); besides PPOConfig's
 sections it may hold ``observation_filter`` (RLlib's MeanStdFilter connector on every env runner:

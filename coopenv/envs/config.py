@@ -18,7 +18,7 @@ __all__ = ["RandomizationConfig", "FollowerRoleConfig", "ReleaseConfig", "EnvCon
 #: the agents' roles, as agent names begin
 ROLES = ("follower", "leader")
 #: what a follower agent's action can mean (see :attr:`EnvConfig.follower_action`)
-FOLLOWER_ACTIONS = ("residual", "wrench")
+FOLLOWER_ACTIONS = ("residual", "damping", "wrench")
 #: the followers' adaptive law (see :attr:`EnvConfig.follower_law`)
 FOLLOWER_LAWS = ("band", "projected", "paper")
 #: the environments' control rate (Hz) when ``control_substeps`` is left to follow the physics rate
@@ -191,9 +191,20 @@ class EnvConfig:
         follower_action: what a follower agent's action means in the ParallelEnv. ``residual``
             (default): a wrench added to the paper's law (12)-(14), which runs inside the env at
             every physics step, so the zero action is the paper's follower at 240 Hz.
+            ``damping``: a variable impedance on the same law: action a scales the damping K_v of
+            (14) entry by entry to K_v * damping_range ** a (the zero action is the paper's
+            follower, bit for bit). A positive damping cannot put energy into the object, so
+            whatever the policy does the followers stay passive and bring the object to rest when
+            the leader stops (Theorem 1's argument with K_v(t) >= K_v / damping_range); the
+            weight is the law's estimate. A residual cannot promise that: any horizontal residual
+            the policy leaves at rest keeps pushing the object (0.2 N a follower moves the slab
+            at 1.4 cm/s after 4 s, still gaining), so its bias must vanish to the milli-newton.
             ``wrench``: the raw end-effector wrench, held for ``control_substeps`` steps.
         residual_force_limit, residual_moment_limit: the residual an action of 1 means (default
             4 N, 0.5 N m: several times the law's own wrench on the default slab).
+        damping_range: the factor an action of +-1 scales the damping by under ``damping``
+            actions (default 4: K_v in [K_v / 4, 4 K_v]; the angular part stays below the
+            K_v dt / I ~ 2 at which the 240 Hz law oscillates, :class:`FollowerConfig`).
         baseline_roles: roles (``"follower"``, ``"leader"``) that the paper's controllers drive
             inside the ParallelEnv at every physics step; their robots are not agents. Default
             () (every robot an agent). ``"leader"`` needs one leader and a task in the paper's
@@ -208,6 +219,12 @@ class EnvConfig:
         release: release phases after the task's horizon, the leader idle
             (:class:`ReleaseConfig`, or a mapping; default off). The ParallelEnv's: CoopManip-v0
             refuses them.
+        leader_start_delay: seconds from the episode's start during which leader *agents'*
+            wrenches are checked and held at zero (default 0: none), as the PPC leader's own
+            :attr:`~coopenv.control.LeaderConfig.start_delay` (0.6 s) does: the followers learn
+            the weight on an object at rest (:attr:`~coopenv.control.FollowerConfig.learning_time`),
+            and a leader that pushes meanwhile is taken into their estimate for the whole episode.
+            The ParallelEnv's (a PPC leader inside keeps its own delay); CoopManip-v0 refuses it.
     """
 
     task: str = "paper"
@@ -236,10 +253,12 @@ class EnvConfig:
     follower_action: str = "residual"
     residual_force_limit: float = 4.0
     residual_moment_limit: float = 0.5
+    damping_range: float = 4.0
     baseline_roles: tuple[str, ...] = ()
     predicate_features: int = 0
     follower_role: FollowerRoleConfig = field(default_factory=FollowerRoleConfig)
     release: ReleaseConfig = field(default_factory=ReleaseConfig)
+    leader_start_delay: float = 0.0
 
     def __post_init__(self):
         object.__setattr__(self, "follower_role", _nested(self.follower_role, FollowerRoleConfig, "follower_role"))
@@ -251,6 +270,8 @@ class EnvConfig:
             raise ValueError(f"follower_law must be one of {FOLLOWER_LAWS}, got {self.follower_law!r}")
         if self.follower_action not in FOLLOWER_ACTIONS:
             raise ValueError(f"follower_action must be one of {FOLLOWER_ACTIONS}, got {self.follower_action!r}")
+        check_number("damping_range", self.damping_range, low=1.0)
+        check_non_negative("leader_start_delay", self.leader_start_delay)
         roles = self.baseline_roles
         if isinstance(roles, str) or not all(r in ROLES for r in roles):
             raise ValueError(f"baseline_roles must be a tuple of roles from {ROLES}, got {roles!r}")

@@ -17,7 +17,9 @@ its force limit, moments by its moment limit; values outside are clipped to the 
 ``control_substeps`` physics steps. A follower's action (``follower_action``) is by default a
 *residual*: a wrench (over ``residual_force_limit`` / ``residual_moment_limit``) added to the
 paper's law (12)-(14), which runs inside the env at every physics step, so the zero action is the
-paper's follower at 240 Hz; ``follower_action="wrench"`` makes it the raw held wrench.
+paper's follower at 240 Hz; ``follower_action="damping"`` makes it a variable impedance on the
+same law (the damping K_v of (14) scaled by ``damping_range ** a``: passive whatever the policy
+does); ``follower_action="wrench"`` makes it the raw held wrench.
 ``baseline_roles`` (``"follower"``, ``"leader"``) drives whole roles by the paper's controllers
 inside the env (the PPC leader compiled, at every physics step); their robots are not agents.
 Rewards are the STL team reward (every agent gets it); observations follow
@@ -58,10 +60,12 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
     For every agent ``Box(-1, 1, (6,), float64)``, clipped to the space; NaN, inf or a wrong shape
     raise ValueError naming the agent. Leaders: the end-effector wrench [force; moment] (world
     frame) over ``leader_force_limit`` / ``leader_moment_limit`` (default 64 N / 8 N m), held for
-    ``control_substeps`` physics steps (default 12). Followers, with ``follower_action="residual"``
+    ``control_substeps`` physics steps (default 12), and held at zero before ``leader_start_delay``
+    (default 0 s). Followers, with ``follower_action="residual"``
     (default): a wrench over ``residual_force_limit`` / ``residual_moment_limit`` (4 N / 0.5 N m)
     added to the paper's law, which runs at every physics step (zero: the paper's follower); with
-    ``"wrench"``: the raw wrench over ``follower_force_limit`` / ``follower_moment_limit`` (16 N /
+    ``"damping"``: the law's damping K_v scaled entry by entry by ``damping_range ** a`` (default
+    4: K_v / 4 to 4 K_v; zero: the paper's follower); with ``"wrench"``: the raw wrench over ``follower_force_limit`` / ``follower_moment_limit`` (16 N /
     2 N m), held like the leaders'. Roles in ``baseline_roles`` are driven inside, not agents.
 
     ## Observation space
@@ -120,10 +124,10 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
         robots = [f"follower_{i}" for i in range(config.n_followers)] + [f"leader_{i}" for i in range(config.n_leaders)]
         if "leader" in config.baseline_roles and config.n_leaders != 1:
             raise ValueError(f"baseline_roles: the PPC baseline drives one leader, got n_leaders={config.n_leaders}")
-        if "leader" in config.baseline_roles and config.n_followers and config.follower_action != "residual":
+        if "leader" in config.baseline_roles and config.n_followers and config.follower_action == "wrench":
             # the team loop runs the PPC leader on the robot after the followers whose law it runs
-            raise ValueError("baseline_roles=('leader',) needs the followers' law inside: follower_action='residual', "
-                             f"got {config.follower_action!r}")
+            raise ValueError("baseline_roles=('leader',) needs the followers' law inside: follower_action='residual' "
+                             f"or 'damping', got {config.follower_action!r}")
         if config.predicate_features:
             raise ValueError(f"predicate_features={config.predicate_features}: the ParallelEnv's leaders observe "
                              "LEADER_LAYOUT only; the formula-generic block is CoopManip-v0's (use 0 here)")
@@ -132,10 +136,13 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
         if not self.possible_agents:
             raise ValueError(f"baseline_roles={config.baseline_roles!r} leaves no agent to act")
         self.agents: list[str] = []
-        #: the followers' law runs inside (residual actions, or followers as baselines)
+        #: the followers' law runs inside (residual or damping actions, or followers as baselines)
         self._laws_inside = config.n_followers > 0 and (
-            config.follower_action == "residual" or "follower" in config.baseline_roles
+            config.follower_action != "wrench" or "follower" in config.baseline_roles
         )
+        #: follower agents act on the law's damping (variable impedance) instead of adding a residual
+        self._damping_actions = config.follower_action == "damping" and "follower" not in config.baseline_roles
+        self._nominal_damping = np.broadcast_to(np.asarray(self.follower_config.damping, dtype=float), (6,)).copy()
         self._follower_agents = [a for a in self.possible_agents if a.startswith("follower")]
         self._leader_agents = [a for a in self.possible_agents if a.startswith("leader")]
         self._inside_leader = None
@@ -198,7 +205,10 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
         cfg = self.config
         idle = ep.leader_idle  # a release phase: the leaders hold zero, whoever drives them
         inside_leader = None if idle else self._inside_leader
-        if self._laws_inside:
+        if self._damping_actions:
+            sim.set_follower_damping(np.array([self.damping(actions[a], a) for a in self._follower_agents]))
+            held = self._leader_agents
+        elif self._laws_inside:
             residuals = np.zeros((cfg.n_followers, 6))
             for a in self._follower_agents:
                 residuals[self._index[a]] = action_to_wrench(actions[a], self._residual_limits, a)
@@ -207,6 +217,8 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
         else:
             held = self.agents
         wrenches = [action_to_wrench(actions[a], self._limits(a), a) for a in held]  # checked even when idle
+        if sim.time < cfg.leader_start_delay:  # leader agents wait while the followers learn the weight
+            wrenches = [np.zeros(6) if a.startswith("leader") else w for a, w in zip(held, wrenches)]
         if idle:  # every leader robot (an inside PPC leader's too) holds zero
             wrenches = [w for a, w in zip(held, wrenches) if not a.startswith("leader")]
             wrenches += [np.zeros(6)] * cfg.n_leaders
@@ -261,6 +273,13 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
         followers as a baseline role)."""
         return self._laws_inside
 
+    def damping(self, action, agent: str = "follower") -> np.ndarray:
+        """The damping K_v (6 diagonal entries) a follower's action means under
+        ``follower_action="damping"``: the law's K_v times ``damping_range ** a``, a clipped to
+        [-1, 1] (a wrong shape or NaN raises ValueError naming the agent)."""
+        exponent = action_to_wrench(action, np.ones(6), agent)
+        return self._nominal_damping * self.config.damping_range ** exponent
+
     @property
     def residual_limits(self) -> np.ndarray:
         """The residual wrench an action of 1 means for a follower (force x3, moment x3; a copy)."""
@@ -305,7 +324,7 @@ def baseline_policies(penv: CoopManipParallelEnv, follower_config=None, leader_c
             out[a] = BaselineAgent(leader, ep.leader_limits)
         elif penv.follower_laws_inside:
             if follower_config is not None:
-                raise ValueError("follower_config: with residual actions the law runs inside the env; "
+                raise ValueError("follower_config: with residual or damping actions the law runs inside the env; "
                                  "give it to parallel_env(follower_config=...)")
             out[a] = zero_residual
         else:
@@ -314,5 +333,6 @@ def baseline_policies(penv: CoopManipParallelEnv, follower_config=None, leader_c
 
 
 def zero_residual(obs) -> np.ndarray:
-    """A follower agent's baseline under residual actions: nothing added to the paper's law."""
+    """A follower agent's baseline when the law runs inside: the zero action (no residual added
+    to the paper's law; under damping actions, the law's own K_v)."""
     return np.zeros(6)

@@ -28,7 +28,7 @@ import numpy as np
 import pybullet as pb
 
 from ..actuation import REFERENCE_SIZE, Actuator
-from ..control.follower import GAIN_SIZE, STATE_SIZE, AdaptiveStiffnessFollower, FollowerState
+from ..control.follower import GAIN_SIZE, STATE_SIZE, AdaptiveStiffnessFollower, FollowerGain, FollowerState
 from ..control.leader import LAST_SIZE, LEADER_GAIN_SIZE, LEADER_STATE_SIZE, PrescribedPerformanceLeader
 from ..control.observation import FOLLOWER_LAYOUT
 from ..jit import entry_point
@@ -232,6 +232,20 @@ class CoopSimulation:
         if not np.all(np.isfinite(r)):
             raise ValueError(f"residuals hold NaN or inf: {r.tolist()}")
         self._fresidual[:] = r
+
+    def set_follower_damping(self, damping) -> None:
+        """The followers' damping K_v (one row of 6 diagonal entries per attached follower, as
+        :attr:`~coopenv.control.FollowerConfig.damping`) from now on, until set again or the
+        followers are attached anew (which restores their configured gains). Every entry must be
+        finite and positive: a positive damping keeps the law passive (the argument of Theorem 1
+        holds with a time-varying K_v(t) >= K_min > 0)."""
+        d = np.asarray(damping, dtype=float)
+        rows = self._fgains.shape[0]
+        if d.shape != (rows, 6):
+            raise ValueError(f"damping: need shape {(rows, 6)} (a row per follower), got {d.shape}")
+        if not np.all(np.isfinite(d)) or np.any(d <= 0):
+            raise ValueError(f"damping must be finite and positive, got {d.tolist()}")
+        self._fgains[:, FollowerGain.K_V:FollowerGain.K_V + 6] = d
 
     def _set_wrenches(self, wrenches, first: int) -> None:
         rows = self._W.shape[0] - first

@@ -90,3 +90,84 @@ def test_follower_law_per_variant_and_its_validation():
     assert gym.make("CoopManipReach-v0", follower_config=mine).unwrapped.follower_config is mine
     with pytest.raises(ValueError, match="follower_law"):
         coopenv.parallel_env(follower_law="stiff")
+
+
+def _release_run(follower_action, act, seed=10000, seconds=3.0, **kwargs):
+    """A reach episode with the PPC leader inside and a release phase of ``seconds``; followers
+    act ``act(step)``. Returns the object's positions and speeds while the leader is idle."""
+    penv = coopenv.parallel_env(task="reach", baseline_roles=("leader",), follower_action=follower_action,
+                                release={"probability": 1.0, "seconds": (seconds, seconds)}, **kwargs)
+    obs, _ = penv.reset(seed=seed)
+    p, speed, k = [], [], 0
+    while penv.agents:
+        obs, _, _, _, infos = penv.step({a: act(k) for a in penv.agents})
+        k += 1
+        if penv.episode.leader_idle or infos["follower_0"]["leader_idle"]:
+            p.append(obs["follower_0"][1:4].copy())
+            speed.append(infos["follower_0"]["object_speed"])
+        assert infos["follower_0"]["termination_reason"] is None, infos["follower_0"]
+    penv.close()
+    return np.array(p), np.array(speed)
+
+
+def test_zero_damping_actions_are_the_papers_followers_bit_for_bit():
+    """follower_action="damping": the zero action keeps the law's own K_v, so the team is the one
+    the zero residual gives, exactly; +-1 scale K_v by damping_range, beyond is clipped."""
+    zero = lambda k: np.zeros(6)  # noqa: E731
+    p_res, _ = _release_run("residual", zero, seconds=1.0)
+    p_damp, _ = _release_run("damping", zero, seconds=1.0)
+    np.testing.assert_array_equal(p_res, p_damp)
+    penv = coopenv.parallel_env(task="reach", follower_action="damping", damping_range=3.0)
+    nominal = np.asarray(penv.follower_config.damping, dtype=float)
+    np.testing.assert_allclose(penv.damping(np.ones(6)), 3.0 * nominal)
+    np.testing.assert_allclose(penv.damping(-5.0 * np.ones(6)), nominal / 3.0)
+    np.testing.assert_allclose(penv.damping(np.zeros(6)), nominal)
+    with pytest.raises(ValueError, match="follower_0"):
+        penv.damping(np.full(6, np.nan), "follower_0")
+    with pytest.raises(ValueError, match="damping_range"):
+        coopenv.parallel_env(follower_action="damping", damping_range=0.5)
+    penv.close()
+
+
+def test_damping_actions_stay_passive_where_a_small_residual_drifts():
+    """The reason for the damping mode: with the leader idle, followers whose damping a policy
+    changes at random every step still bring the slab to rest (a positive K_v(t) takes energy
+    out, Theorem 1's argument), while a residual of 5 % of an action unit (0.2 N a follower),
+    held, drives it on: 1.4 cm/s and still gaining after 4 s."""
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1.0, 1.0, size=(2000, 6))
+    p, speed = _release_run("damping", lambda k: actions[k], seconds=4.0)
+    assert speed[-1] < 0.005 and np.linalg.norm(p[-1] - p[len(p) // 2]) < 0.01, (speed[-1], p[-1] - p[0])
+    p_res, speed_res = _release_run("residual", lambda k: np.array([0.05, 0, 0, 0, 0, 0]), seconds=4.0)
+    assert speed_res[-1] > 0.01 and p_res[-1, 0] - p_res[len(p_res) // 2, 0] > 0.015, speed_res[-1]
+
+
+def test_leader_start_delay_holds_leader_agents_while_the_followers_learn():
+    """A leader agent pushing down from the first step: with leader_start_delay=0.6 the team
+    is the one a zero leader gives for the first 12 steps (0.6 s at 20 Hz) and the followers'
+    estimate is the slab's share, not the push; then the push acts."""
+    push = np.array([0, 0, -0.2, 0, 0, 0])
+
+    def run(delay, leader_action, steps=20):
+        penv = coopenv.parallel_env(task="reach", follower_action="damping", leader_start_delay=delay)
+        obs, _ = penv.reset(seed=10000)
+        trace = []
+        for _ in range(steps):
+            obs, _, _, _, infos = penv.step({a: (leader_action if a.startswith("leader") else np.zeros(6))
+                                             for a in penv.agents})
+            trace.append(obs["follower_0"][1:4].copy())
+            if len(trace) == 12:
+                share = infos["follower_0"]["load_share"]
+        penv.close()
+        return np.array(trace), share
+
+    held, share_held = run(0.6, push)
+    still, _ = run(0.6, np.zeros(6))
+    np.testing.assert_array_equal(held[:12], still[:12])
+    assert held[-1, 2] < still[-1, 2] - 1e-3  # the push acts once the delay is over
+    _, share_pushed = run(0.0, push)
+    assert abs(share_held[0] - 1.0) < 0.1 < abs(share_pushed[0] - 1.0)
+    with pytest.raises(ValueError, match="leader_start_delay"):
+        coopenv.parallel_env(leader_start_delay=-1.0)
+    with pytest.raises(ValueError, match="leader_start_delay"):
+        gym.make("CoopManip-v0", leader_start_delay=0.6)

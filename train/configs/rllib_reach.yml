@@ -7,7 +7,7 @@ training:                      # PPOConfig.training
   entropy_coeff: 0.0
   vf_loss_coeff: 0.5
   grad_clip: 0.5
-  train_batch_size_per_learner: 4000   # agent-env steps per iteration, all roles together
+  train_batch_size_per_learner: 4000   # env steps per iteration (every agent's sample of each; run.json counts them)
   minibatch_size: 256
   num_epochs: 10
 env_runners:                   # PPOConfig.env_runners (besides num_env_runners)
