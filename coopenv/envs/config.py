@@ -204,7 +204,8 @@ class EnvConfig:
             4 N, 0.5 N m: several times the law's own wrench on the default slab).
         damping_range: the factor an action of +-1 scales the damping by under ``damping``
             actions (default 4: K_v in [K_v / 4, 4 K_v]; the angular part stays below the
-            K_v dt / I ~ 2 at which the 240 Hz law oscillates, :class:`FollowerConfig`).
+            K_v dt / I ~ 2 at which the 240 Hz law oscillates, :class:`FollowerConfig`; at
+            ``physics_hz=120`` the step doubles, so keep it at 3 or less there).
         baseline_roles: roles (``"follower"``, ``"leader"``) that the paper's controllers drive
             inside the ParallelEnv at every physics step; their robots are not agents. Default
             () (every robot an agent). ``"leader"`` needs one leader and a task in the paper's

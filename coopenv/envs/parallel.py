@@ -61,12 +61,12 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
     raise ValueError naming the agent. Leaders: the end-effector wrench [force; moment] (world
     frame) over ``leader_force_limit`` / ``leader_moment_limit`` (default 64 N / 8 N m), held for
     ``control_substeps`` physics steps (default 12), and held at zero before ``leader_start_delay``
-    (default 0 s). Followers, with ``follower_action="residual"``
-    (default): a wrench over ``residual_force_limit`` / ``residual_moment_limit`` (4 N / 0.5 N m)
-    added to the paper's law, which runs at every physics step (zero: the paper's follower); with
-    ``"damping"``: the law's damping K_v scaled entry by entry by ``damping_range ** a`` (default
-    4: K_v / 4 to 4 K_v; zero: the paper's follower); with ``"wrench"``: the raw wrench over ``follower_force_limit`` / ``follower_moment_limit`` (16 N /
-    2 N m), held like the leaders'. Roles in ``baseline_roles`` are driven inside, not agents.
+    (default 0 s). Followers, with ``follower_action="residual"`` (default): a wrench over
+    ``residual_force_limit`` / ``residual_moment_limit`` (4 N / 0.5 N m) added to the paper's law,
+    which runs at every physics step (zero: the paper's follower); with ``"damping"``: the law's
+    damping K_v scaled entry by entry by ``damping_range ** a`` (default 4: K_v / 4 to 4 K_v; zero:
+    the paper's follower); with ``"wrench"``: the raw wrench over ``follower_force_limit`` /
+    ``follower_moment_limit`` (16 N / 2 N m), held like the leaders'. Roles in ``baseline_roles`` are driven inside, not agents.
 
     ## Observation space
 
