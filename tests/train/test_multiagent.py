@@ -187,3 +187,25 @@ def test_the_reference_rllib_leader_meets_most_held_out_tasks():
     episodes = evaluate_multiagent.run_episodes(meta["env_config"], range(30_000, 30_010), reference, jobs=2)
     satisfied = sum(e["satisfied"] for e in episodes)
     assert satisfied >= 8, [(e["seed"], round(e["robustness"], 3), e["termination"]) for e in episodes]
+
+
+def test_the_reference_rllib_followers_keep_the_followers_promises():
+    """train/reference/rllib_followers (the damping-action followers of docs/multi-agent.md,
+    policies only) beside the PPC leader on held-out seeds 30000-30009, each episode followed by
+    a 20 s release: the issue's follower targets on every episode (load share 0.8-1.2 for each
+    follower, at rest after the release: < 0.01 m/s, drift < 5 cm), the internal force at most
+    twice the paper's followers' on the same seeds, and >= 9 of 10 tasks met."""
+    from pathlib import Path
+
+    reference = Path(train_multiagent.__file__).resolve().parent / "reference" / "rllib_followers"
+    meta = json.loads((reference / "run.json").read_text())
+    assert meta["roles"] == ["follower"] and meta["env_config"]["follower_action"] == "damping"
+    seeds = range(30_000, 30_010)
+    learned = evaluate_multiagent.run_episodes(meta["env_config"], seeds, reference, jobs=2)
+    paper = evaluate_multiagent.run_episodes(meta["env_config"], seeds, None, jobs=2)
+    assert sum(e["satisfied"] for e in learned) >= 9, [(e["seed"], e["robustness"]) for e in learned]
+    for e in learned:
+        assert all(0.8 <= s <= 1.2 for s in e["load_share_per_follower"]), e
+        assert e["release_speed"] < 0.01 and e["release_drift_m"] < 0.05, e
+    internal = np.mean([e["internal_force_N"] for e in learned])
+    assert internal <= 2.0 * np.mean([e["internal_force_N"] for e in paper]), internal
