@@ -97,11 +97,13 @@ def env_config_for(task: str, n_followers: int, roles, extra: dict | None = None
 
 
 def mean_std_filter(clip: float):
-    """The env-to-module connector factory of ``observation_filter``: a MeanStdFilter per agent."""
+    """The env-to-module connector factory of ``observation_filter``: a MeanStdFilter per agent
+    (:class:`train.rllib_connectors.PerAgentMeanStdFilter`: RLlib's, merging each agent's
+    statistics on its own, so that agents of different observation sizes can share a run)."""
     def make(env, spaces, device):
-        from ray.rllib.connectors.env_to_module.mean_std_filter import MeanStdFilter
+        from train.rllib_connectors import PerAgentMeanStdFilter
 
-        return MeanStdFilter(multi_agent=True, clip_by_value=clip)
+        return PerAgentMeanStdFilter(multi_agent=True, clip_by_value=clip)
 
     return make
 
@@ -302,8 +304,10 @@ def observation_filters(checkpoint: str | Path) -> dict:
     import numpy as np
     from ray.rllib.utils.filter import RunningStat
 
-    file = Path(checkpoint) / "env_runner" / "env_to_module_connector" / "MeanStdFilter" / "state.pkl"
-    if not file.is_file():
+    connectors = Path(checkpoint) / "env_runner" / "env_to_module_connector"
+    files = [connectors / name / "state.pkl" for name in ("PerAgentMeanStdFilter", "MeanStdFilter")]
+    file = next((f for f in files if f.is_file()), None)
+    if file is None:
         return {}
     with open(file, "rb") as fh:
         state = pickle.load(fh)

@@ -5,6 +5,7 @@ import json
 import os
 
 import numpy as np
+import pytest
 import yaml
 
 from train import evaluate_multiagent, train_multiagent
@@ -209,3 +210,37 @@ def test_the_reference_rllib_followers_keep_the_followers_promises():
         assert e["release_speed"] < 0.01 and e["release_drift_m"] < 0.05, e
     internal = np.mean([e["internal_force_N"] for e in learned])
     assert internal <= 2.0 * np.mean([e["internal_force_N"] for e in paper]), internal
+
+
+def test_the_observation_filter_merges_agents_of_different_sizes():
+    """The team run's filter: RLlib's MeanStdFilter cannot merge its env runners' statistics when
+    agents observe different sizes (a leader's 17 features, a follower's 28); ours merges each
+    agent on its own, the pooled statistics those of both runners' observations."""
+    from gymnasium import spaces
+    from ray.rllib.connectors.env_to_module.mean_std_filter import MeanStdFilter
+
+    from train.rllib_connectors import PerAgentMeanStdFilter
+
+    space = spaces.Dict({"follower_0": spaces.Box(-np.inf, np.inf, (28,)),
+                         "leader_0": spaces.Box(-np.inf, np.inf, (17,))})
+    rng = np.random.default_rng(0)
+
+    def runner_state(cls, offset):
+        f = cls(multi_agent=True, clip_by_value=10.0)
+        f.input_observation_space = space  # as the env runner's pipeline sets it
+        f.get_state()
+        for agent, size in (("follower_0", 28), ("leader_0", 17)):
+            stat = f._filters[agent].running_stats
+            for x in rng.normal(offset, 1.0, (50, size)):
+                stat.push(x)
+        return f, f.get_state()
+
+    ours, s0 = runner_state(PerAgentMeanStdFilter, 0.0)
+    _, s1 = runner_state(PerAgentMeanStdFilter, 2.0)
+    merged = ours.merge_states([s0, s1])
+    assert set(merged) == {"follower_0", "leader_0"}
+    rllib, r0 = runner_state(MeanStdFilter, 0.0)
+    with pytest.raises(AssertionError):
+        rllib.merge_states([r0, r0])
+    stats = ours._filters["leader_0"].running_stats
+    assert stats.n >= 100 and 0.5 < float(np.mean(stats.mean)) < 1.5  # both runners' observations pooled
