@@ -48,6 +48,10 @@ __all__ = ["TargetRelativeObservation", "PredicateObservation", "HorizonIsTermin
 _L = LEADER_LAYOUT
 
 _TIMES = [PREDICATE_SLICES["time_to_open"].start, PREDICATE_SLICES["time_to_close"].start]
+# the LEADER_LAYOUT fields the features read, looked up once (features() runs at every env step)
+_P_O, _TARGET, _V_O, _ETA_O = _L.slice("p_o"), _L.slice("target"), _L.slice("v_o"), _L.slice("eta_o")
+_DEADLINE, _GAMMA = _L.slice("time_to_deadline").start, _L.slice("gamma").start
+_INTERVAL, _HOLD = _L.slice("robustness_interval"), _L.slice("robustness_hold").start
 
 
 class _FeatureObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
@@ -86,13 +90,13 @@ class TargetRelativeObservation(_FeatureObservation):
     def features(obs: np.ndarray) -> np.ndarray:
         o = np.asarray(obs, dtype=np.float64)
         out = np.empty(TargetRelativeObservation.size, dtype=np.float32)
-        out[0:3] = o[_L.slice("p_o")] - o[_L.slice("target")]
-        out[3:9] = o[_L.slice("v_o")]
-        out[9:12] = o[_L.slice("eta_o")]
-        out[12] = o[_L.slice("time_to_deadline")][0] / 10.0
-        out[13] = o[_L.slice("gamma")][0]
-        out[14:16] = o[_L.slice("robustness_interval")]
-        out[16] = o[_L.slice("robustness_hold")][0]
+        out[0:3] = o[_P_O] - o[_TARGET]
+        out[3:9] = o[_V_O]
+        out[9:12] = o[_ETA_O]
+        out[12] = o[_DEADLINE] / 10.0
+        out[13] = o[_GAMMA]
+        out[14:16] = o[_INTERVAL]
+        out[16] = o[_HOLD]
         return out
 
 
@@ -121,10 +125,10 @@ class PredicateObservation(_FeatureObservation):
         block = o[_L.size:].reshape(-1, PREDICATE_SIZE).copy()
         block[:, _TIMES] *= 0.1  # seconds to tens of seconds, as TargetRelativeObservation's deadline
         out = np.empty(PredicateObservation.head + block.size, dtype=np.float32)
-        out[0:6] = o[_L.slice("v_o")]
-        out[6:9] = o[_L.slice("eta_o")]
-        out[9:11] = o[_L.slice("robustness_interval")]
-        out[11] = o[_L.slice("robustness_hold")][0]
+        out[0:6] = o[_V_O]
+        out[6:9] = o[_ETA_O]
+        out[9:11] = o[_INTERVAL]
+        out[11] = o[_HOLD]
         out[PredicateObservation.head:] = block.reshape(-1)
         return out
 
