@@ -2,6 +2,7 @@
 against what the environment alone runs, measured in one process run.
 
     python train/throughput.py            # both samplers, one JSON object
+    python train/throughput.py --breakdown   # where the pool's time goes while PPO trains
     python -m coopenv.bench --only sb3_training_efficiency
 
 ``sb3_training_efficiency`` = PPO's env steps/s with ``train/configs/ppo_reach.yml`` (its worker
@@ -10,6 +11,10 @@ actions), that rate taken as the mean of a measurement just before and one just 
 training, so that drift in the machine's speed cancels. ``sb3_training_efficiency_subproc`` is
 the same with SB3's lock-step SubprocVecEnv (the config's ``sampling`` removed): the sampler the
 runs used before the pool.
+
+``--breakdown``: the same PPO training with the pool, each worker's segments timed (the fraction
+of the wall time a worker spends collecting, the rest is waiting for the learner's next request)
+and the learner process's CPU (PPO's update and filling SB3's buffer).
 """
 
 from __future__ import annotations
@@ -26,9 +31,10 @@ else:
     from common import load_config
 
 
-def _ppo_steps_per_s(sampling: bool, steps: int, n_envs: int = 2) -> float:
+def _ppo_steps_per_s(sampling: bool, steps: int, n_envs: int = 2, timing: dict | None = None) -> float:
     """Env steps/s of PPO's learn() with the committed reach config, after one rollout of warm-up
-    (worker start, compiled kernels' cache)."""
+    (worker start, compiled kernels' cache). ``timing``, if given, gets the measured window's
+    start and end (``time.time()``) and the learner process's CPU seconds in it."""
     if __package__:
         from .train_leader import Plan, Run, parse_args
     else:
@@ -46,9 +52,11 @@ def _ppo_steps_per_s(sampling: bool, steps: int, n_envs: int = 2) -> float:
         try:
             rollout = plan.hyperparameters["n_steps"] * n_envs
             run.model.learn(rollout)
-            t = time.perf_counter()
+            t, start, cpu = time.perf_counter(), time.time(), time.process_time()
             run.model.learn(steps, reset_num_timesteps=False)
             wall = time.perf_counter() - t
+            if timing is not None:
+                timing.update(start=start, end=time.time(), learner_cpu=time.process_time() - cpu)
             done = run.model.num_timesteps - rollout
         finally:
             run.venv.close()
@@ -76,8 +84,56 @@ def training_efficiency(steps: int = 8192) -> dict:
     }
 
 
-def main() -> int:
-    print(json.dumps(training_efficiency(), indent=2))
+def pool_breakdown(steps: int = 16384) -> dict:
+    """PPO on the worker pool with each worker's segments timed: ``worker_busy`` (per worker, the
+    fraction of the measured wall time spent inside a segment), ``learner_cores`` (the learner
+    process's CPU over the wall time) and the env steps/s."""
+    import os
+    import shutil
+
+    import torch
+
+    if __package__:
+        from . import sampling
+    else:
+        import sampling
+
+    torch.set_num_threads(1)
+    log = Path(tempfile.mkdtemp()) / "segments.jsonl"
+    collect = sampling._Segments.collect
+
+    def timed(self, *args, **kwargs):  # runs in the forked workers
+        t0 = time.time()
+        out = collect(self, *args, **kwargs)
+        with open(log, "a") as fh:
+            fh.write(json.dumps({"pid": os.getpid(), "t0": t0, "t1": time.time()}) + "\n")
+        return out
+
+    sampling._Segments.collect = timed
+    timing: dict = {}
+    try:
+        rate = _ppo_steps_per_s(True, steps, timing=timing)
+    finally:
+        sampling._Segments.collect = collect
+    start, end = timing["start"], timing["end"]
+    busy: dict[int, float] = {}
+    for line in log.read_text().splitlines():
+        seg = json.loads(line)
+        overlap = min(seg["t1"], end) - max(seg["t0"], start)
+        busy[seg["pid"]] = busy.get(seg["pid"], 0.0) + max(overlap, 0.0)
+    shutil.rmtree(log.parent, ignore_errors=True)
+    wall = end - start
+    return {"sb3_training_steps_per_s": rate, "worker_busy": [round(b / wall, 3) for b in busy.values()],
+            "learner_cores": timing["learner_cpu"] / wall}
+
+
+def main(argv=None) -> int:
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--breakdown", action="store_true", help="where the pool's time goes (see above)")
+    args = ap.parse_args(argv)
+    print(json.dumps(pool_breakdown() if args.breakdown else training_efficiency(), indent=2))
     return 0
 
 

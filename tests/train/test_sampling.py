@@ -212,3 +212,13 @@ def test_the_pool_runs_the_reach_env():
 def test_a_bad_split_is_a_clear_error(bad):
     with pytest.raises(ValueError, match="envs_per_worker|multiple"):
         WorkerPool([pendulum] * 4, envs_per_worker=bad)
+
+
+def test_the_pool_breakdown_times_both_workers_and_the_learner():
+    """train/throughput.py --breakdown: each of the two workers' segments are timed inside the
+    measured window (a fraction of it, at most all), and the learner's CPU is counted."""
+    from train.throughput import pool_breakdown
+
+    out = pool_breakdown(steps=1024)
+    assert len(out["worker_busy"]) == 2 and all(0.2 < b <= 1.0 for b in out["worker_busy"]), out
+    assert 0.0 < out["learner_cores"] < 1.5 and out["sb3_training_steps_per_s"] > 0, out
