@@ -5,7 +5,9 @@
 Reads the run's run.json (task, team, roles, env config) and its final checkpoint, and runs each
 held-out seed twice through the same ParallelEnv: with the learned roles, and with the paper's
 controllers in their place. The table is the single-agent benchmark's (satisfaction with its
-Wilson interval, robustness, funnel violations, effort, failures); for learned followers it adds
+Wilson interval, robustness, funnel violations, effort: every agent's force-part action norm,
+averaged; ``leader_force``: the leader agents' alone, a fraction of their force limit, from
+``leader_start_delay`` on; failures); for learned followers it adds
 what the paper asks of them:
 
 * ``release_speed`` / ``release_drift_m``: after the task's horizon the leader lets go (zero
@@ -96,7 +98,8 @@ def run_episode(env_config: dict, seed: int, learned: dict | None) -> dict:
     policy = {a: (learned[a.split("_")[0]] if a.split("_")[0] in learned else base[a]) for a in penv.possible_agents}
     nf = sim.n_followers
     t0 = time.perf_counter()
-    ratios, shares, efforts, squeeze = [], [], [], []
+    ratios, shares, efforts, squeeze, leader_force = [], [], [], [], []
+    leaders = [a for a in penv.possible_agents if a.startswith("leader")]
     last_seconds = 5.0
     task_info, p_release, info = None, None, {}
     while penv.agents:
@@ -106,6 +109,8 @@ def run_episode(env_config: dict, seed: int, learned: dict | None) -> dict:
         actions = {a: policy[a](obs[a]) for a in penv.agents}
         if not idle:
             efforts.append(np.mean([np.linalg.norm(np.clip(actions[a], -1, 1)[:3]) for a in penv.agents]))
+            if leaders and sim.time >= ep.config.leader_start_delay:  # a leader agent's force over its limit
+                leader_force.append(np.mean([np.linalg.norm(np.clip(actions[a], -1, 1)[:3]) for a in leaders]))
         obs, _, _, _, infos = penv.step(actions)
         info = infos[penv.possible_agents[0]]
         if idle:
@@ -129,6 +134,7 @@ def run_episode(env_config: dict, seed: int, learned: dict | None) -> dict:
         "satisfied": bool(task_info["robustness_final"] and not failed and rho > 0),
         "termination": task_info["termination_reason"], "violation_rate": float(np.mean(np.array(ratios) >= 1.0)),
         "effort": float(np.mean(efforts)), "wall_seconds": wall,
+        "leader_force": float(np.mean(leader_force)) if leader_force else math.nan,
         "load_share": float(np.sum(share) / nf) if nf else math.nan,
         "load_share_per_follower": share.tolist(),
         "internal_force_N": float(np.mean(squeeze)) if squeeze else math.nan,
@@ -173,6 +179,7 @@ def summarise(name: str, eps: list[dict]) -> dict:
         "controllers": name, "episodes": n, "satisfaction_rate": k / n, "satisfaction_ci95": list(wilson(k, n)),
         "robustness_mean": float(rho.mean()), "robustness_min": float(rho.min()),
         "violation_rate": mean("violation_rate"), "effort": mean("effort"),
+        "leader_force": mean("leader_force"),
         "failures": int(sum(e["termination"] is not None for e in eps)),
         "load_share": mean("load_share"),
         "load_share_min": float(np.nanmin([min(e["load_share_per_follower"], default=math.nan) for e in eps])),
@@ -265,7 +272,7 @@ def main(argv=None) -> int:
               f"(Wilson {rows[-1]['satisfaction_ci95'][0]:.2f}-{rows[-1]['satisfaction_ci95'][1]:.2f}), "
               f"mean robustness {rows[-1]['robustness_mean']:.4f}", flush=True)
     cols = ["controllers", "episodes", "satisfaction_rate", "robustness_mean", "robustness_min", "violation_rate",
-            "effort", "failures", "load_share", "load_share_min", "load_share_max", "internal_force_N",
+            "effort", "leader_force", "failures", "load_share", "load_share_min", "load_share_max", "internal_force_N",
             "release_speed", "release_drift_m", "release_failures", "wall_seconds_per_episode"]
     report_table(rows, cols, out, width=16)
     (out / "results.json").write_text(json.dumps(

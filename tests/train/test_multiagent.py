@@ -244,3 +244,22 @@ def test_the_observation_filter_merges_agents_of_different_sizes():
         rllib.merge_states([r0, r0])
     stats = ours._filters["leader_0"].running_stats
     assert stats.n >= 100 and 0.5 < float(np.mean(stats.mean)) < 1.5  # both runners' observations pooled
+
+
+def test_the_reference_rllib_team_meets_most_held_out_tasks_with_no_ppc_leader():
+    """train/reference/rllib_team (both roles learned: the damping-action followers and a leader on
+    the target-relative features, policies only) on held-out seeds 30000-30009: >= 8 of 10 tasks
+    met, each follower's load share in 0.8-1.2 and the slab at rest after the release. (Its
+    drift and internal force miss the targets: docs/multi-agent.md.)"""
+    from pathlib import Path
+
+    reference = Path(train_multiagent.__file__).resolve().parent / "reference" / "rllib_team"
+    meta = json.loads((reference / "run.json").read_text())
+    assert meta["roles"] == ["follower", "leader"] and meta["env_config"]["baseline_roles"] == []
+    assert set(train_multiagent.observation_filters(reference)) == {"follower", "leader"}
+    episodes = evaluate_multiagent.run_episodes(meta["env_config"], range(30_000, 30_010), reference, jobs=2)
+    assert sum(e["satisfied"] for e in episodes) >= 8, [(e["seed"], e["robustness"], e["termination"]) for e in episodes]
+    for e in episodes:
+        if e["termination"] is None:
+            assert all(0.8 <= s <= 1.2 for s in e["load_share_per_follower"]), e
+            assert e["release_speed"] < 0.01, e
