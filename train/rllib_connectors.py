@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
+import tree
 from ray.rllib.connectors.env_to_module.mean_std_filter import MeanStdFilter, _MeanStdFilter
 from ray.rllib.utils.filter import RunningStat
-import tree
 
 
 class PerAgentMeanStdFilter(MeanStdFilter):

@@ -66,7 +66,8 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
     which runs at every physics step (zero: the paper's follower); with ``"damping"``: the law's
     damping K_v scaled entry by entry by ``damping_range ** a`` (default 4: K_v / 4 to 4 K_v; zero:
     the paper's follower); with ``"wrench"``: the raw wrench over ``follower_force_limit`` /
-    ``follower_moment_limit`` (16 N / 2 N m), held like the leaders'. Roles in ``baseline_roles`` are driven inside, not agents.
+    ``follower_moment_limit`` (16 N / 2 N m), held like the leaders'. Roles in ``baseline_roles``
+    are driven inside, not agents.
 
     ## Observation space
 

@@ -258,7 +258,8 @@ def test_the_reference_rllib_team_meets_most_held_out_tasks_with_no_ppc_leader()
     assert meta["roles"] == ["follower", "leader"] and meta["env_config"]["baseline_roles"] == []
     assert set(train_multiagent.observation_filters(reference)) == {"follower", "leader"}
     episodes = evaluate_multiagent.run_episodes(meta["env_config"], range(30_000, 30_010), reference, jobs=2)
-    assert sum(e["satisfied"] for e in episodes) >= 8, [(e["seed"], e["robustness"], e["termination"]) for e in episodes]
+    rows = [(e["seed"], e["robustness"], e["termination"]) for e in episodes]
+    assert sum(e["satisfied"] for e in episodes) >= 8, rows
     for e in episodes:
         if e["termination"] is None:
             assert all(0.8 <= s <= 1.2 for s in e["load_share_per_follower"]), e
