@@ -138,7 +138,8 @@ def test_observation_filter_and_initial_log_std_travel_in_the_checkpoint(tmp_pat
     mean, std, clip = filters["leader"]
     assert mean.shape == (17,) and clip == 5.0 and np.all(std >= 0)
     # RLlib's own filter, restored from the same state, maps an observation as load_policies does
-    state = pickle.load(open(final / "env_runner" / "env_to_module_connector" / "MeanStdFilter" / "state.pkl", "rb"))
+    connectors = final / "env_runner" / "env_to_module_connector"  # the filter of train/rllib_connectors.py
+    state = pickle.load(open(connectors / "PerAgentMeanStdFilter" / "state.pkl", "rb"))
     assert state["leader_0"]["running_stats"][0]["num_pushes"] >= 256
     reference = MeanStdFilter((17,), clip=5.0)
     reference.running_stats = RunningStat.from_state(state["leader_0"]["running_stats"][0])
