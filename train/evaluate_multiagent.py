@@ -108,9 +108,10 @@ def run_episode(env_config: dict, seed: int, learned: dict | None) -> dict:
             p_release = sim.scene.payload.state.p.copy()
         actions = {a: policy[a](obs[a]) for a in penv.agents}
         if not idle:
-            efforts.append(np.mean([np.linalg.norm(np.clip(actions[a], -1, 1)[:3]) for a in penv.agents]))
+            force = {a: np.linalg.norm(np.clip(actions[a], -1, 1)[:3]) for a in penv.agents}
+            efforts.append(np.mean(list(force.values())))
             if leaders and sim.time >= ep.config.leader_start_delay:  # a leader agent's force over its limit
-                leader_force.append(np.mean([np.linalg.norm(np.clip(actions[a], -1, 1)[:3]) for a in leaders]))
+                leader_force.append(np.mean([force[a] for a in leaders]))
         obs, _, _, _, infos = penv.step(actions)
         info = infos[penv.possible_agents[0]]
         if idle:

@@ -278,7 +278,7 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
         """The damping K_v (6 diagonal entries) a follower's action means under
         ``follower_action="damping"``: the law's K_v times ``damping_range ** a``, a clipped to
         [-1, 1] (a wrong shape or NaN raises ValueError naming the agent)."""
-        exponent = action_to_wrench(action, np.ones(6), agent)
+        exponent = action_to_wrench(action, 1.0, agent)  # checked and clipped as every action
         return self._nominal_damping * self.config.damping_range ** exponent
 
     @property
