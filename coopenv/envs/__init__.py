@@ -2,13 +2,13 @@
 
 from ..registration import VARIANTS, register_envs
 from ..team import TERMINATION_REASONS, TerminationConfig
-from .config import EnvConfig, FollowerRoleConfig, RandomizationConfig, ReleaseConfig
+from .config import EnvConfig, FollowerRoleConfig, LeaderRoleConfig, RandomizationConfig, ReleaseConfig
 from .leader_env import CoopManipEnv, ReplanningLeader, baseline_leader
 from .parallel import CoopManipParallelEnv, baseline_policies, env, parallel_env
 
 __all__ = [
     "TerminationConfig", "TERMINATION_REASONS", "EnvConfig", "RandomizationConfig", "FollowerRoleConfig",
-    "ReleaseConfig",
+    "LeaderRoleConfig", "ReleaseConfig",
     "CoopManipEnv", "CoopManipParallelEnv", "ReplanningLeader", "baseline_leader", "baseline_policies", "env",
     "parallel_env",
     "VARIANTS", "register_envs",

@@ -12,8 +12,8 @@ from ..team import TerminationConfig
 from ..team.capacity import check_payload
 from ..validation import check_int, check_non_negative, check_number, check_positive, is_number
 
-__all__ = ["RandomizationConfig", "FollowerRoleConfig", "ReleaseConfig", "EnvConfig", "ROLES", "FOLLOWER_ACTIONS",
-           "FOLLOWER_LAWS", "PHYSICS_RATES"]
+__all__ = ["RandomizationConfig", "FollowerRoleConfig", "LeaderRoleConfig", "ReleaseConfig", "EnvConfig", "ROLES",
+           "FOLLOWER_ACTIONS", "FOLLOWER_LAWS", "PHYSICS_RATES"]
 
 #: the agents' roles, as agent names begin
 ROLES = ("follower", "leader")
@@ -91,6 +91,58 @@ class FollowerRoleConfig:
         :class:`~coopenv.team.roles.FollowerSignals` after it (see the class)."""
         rate = (self.load * abs(signals.load_share[i] - 1.0)
                 + self.internal * signals.internal_force[i] / self.internal_scale
+                + (self.rest * signals.object_speed / self.rest_speed if idle else 0.0))
+        return self.weight * dt * rate
+
+
+@dataclass(frozen=True)
+class LeaderRoleConfig:
+    """A cost on a learned leader's reward in the ParallelEnv (off by default): the effort it
+    spends, the squeeze it puts on the object and the motion it leaves when it goes idle.
+
+    Per env step, a leader agent gets ``- weight * dt * (effort * |f_l| / leader_force_limit +
+    internal * |f_int| / internal_scale + rest * idle * |pdot_o| / rest_speed)``, dt the control
+    period: f_l the force it applied in the step (zero while held by ``leader_start_delay`` or
+    idle), f_int the team's internal force (the norm of every robot's internal force stacked, the
+    ``internal_force_N`` of ``info``), idle a release phase (:class:`ReleaseConfig`).
+
+    Unlike the followers' role term this *changes the leader's objective*: the task's robustness
+    alone rewards any push that reaches the target, and a leader that learns it pushes through the
+    followers' damping (the whole-team run without it squeezed the slab with 23 N, eight times the
+    paper's team, and left it moving at the horizon). The paper's PPC leader pays little of it (its
+    funnels ask for a slow, settled approach: 0.055 of its force limit on reach), so a weight
+    small beside the robustness keeps the task the leader's first goal. The rest part needs
+    release phases: the leader agent keeps acting (its wrench held at zero) through them, so the
+    object's motion there is charged to what it did before the horizon.
+
+    Attributes:
+        weight: the term's weight (0: off, the default).
+        effort: weight of the applied force over the leader's force limit.
+        internal: weight of the team's internal force over ``internal_scale``.
+        rest: weight of the object's speed over ``rest_speed`` while the leader is idle.
+        internal_scale: the force (N) that counts as one unit of squeeze (default 10 N).
+        rest_speed: the speed (m/s) that counts as one unit while idle (default 0.005 m/s).
+    """
+
+    weight: float = 0.0
+    effort: float = 1.0
+    internal: float = 1.0
+    rest: float = 1.0
+    internal_scale: float = 10.0
+    rest_speed: float = 0.005
+
+    def __post_init__(self):
+        for name in ("weight", "effort", "internal", "rest"):
+            check_non_negative(f"leader_role.{name}", getattr(self, name))
+        for name in ("internal_scale", "rest_speed"):
+            check_positive(f"leader_role.{name}", getattr(self, name))
+
+    def cost(self, signals, force_fraction: float, idle: bool, dt: float) -> float:
+        """The term a leader loses in one env step of ``dt`` s: ``force_fraction`` its applied force
+        over its force limit, ``signals`` the team's :class:`~coopenv.team.roles.FollowerSignals`
+        after the step (see the class)."""
+        rate = (self.effort * force_fraction
+                + self.internal * signals.internal_force_total / self.internal_scale
                 + (self.rest * signals.object_speed / self.rest_speed if idle else 0.0))
         return self.weight * dt * rate
 
@@ -217,6 +269,10 @@ class EnvConfig:
             task with more predicate occurrences is refused at reset. The ParallelEnv refuses it.
         follower_role: the role term of the followers' rewards in the ParallelEnv
             (:class:`FollowerRoleConfig`, or a mapping of its fields; default off).
+        leader_role: the cost of the leader agents' rewards in the ParallelEnv: effort, squeeze,
+            motion left at the horizon (:class:`LeaderRoleConfig`, or a mapping; default off). It
+            changes a learned leader's objective, so it is off unless asked for; CoopManip-v0's
+            and the inside PPC leader's rewards never include it.
         release: release phases after the task's horizon, the leader idle
             (:class:`ReleaseConfig`, or a mapping; default off). The ParallelEnv's: CoopManip-v0
             refuses them.
@@ -258,11 +314,13 @@ class EnvConfig:
     baseline_roles: tuple[str, ...] = ()
     predicate_features: int = 0
     follower_role: FollowerRoleConfig = field(default_factory=FollowerRoleConfig)
+    leader_role: LeaderRoleConfig = field(default_factory=LeaderRoleConfig)
     release: ReleaseConfig = field(default_factory=ReleaseConfig)
     leader_start_delay: float = 0.0
 
     def __post_init__(self):
         object.__setattr__(self, "follower_role", _nested(self.follower_role, FollowerRoleConfig, "follower_role"))
+        object.__setattr__(self, "leader_role", _nested(self.leader_role, LeaderRoleConfig, "leader_role"))
         object.__setattr__(self, "release", _nested(self.release, ReleaseConfig, "release"))
         check_non_negative("target_potential", self.target_potential)
         check_non_negative("conjunct_potential", self.conjunct_potential)

@@ -1,7 +1,8 @@
 # RLlib PPO (new API stack) for the whole team learned on coopenv.parallel_env(task="reach"):
 # --roles follower leader. rllib_reach_follower.yml's followers (damping actions, role term, release phases)
 # and rllib_reach_leader.yml's leader (target-relative features), the observation filter and initial noise
-# for both, and the leader agent held still for the first 0.6 s as the PPC leader holds itself.
+# for both, the leader agent held still for the first 0.6 s as the PPC leader holds itself, and a
+# cost on the leader's effort, squeeze and the motion it leaves for the release (leader_role).
 training:                      # PPOConfig.training
   lr: 3.0e-4
   gamma: 0.99
@@ -32,6 +33,10 @@ env_kwargs:                    # extra coopenv.parallel_env keywords (EnvConfig 
   follower_action: damping     # a follower's action scales the law's K_v by damping_range ** a
   damping_range: 4.0           # (EnvConfig.follower_action): K_v / 4 .. 4 K_v, the zero action the paper's
   leader_start_delay: 0.6      # leader agents held at zero meanwhile: the followers learn the weight at rest
+  leader_role:                 # the learned leader's cost (coopenv.envs.LeaderRoleConfig): effort over 64 N,
+    weight: 0.01               # the team's internal force over 10 N, object speed over 5 mm/s while idle;
+                               # the PPC leader would pay ~0.08 of a ~0.9 return, the leader learned
+                               # without it ~0.5 (it pushed through the followers' damping)
 observation_filter:            # RLlib's MeanStdFilter connector: each agent's observation standardised by
   clip: 10.0                   # running statistics (saved in the checkpoint, applied by load_policies)
 log_std_init: -1.0             # a free log std started here: std 0.37 of an action unit (RLlib's default 1.0)
