@@ -3,6 +3,7 @@ against what the environment alone runs, measured in one process run.
 
     python train/throughput.py            # both samplers, one JSON object
     python train/throughput.py --breakdown   # where the pool's time goes while PPO trains
+    python train/throughput.py --contention  # what two env processes side by side cost each other
     python -m coopenv.bench --only sb3_training_efficiency
 
 ``sb3_training_efficiency`` = PPO's env steps/s with ``train/configs/ppo_reach.yml`` (its worker
@@ -15,6 +16,12 @@ runs used before the pool.
 ``--breakdown``: the same PPO training with the pool, each worker's segments timed (the fraction
 of the wall time a worker spends collecting, the rest is waiting for the learner's next request)
 and the learner process's CPU (PPO's update and filling SB3's buffer).
+
+``--contention``: the machine's own ceiling for the key, with no learner and no sampler: the
+single-process rate of two processes running side by side, over the same rate alone (measured
+alone, together, alone; the two alone runs averaged). Two processes that shared nothing would
+give 1.0; what a machine gives below it (shared caches, memory bandwidth, a hypervisor's
+scheduling of its virtual cores) no training loop can win back.
 """
 
 from __future__ import annotations
@@ -127,13 +134,52 @@ def pool_breakdown(steps: int = 16384) -> dict:
             "learner_cores": timing["learner_cpu"] / wall}
 
 
+def _side_by_side_rate(steps: int, conn) -> None:  # a forked process's single-env rate
+    from coopenv.bench import leader_env_steps_per_s
+
+    conn.send(leader_env_steps_per_s(steps))
+    conn.close()
+
+
+def contention(steps: int = 1200, repeats: int = 2) -> dict:
+    """``single_env_steps_per_s`` alone (the mean of the runs before and after), ``side_by_side``
+    (each of two processes' rate, run at once) and their ratio ``contention_ceiling``, from
+    ``repeats`` rounds of alone, together."""
+    import multiprocessing as mp
+
+    from coopenv.bench import leader_env_steps_per_s
+
+    ctx = mp.get_context("fork")
+    alone, together = [leader_env_steps_per_s(steps)], []
+    for _ in range(repeats):
+        pipes = [ctx.Pipe(duplex=False) for _ in range(2)]
+        procs = [ctx.Process(target=_side_by_side_rate, args=(steps, send)) for _, send in pipes]
+        for p in procs:
+            p.start()
+        together += [recv.recv() for recv, _ in pipes]
+        for p in procs:
+            p.join()
+        alone.append(leader_env_steps_per_s(steps))
+    single, pair = sum(alone) / len(alone), sum(together) / len(together)
+    return {"single_env_steps_per_s": single, "side_by_side_steps_per_s": together,
+            "contention_ceiling": pair / single}
+
+
 def main(argv=None) -> int:
     import argparse
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--breakdown", action="store_true", help="where the pool's time goes (see above)")
+    what = ap.add_mutually_exclusive_group()
+    what.add_argument("--breakdown", action="store_true", help="where the pool's time goes (see above)")
+    what.add_argument("--contention", action="store_true", help="two env processes side by side (see above)")
     args = ap.parse_args(argv)
-    print(json.dumps(pool_breakdown() if args.breakdown else training_efficiency(), indent=2))
+    if args.breakdown:
+        out = pool_breakdown()
+    elif args.contention:
+        out = contention()
+    else:
+        out = training_efficiency()
+    print(json.dumps(out, indent=2))
     return 0
 
 

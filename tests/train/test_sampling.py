@@ -222,3 +222,15 @@ def test_the_pool_breakdown_times_both_workers_and_the_learner():
     out = pool_breakdown(steps=1024)
     assert len(out["worker_busy"]) == 2 and all(0.2 < b <= 1.0 for b in out["worker_busy"]), out
     assert 0.0 < out["learner_cores"] < 1.5 and out["sb3_training_steps_per_s"] > 0, out
+
+
+def test_the_contention_ceiling_runs_two_env_processes_at_once():
+    """train/throughput.py --contention: two forked processes each report their rate, and the
+    ceiling is their mean over the alone runs' mean (positive; a loaded test machine moves it,
+    so only its sign and the shape are asserted)."""
+    from train.throughput import contention
+
+    out = contention(steps=40, repeats=1)
+    assert len(out["side_by_side_steps_per_s"]) == 2 and min(out["side_by_side_steps_per_s"]) > 0, out
+    mean = sum(out["side_by_side_steps_per_s"]) / 2
+    assert out["contention_ceiling"] == pytest.approx(mean / out["single_env_steps_per_s"]), out
