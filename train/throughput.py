@@ -4,6 +4,7 @@ against what the environment alone runs, measured in one process run.
     python train/throughput.py            # both samplers, one JSON object
     python train/throughput.py --breakdown   # where the pool's time goes while PPO trains
     python train/throughput.py --contention  # what two env processes side by side cost each other
+    python train/throughput.py --steps 32768  # a longer measured window (less noise a call)
     python -m coopenv.bench --only sb3_training_efficiency
 
 ``sb3_training_efficiency`` = PPO's env steps/s with ``train/configs/ppo_reach.yml`` (its worker
@@ -70,17 +71,18 @@ def _ppo_steps_per_s(sampling: bool, steps: int, n_envs: int = 2, timing: dict |
     return done / wall
 
 
-def training_efficiency(steps: int = 8192) -> dict:
-    """Both samplers' efficiency (see the module's docstring) and the rates behind them."""
+def training_efficiency(steps: int = 8192, single_steps: int = 600) -> dict:
+    """Both samplers' efficiency (see the module's docstring) and the rates behind them: ``steps``
+    env steps of PPO each, ``single_steps`` of the single env before and after."""
     import torch
 
     from coopenv.bench import leader_env_steps_per_s
 
     torch.set_num_threads(1)
-    before = leader_env_steps_per_s()
+    before = leader_env_steps_per_s(single_steps)
     pool = _ppo_steps_per_s(True, steps)
     subproc = _ppo_steps_per_s(False, steps)
-    after = leader_env_steps_per_s()
+    after = leader_env_steps_per_s(single_steps)
     single = 0.5 * (before + after)
     return {
         "sb3_training_efficiency": pool / (2.0 * single),
@@ -172,13 +174,20 @@ def main(argv=None) -> int:
     what = ap.add_mutually_exclusive_group()
     what.add_argument("--breakdown", action="store_true", help="where the pool's time goes (see above)")
     what.add_argument("--contention", action="store_true", help="two env processes side by side (see above)")
+    ap.add_argument("--steps", type=int, default=None,
+                    help="PPO's measured env steps (default 8192, the bench key's; --breakdown 16384)")
     args = ap.parse_args(argv)
+    if args.steps is not None and args.contention:
+        ap.error("--steps: the training measurements' window; --contention runs the single env only")
+    if args.steps is not None and (args.steps < 1024 or args.steps % 1024):
+        ap.error(f"--steps: a positive multiple of a rollout (1024 env steps), got {args.steps}")
+    window = {} if args.steps is None else {"steps": args.steps}
     if args.breakdown:
-        out = pool_breakdown()
+        out = pool_breakdown(**window)
     elif args.contention:
         out = contention()
     else:
-        out = training_efficiency()
+        out = training_efficiency(**window)
     print(json.dumps(out, indent=2))
     return 0
 
