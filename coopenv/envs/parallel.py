@@ -222,8 +222,10 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
         wrenches = [action_to_wrench(actions[a], self._limits(a), a) for a in held]  # checked even when idle
         if sim.time < cfg.leader_start_delay:  # leader agents wait while the followers learn the weight
             wrenches = [np.zeros(6) if a.startswith("leader") else w for a, w in zip(held, wrenches)]
-        leader_force = {a: 0.0 if idle else float(np.linalg.norm(w[:3])) / cfg.leader_force_limit
-                        for a, w in zip(held, wrenches) if a.startswith("leader")}  # what each leader applied
+        leader_force = None  # what each leader agent applied, over its force limit: for its cost
+        if cfg.leader_role.weight > 0:
+            leader_force = {a: 0.0 if idle else float(np.linalg.norm(w[:3])) / cfg.leader_force_limit
+                            for a, w in zip(held, wrenches) if a.startswith("leader")}
         if idle:  # every leader robot (an inside PPC leader's too) holds zero
             wrenches = [w for a, w in zip(held, wrenches) if not a.startswith("leader")]
             wrenches += [np.zeros(6)] * cfg.n_leaders
