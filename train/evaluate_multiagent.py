@@ -221,8 +221,8 @@ def learning_curve(args) -> dict:
 
 
 def plot_curve(curve: dict, path: Path) -> None:
-    """Satisfaction, load share, internal force and release speed against env steps (top axis:
-    wall minutes)."""
+    """Satisfaction, load share, internal force, and the speed and drift after the release,
+    against env steps (the suptitle: wall minutes at the last point)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -232,8 +232,9 @@ def plot_curve(curve: dict, path: Path) -> None:
     steps = np.array([p["env_steps"] for p in pts], dtype=float)
     panels = [("satisfaction_rate", "satisfied (held-out)", None), ("load_share", "load share", (0.8, 1.2)),
               ("internal_force_N", "internal force [N]", None),
-              ("release_speed", "speed after release [m/s]", (0, 0.01))]
-    fig, axes = plt.subplots(1, 4, figsize=(14, 3))
+              ("release_speed", "speed after release [m/s]", (0, 0.01)),
+              ("release_drift_m", "drift after release [m, log]", (1e-4, 0.05))]
+    fig, axes = plt.subplots(1, len(panels), figsize=(17, 3))
     for ax, (key, label, band) in zip(axes, panels):
         ax.plot(steps, [p[key] for p in pts], "o-")
         if band is not None:
@@ -241,6 +242,7 @@ def plot_curve(curve: dict, path: Path) -> None:
         ax.set_xlabel("env steps")
         ax.set_title(label, fontsize=9)
     axes[0].set_ylim(-0.05, 1.05)
+    axes[-1].set_yscale("log")  # from millimetres (the paper's followers) to metres (a drifting team)
     name = Path(curve["run"]).name
     fig.suptitle(f"{name}: {pts[-1]['wall_minutes']:.0f} min of training at the last point" if pts else name,
                  fontsize=9)
