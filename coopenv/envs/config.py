@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import ClassVar
 
 from ..actuation import ActuationConfig
 from ..control import FollowerConfig
@@ -52,8 +53,27 @@ class RandomizationConfig:
             raise ValueError(f"grasp_radius_noise must be below 0.2 m, got {self.grasp_radius_noise!r}")
 
 
+class _RoleTerm:
+    """What both roles' reward terms share: non-negative part weights (``_weights``, named in
+    errors under ``_field``), positive units ``internal_scale`` and ``rest_speed``, and the squeeze
+    and rest parts of the rate."""
+
+    _field: ClassVar[str]
+    _weights: ClassVar[tuple[str, ...]]
+
+    def __post_init__(self):
+        for name in self._weights:
+            check_non_negative(f"{self._field}.{name}", getattr(self, name))
+        for name in ("internal_scale", "rest_speed"):
+            check_positive(f"{self._field}.{name}", getattr(self, name))
+
+    def _squeeze_and_rest(self, internal_force: float, object_speed: float, idle: bool) -> float:
+        return (self.internal * internal_force / self.internal_scale
+                + (self.rest * object_speed / self.rest_speed if idle else 0.0))
+
+
 @dataclass(frozen=True)
-class FollowerRoleConfig:
+class FollowerRoleConfig(_RoleTerm):
     """The role term of a follower agent's reward in the ParallelEnv (off by default): what the
     paper asks of a follower (:mod:`coopenv.team.roles`), added to the team's STL reward.
 
@@ -80,23 +100,19 @@ class FollowerRoleConfig:
     internal_scale: float = 1.0
     rest_speed: float = 0.05
 
-    def __post_init__(self):
-        for name in ("weight", "load", "internal", "rest"):
-            check_non_negative(f"follower_role.{name}", getattr(self, name))
-        for name in ("internal_scale", "rest_speed"):
-            check_positive(f"follower_role.{name}", getattr(self, name))
+    _field: ClassVar[str] = "follower_role"
+    _weights: ClassVar[tuple[str, ...]] = ("weight", "load", "internal", "rest")
 
     def cost(self, signals, i: int, idle: bool, dt: float) -> float:
         """The term follower ``i`` loses in one env step of ``dt`` s, from the team's
         :class:`~coopenv.team.roles.FollowerSignals` after it (see the class)."""
         rate = (self.load * abs(signals.load_share[i] - 1.0)
-                + self.internal * signals.internal_force[i] / self.internal_scale
-                + (self.rest * signals.object_speed / self.rest_speed if idle else 0.0))
+                + self._squeeze_and_rest(signals.internal_force[i], signals.object_speed, idle))
         return self.weight * dt * rate
 
 
 @dataclass(frozen=True)
-class LeaderRoleConfig:
+class LeaderRoleConfig(_RoleTerm):
     """A cost on a learned leader's reward in the ParallelEnv (off by default): the effort it
     spends, the squeeze it puts on the object and the motion it leaves when it goes idle.
 
@@ -131,19 +147,15 @@ class LeaderRoleConfig:
     internal_scale: float = 10.0
     rest_speed: float = 0.005
 
-    def __post_init__(self):
-        for name in ("weight", "effort", "internal", "rest"):
-            check_non_negative(f"leader_role.{name}", getattr(self, name))
-        for name in ("internal_scale", "rest_speed"):
-            check_positive(f"leader_role.{name}", getattr(self, name))
+    _field: ClassVar[str] = "leader_role"
+    _weights: ClassVar[tuple[str, ...]] = ("weight", "effort", "internal", "rest")
 
     def cost(self, signals, force_fraction: float, idle: bool, dt: float) -> float:
         """The term a leader loses in one env step of ``dt`` s: ``force_fraction`` its applied force
         over its force limit, ``signals`` the team's :class:`~coopenv.team.roles.FollowerSignals`
         after the step (see the class)."""
-        rate = (self.effort * force_fraction
-                + self.internal * signals.internal_force_total / self.internal_scale
-                + (self.rest * signals.object_speed / self.rest_speed if idle else 0.0))
+        rate = self.effort * force_fraction + self._squeeze_and_rest(signals.internal_force_total,
+                                                                     signals.object_speed, idle)
         return self.weight * dt * rate
 
 
