@@ -251,9 +251,9 @@ def test_the_reference_rllib_team_meets_most_held_out_tasks_with_no_ppc_leader()
     """train/reference/rllib_team (both roles learned: the damping-action followers and a leader on
     the target-relative features with its cost, ``leader_role``, policies only) on held-out seeds
     30000-30009: >= 8 of 10 tasks met, each follower's load share in 0.8-1.2, the slab at rest
-    after the release, and the squeeze and the leader's force well below the team learned without
-    the cost (23 N and 0.47 of 64 N on seeds 10000-10049; this one 6.3 N and 0.13 here). (Its
-    drift and internal force still miss the targets: docs/multi-agent.md.)"""
+    after the release, the squeeze within twice the paper's team's (2.8 N on seeds 10000-10049) and
+    the leader's force far below the team's learned without the cost (0.47 of 64 N there; this
+    one 4.1 N and 0.080 here). (Its drift still misses the target: docs/multi-agent.md.)"""
     from pathlib import Path
 
     reference = Path(train_multiagent.__file__).resolve().parent / "reference" / "rllib_team"
@@ -264,8 +264,8 @@ def test_the_reference_rllib_team_meets_most_held_out_tasks_with_no_ppc_leader()
     episodes = evaluate_multiagent.run_episodes(meta["env_config"], range(30_000, 30_010), reference, jobs=2)
     rows = [(e["seed"], e["robustness"], e["termination"], e["internal_force_N"], e["leader_force"]) for e in episodes]
     assert sum(e["satisfied"] for e in episodes) >= 8, rows
-    assert np.mean([e["internal_force_N"] for e in episodes]) < 12.0, rows
-    assert np.mean([e["leader_force"] for e in episodes]) < 0.3, rows
+    assert np.mean([e["internal_force_N"] for e in episodes]) < 5.6, rows
+    assert np.mean([e["leader_force"] for e in episodes]) < 0.15, rows
     for e in episodes:
         if e["termination"] is None:
             assert all(0.8 <= s <= 1.2 for s in e["load_share_per_follower"]), e

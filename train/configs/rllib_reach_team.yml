@@ -34,9 +34,10 @@ env_kwargs:                    # extra coopenv.parallel_env keywords (EnvConfig 
   damping_range: 4.0           # (EnvConfig.follower_action): K_v / 4 .. 4 K_v, the zero action the paper's
   leader_start_delay: 0.6      # leader agents held at zero meanwhile: the followers learn the weight at rest
   leader_role:                 # the learned leader's cost (coopenv.envs.LeaderRoleConfig): effort over 64 N,
-    weight: 0.01               # the team's internal force over 10 N, object speed over 5 mm/s while idle;
-                               # the PPC leader would pay ~0.08 of a ~0.9 return, the leader learned
-                               # without it ~0.5 (it pushed through the followers' damping)
+    weight: 0.03               # the team's internal force over 10 N, object speed over 5 mm/s while idle;
+                               # the PPC leader would pay ~0.24 of a ~0.9 return (20 s released), the
+                               # leader learned without it ~1.5 (it pushed through the followers' damping);
+                               # 0.01 left 6.8 N of squeeze and 7.2 cm of drift (docs/multi-agent.md)
 observation_filter:            # RLlib's MeanStdFilter connector: each agent's observation standardised by
   clip: 10.0                   # running statistics (saved in the checkpoint, applied by load_policies)
 log_std_init: -1.0             # a free log std started here: std 0.37 of an action unit (RLlib's default 1.0)
