@@ -19,8 +19,8 @@ of the wall time a worker spends collecting, the rest is waiting for the learner
 and the learner process's CPU (PPO's update and filling SB3's buffer).
 
 ``--contention``: the machine's own ceiling for the key, with no learner and no sampler: the
-single-process rate of two processes running side by side, over the same rate alone (measured
-alone, together, alone; the two alone runs averaged). Two processes that shared nothing would
+single-process rate of two processes running side by side, over the same rate alone (alone and
+together in turn, starting and ending alone; the alone runs averaged). Two processes that shared nothing would
 give 1.0; what a machine gives below it (shared caches, memory bandwidth, a hypervisor's
 scheduling of its virtual cores) no training loop can win back.
 """
@@ -144,9 +144,9 @@ def _side_by_side_rate(steps: int, conn) -> None:  # a forked process's single-e
 
 
 def contention(steps: int = 1200, repeats: int = 2) -> dict:
-    """``single_env_steps_per_s`` alone (the mean of the runs before and after), ``side_by_side``
-    (each of two processes' rate, run at once) and their ratio ``contention_ceiling``, from
-    ``repeats`` rounds of alone, together."""
+    """``single_env_steps_per_s`` alone (the mean of the ``repeats + 1`` runs around the others),
+    ``side_by_side_steps_per_s`` (each of two processes' rate, run at once, ``repeats`` times) and
+    ``contention_ceiling``, the mean of the second over the first."""
     import multiprocessing as mp
 
     from coopenv.bench import leader_env_steps_per_s

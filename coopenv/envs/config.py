@@ -82,7 +82,8 @@ class FollowerRoleConfig(_RoleTerm):
     is a rate, per second, whatever the control rate): s_i its load share, f_int,i the force of its
     internal wrench, idle whether the leader is idle (a release phase, :class:`ReleaseConfig`).
     The paper's followers score near zero on the first and third and low on the second. Leaders'
-    rewards never include it: the leader's objective stays the task's robustness alone.
+    rewards never include it: it leaves the leader's objective as it is (a leader's own, optional
+    cost is :class:`LeaderRoleConfig`).
 
     Attributes:
         weight: the term's weight (0: off, the default; the multi-agent configs use 0.2).
