@@ -71,18 +71,18 @@ def _ppo_steps_per_s(sampling: bool, steps: int, n_envs: int = 2, timing: dict |
     return done / wall
 
 
-def training_efficiency(steps: int = 8192, single_steps: int = 600) -> dict:
-    """Both samplers' efficiency (see the module's docstring) and the rates behind them: ``steps``
-    env steps of PPO each, ``single_steps`` of the single env before and after."""
+def training_efficiency(steps: int = 8192) -> dict:
+    """Both samplers' efficiency (see the module's docstring) and the rates behind them, ``steps``
+    env steps of PPO each."""
     import torch
 
     from coopenv.bench import leader_env_steps_per_s
 
     torch.set_num_threads(1)
-    before = leader_env_steps_per_s(single_steps)
+    before = leader_env_steps_per_s()
     pool = _ppo_steps_per_s(True, steps)
     subproc = _ppo_steps_per_s(False, steps)
-    after = leader_env_steps_per_s(single_steps)
+    after = leader_env_steps_per_s()
     single = 0.5 * (before + after)
     return {
         "sb3_training_efficiency": pool / (2.0 * single),
