@@ -115,48 +115,69 @@ class FollowerRoleConfig(_RoleTerm):
 @dataclass(frozen=True)
 class LeaderRoleConfig(_RoleTerm):
     """A cost on a learned leader's reward in the ParallelEnv (off by default): the effort it
-    spends, the squeeze it puts on the object and the motion it leaves when it goes idle.
+    spends, the squeeze it puts on the object, the force it still holds when it hands the object
+    over and the motion it leaves when it goes idle.
 
     Per env step, a leader agent gets ``- weight * dt * (effort * |f_l| / leader_force_limit +
-    internal * |f_int| / internal_scale + rest * idle * |pdot_o| / rest_speed)``, dt the control
-    period: f_l the force it applied in the step (zero while held by ``leader_start_delay`` or
-    idle), f_int the team's internal force (the norm of every robot's internal force stacked, the
-    ``internal_force_N`` of ``info``), idle a release phase (:class:`ReleaseConfig`).
+    internal * |f_int| / internal_scale + handover * last * |f_l| / handover_force + rest * idle *
+    |pdot_o| / rest_speed)``, dt the control period: f_l the force it applied in the step (zero
+    while held by ``leader_start_delay`` or idle), f_int the team's internal force (the norm of
+    every robot's internal force stacked, the ``internal_force_N`` of ``info``), last whether the
+    step is one of the task's final ``handover_seconds`` before its horizon, idle a release phase
+    (:class:`ReleaseConfig`).
 
     Unlike the followers' role term this *changes the leader's objective*: the task's robustness
     alone rewards any push that reaches the target, and a leader that learns it pushes through the
     followers' damping (the whole-team run without it squeezed the slab with 23 N, eight times the
     paper's team, and left it moving at the horizon). The paper's PPC leader pays little of it (its
-    funnels ask for a slow, settled approach: 0.055 of its force limit on reach), so a weight
-    small beside the robustness keeps the task the leader's first goal. The rest part needs
-    release phases: the leader agent keeps acting (its wrench held at zero) through them, so the
-    object's motion there is charged to what it did before the horizon.
+    funnels ask for a slow, settled approach: 0.055 of its force limit on reach, and a few
+    hundredths of a newton sideways at the horizon), so a weight small beside the robustness keeps
+    the task the leader's first goal. The handover part charges, in the steps it is spent, the
+    force whose release moves the object once the leader lets go (a learned leader that held ~1 N
+    at the horizon left the slab 5-7 cm from where it handed it over); the leader sees the time to
+    its segment's end, so it can plan for it. The rest part needs release phases: the leader agent
+    keeps acting (its wrench held at zero) through them, so the object's motion there is charged to
+    what it did before the horizon.
 
     Attributes:
         weight: the term's weight (0: off, the default).
         effort: weight of the applied force over the leader's force limit.
         internal: weight of the team's internal force over ``internal_scale``.
+        handover: weight of the applied force over ``handover_force`` in the last
+            ``handover_seconds`` before the horizon (default 0: no handover part).
         rest: weight of the object's speed over ``rest_speed`` while the leader is idle.
         internal_scale: the force (N) that counts as one unit of squeeze (default 10 N).
+        handover_force: the force (N) that counts as one unit at the handover (default 1 N).
+        handover_seconds: the handover window before the horizon, s (default 2 s).
         rest_speed: the speed (m/s) that counts as one unit while idle (default 0.005 m/s).
     """
 
     weight: float = 0.0
     effort: float = 1.0
     internal: float = 1.0
+    handover: float = 0.0
     rest: float = 1.0
     internal_scale: float = 10.0
+    handover_force: float = 1.0
+    handover_seconds: float = 2.0
     rest_speed: float = 0.005
 
     _field: ClassVar[str] = "leader_role"
-    _weights: ClassVar[tuple[str, ...]] = ("weight", "effort", "internal", "rest")
+    _weights: ClassVar[tuple[str, ...]] = ("weight", "effort", "internal", "handover", "rest")
 
-    def cost(self, signals, force_fraction: float, idle: bool, dt: float) -> float:
-        """The term a leader loses in one env step of ``dt`` s: ``force_fraction`` its applied force
-        over its force limit, ``signals`` the team's :class:`~coopenv.team.roles.FollowerSignals`
-        after the step (see the class)."""
-        rate = self.effort * force_fraction + self._squeeze_and_rest(signals.internal_force_total,
-                                                                     signals.object_speed, idle)
+    def __post_init__(self):
+        super().__post_init__()
+        check_positive(f"{self._field}.handover_force", self.handover_force)
+        check_non_negative(f"{self._field}.handover_seconds", self.handover_seconds)
+
+    def cost(self, signals, force: float, force_limit: float, idle: bool, handing_over: bool, dt: float) -> float:
+        """The term a leader loses in one env step of ``dt`` s: ``force`` the force it applied
+        (N), ``force_limit`` its limit, ``handing_over`` whether the step is in the handover
+        window, ``signals`` the team's :class:`~coopenv.team.roles.FollowerSignals` after the
+        step (see the class)."""
+        rate = (self.effort * force / force_limit
+                + (self.handover * force / self.handover_force if handing_over else 0.0)
+                + self._squeeze_and_rest(signals.internal_force_total, signals.object_speed, idle))
         return self.weight * dt * rate
 
 

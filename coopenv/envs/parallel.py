@@ -84,7 +84,7 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
     (with the optional ``target_potential`` shaping), less ``failure_penalty`` on a step that ends
     the episode by a failure (see :class:`CoopManipEnv`); follower agents less their role term
     (``follower_role``, off by default), leader agents less their cost (``leader_role``: effort,
-    squeeze, motion left for the release; off by default). The task: a family (``paper``,
+    squeeze, the force held at the handover, motion left for the release; off by default). The task: a family (``paper``,
     ``reach``, ``sequence``, ``lift``, ``avoid``, ``either``, ``until``, ``mix``) or any STL
     formula.
 
@@ -222,10 +222,12 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
         wrenches = [action_to_wrench(actions[a], self._limits(a), a) for a in held]  # checked even when idle
         if sim.time < cfg.leader_start_delay:  # leader agents wait while the followers learn the weight
             wrenches = [np.zeros(6) if a.startswith("leader") else w for a, w in zip(held, wrenches)]
-        leader_force = None  # what each leader agent applied, over its force limit: for its cost
+        leader_force = None  # the force each leader agent applied (N): for its cost
         if cfg.leader_role.weight > 0:
-            leader_force = {a: 0.0 if idle else float(np.linalg.norm(w[:3])) / cfg.leader_force_limit
+            leader_force = {a: 0.0 if idle else float(np.linalg.norm(w[:3]))
                             for a, w in zip(held, wrenches) if a.startswith("leader")}
+            handing_over = (not idle and (ep.horizon_steps - ep.env_steps) * cfg.control_dt
+                            <= cfg.leader_role.handover_seconds + 1e-9)
         if idle:  # every leader robot (an inside PPC leader's too) holds zero
             wrenches = [w for a, w in zip(held, wrenches) if not a.startswith("leader")]
             wrenches += [np.zeros(6)] * cfg.n_leaders
@@ -245,7 +247,8 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
                     rewards[a] = reward - cfg.follower_role.cost(signals, self._index[a], idle, cfg.control_dt)
             if cfg.leader_role.weight > 0:
                 for a in self._leader_agents:
-                    rewards[a] = reward - cfg.leader_role.cost(signals, leader_force[a], idle, cfg.control_dt)
+                    rewards[a] = reward - cfg.leader_role.cost(signals, leader_force[a], cfg.leader_force_limit,
+                                                               idle, handing_over, cfg.control_dt)
         terms = {a: terminated for a in agents}
         truncs = {a: truncated for a in agents}
         infos = {a: dict(info) for a in agents}
