@@ -84,9 +84,9 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
     (with the optional ``target_potential`` shaping), less ``failure_penalty`` on a step that ends
     the episode by a failure (see :class:`CoopManipEnv`); follower agents less their role term
     (``follower_role``, off by default), leader agents less their cost (``leader_role``: effort,
-    squeeze, the force held at the handover, motion left for the release; off by default). The task: a family (``paper``,
-    ``reach``, ``sequence``, ``lift``, ``avoid``, ``either``, ``until``, ``mix``) or any STL
-    formula.
+    squeeze, the force held at the handover, motion left for the release; off by default). The
+    task: a family (``paper``, ``reach``, ``sequence``, ``lift``, ``avoid``, ``either``,
+    ``until``, ``mix``) or any STL formula.
 
     ## Starting state, episode end
 
