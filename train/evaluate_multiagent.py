@@ -7,7 +7,9 @@ held-out seed twice through the same ParallelEnv: with the learned roles, and wi
 controllers in their place. The table is the single-agent benchmark's (satisfaction with its
 Wilson interval, robustness, funnel violations, effort: every agent's force-part action norm,
 averaged; ``leader_force``: the leader agents' alone, a fraction of their force limit, from
-``leader_start_delay`` on; failures); for learned followers it adds
+``leader_start_delay`` on; ``handover_force_N``: the leader agents' force in newtons over the
+last ``leader_role.handover_seconds`` (2 s unless the run set it) before the horizon, what the
+followers must take up when the leader lets go; failures); for learned followers it adds
 what the paper asks of them:
 
 * ``release_speed`` / ``release_drift_m``: after the task's horizon the leader lets go (zero
@@ -98,7 +100,8 @@ def run_episode(env_config: dict, seed: int, learned: dict | None) -> dict:
     policy = {a: (learned[a.split("_")[0]] if a.split("_")[0] in learned else base[a]) for a in penv.possible_agents}
     nf = sim.n_followers
     t0 = time.perf_counter()
-    ratios, shares, efforts, squeeze, leader_force = [], [], [], [], []
+    ratios, shares, efforts, squeeze, leader_force, handover = [], [], [], [], [], []
+    handover_from = ep.task.horizon - ep.config.leader_role.handover_seconds - 1e-6
     leaders = [a for a in penv.possible_agents if a.startswith("leader")]
     last_seconds = 5.0
     task_info, p_release, info = None, None, {}
@@ -112,6 +115,8 @@ def run_episode(env_config: dict, seed: int, learned: dict | None) -> dict:
             efforts.append(np.mean(list(force.values())))
             if leaders and sim.time >= ep.config.leader_start_delay:  # a leader agent's force over its limit
                 leader_force.append(np.mean([force[a] for a in leaders]))
+                if sim.time >= handover_from:
+                    handover.append(np.mean([force[a] for a in leaders]) * ep.config.leader_force_limit)
         obs, _, _, _, infos = penv.step(actions)
         info = infos[penv.possible_agents[0]]
         if idle:
@@ -136,6 +141,7 @@ def run_episode(env_config: dict, seed: int, learned: dict | None) -> dict:
         "termination": task_info["termination_reason"], "violation_rate": float(np.mean(np.array(ratios) >= 1.0)),
         "effort": float(np.mean(efforts)), "wall_seconds": wall,
         "leader_force": float(np.mean(leader_force)) if leader_force else math.nan,
+        "handover_force_N": float(np.mean(handover)) if handover else math.nan,
         "load_share": float(np.sum(share) / nf) if nf else math.nan,
         "load_share_per_follower": share.tolist(),
         "internal_force_N": float(np.mean(squeeze)) if squeeze else math.nan,
@@ -180,7 +186,7 @@ def summarise(name: str, eps: list[dict]) -> dict:
         "controllers": name, "episodes": n, "satisfaction_rate": k / n, "satisfaction_ci95": list(wilson(k, n)),
         "robustness_mean": float(rho.mean()), "robustness_min": float(rho.min()),
         "violation_rate": mean("violation_rate"), "effort": mean("effort"),
-        "leader_force": mean("leader_force"),
+        "leader_force": mean("leader_force"), "handover_force_N": mean("handover_force_N"),
         "failures": int(sum(e["termination"] is not None for e in eps)),
         "load_share": mean("load_share"),
         "load_share_min": float(np.nanmin([min(e["load_share_per_follower"], default=math.nan) for e in eps])),
@@ -275,8 +281,9 @@ def main(argv=None) -> int:
               f"(Wilson {rows[-1]['satisfaction_ci95'][0]:.2f}-{rows[-1]['satisfaction_ci95'][1]:.2f}), "
               f"mean robustness {rows[-1]['robustness_mean']:.4f}", flush=True)
     cols = ["controllers", "episodes", "satisfaction_rate", "robustness_mean", "robustness_min", "violation_rate",
-            "effort", "leader_force", "failures", "load_share", "load_share_min", "load_share_max", "internal_force_N",
-            "release_speed", "release_drift_m", "release_failures", "wall_seconds_per_episode"]
+            "effort", "leader_force", "handover_force_N", "failures", "load_share", "load_share_min",
+            "load_share_max", "internal_force_N", "release_speed", "release_drift_m", "release_failures",
+            "wall_seconds_per_episode"]
     report_table(rows, cols, out, width=16)
     (out / "results.json").write_text(json.dumps(
         {"run": str(args.run), "checkpoint": str(args.checkpoint), "env_config": env_config, "seeds": seeds,

@@ -59,7 +59,8 @@ def test_one_iteration_checkpoint_restore_and_act(tmp_path):
 
 def test_a_learned_leader_observes_the_target_relative_features():
     """The config's leader_wrapper: RLlib's check passes on the wrapped env, the leader's space is
-    the 17 features, and evaluation feeds a learned leader the same features."""
+    the 17 features, and evaluation feeds a learned leader the same features and reports the force
+    it applies (over its limit after the start delay, and in newtons in the last 2 s)."""
     from ray.rllib.utils.pre_checks.env import check_multiagent_environments
 
     from coopenv.envs.wrappers import TargetRelativeObservation
@@ -72,13 +73,17 @@ def test_a_learned_leader_observes_the_target_relative_features():
     env.close()
     seen = []
 
+    push = np.array([0.02, -0.01, 0.005, 0.0, 0.0, 0.0])
+
     def leader(obs):
         seen.append(np.asarray(obs))
-        return np.zeros(6)
+        return push
 
     row = evaluate_multiagent.run_episode(env_config, 10002, {"leader": leader})
     assert seen and all(o.shape == (TargetRelativeObservation.size,) for o in seen)
     assert np.isfinite(row["robustness"])
+    assert row["leader_force"] == pytest.approx(np.linalg.norm(push[:3]))
+    assert row["handover_force_N"] == pytest.approx(np.linalg.norm(push[:3]) * 64.0)
 
 
 def test_the_command_line_takes_the_leader_roles_and_refuses_a_bad_leader_wrapper(tmp_path):
