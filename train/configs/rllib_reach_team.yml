@@ -41,7 +41,7 @@ env_kwargs:                    # extra coopenv.parallel_env keywords (EnvConfig 
                                # 0.01 left 6.8 N of squeeze and 7.2 cm of drift (docs/multi-agent.md)
     handover: 2.0              # and the force it holds over 1 N in the last 4 s before the horizon: without
     handover_seconds: 4.0      # it the leader held ~1 N to the end and the slab moved 6.2 cm once released
-                               # (the committed leader's force zeroed over its last 4 s: 1.2-3.0 cm)
+                               # (the 4.0 N leader's force ramped to zero 4-3 s before it: 1.2-3.0 cm)
 observation_filter:            # RLlib's MeanStdFilter connector: each agent's observation standardised by
   clip: 10.0                   # running statistics (saved in the checkpoint, applied by load_policies)
 log_std_init: -1.0             # a free log std started here: std 0.37 of an action unit (RLlib's default 1.0)
