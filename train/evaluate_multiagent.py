@@ -41,7 +41,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from coopenv.cli import nonnegative_int, positive_int  # noqa: E402
+from coopenv.cli import nonnegative_float, nonnegative_int, positive_int  # noqa: E402
 from train.common import map_episodes, report_table  # noqa: E402
 from train.evaluate import wilson  # noqa: E402
 from train.train_multiagent import load_policies  # noqa: E402
@@ -64,6 +64,9 @@ def parse_args(argv=None):
                          "against env steps and wall minutes (curve.json in --out)")
     ap.add_argument("--every", type=positive_int, default=1,
                     help="--curve: every this many saved checkpoints (the last one always)")
+    ap.add_argument("--leader-quiet", type=nonnegative_float, default=None, metavar="SECONDS",
+                    help="a diagnostic: zero the learned leader's actions over the last SECONDS before the horizon "
+                         "(after a 1 s ramp down), to see what the release leaves when no force is handed over")
     ap.add_argument("--jobs", type=positive_int, default=1, help="episodes run in parallel processes (default 1)")
     ap.add_argument("--out", default=None)
     args = ap.parse_args(argv)
@@ -77,10 +80,14 @@ def parse_args(argv=None):
     return args
 
 
-def run_episode(env_config: dict, seed: int, learned: dict | None) -> dict:
+def run_episode(env_config: dict, seed: int, learned: dict | None, leader_quiet: float | None = None) -> dict:
     """One held-out episode; ``learned`` maps roles to policies (None: the paper's controllers).
     The env runs on past the task's horizon in a release phase of RELEASE_SECONDS (the leader
-    idle), the one the role sets train with (:class:`coopenv.envs.ReleaseConfig`)."""
+    idle), the one the role sets train with (:class:`coopenv.envs.ReleaseConfig`).
+
+    ``leader_quiet`` (a diagnostic, None: off): the last this many seconds before the horizon a
+    learned leader's actions are zeroed, after a 1 s linear ramp down: what the release leaves
+    when the leader hands the object over with no force held."""
     import coopenv
     from coopenv.envs import baseline_policies
 
@@ -97,6 +104,9 @@ def run_episode(env_config: dict, seed: int, learned: dict | None) -> dict:
 
         features, predict = LeaderFeatures.CHOICES[leader_wrapper].features, learned["leader"]
         learned["leader"] = lambda o: predict(features(o))
+    if leader_quiet is not None and "leader" in learned:
+        quiet_from, act = ep.task.horizon - leader_quiet, learned["leader"]
+        learned["leader"] = lambda o: np.asarray(act(o)) * min(max(quiet_from - sim.time, 0.0), 1.0)
     policy = {a: (learned[a.split("_")[0]] if a.split("_")[0] in learned else base[a]) for a in penv.possible_agents}
     nf = sim.n_followers
     t0 = time.perf_counter()
@@ -158,19 +168,19 @@ _POLICIES: dict = {}  # a worker's loaded checkpoints, by path
 
 
 def _run_request(request: tuple) -> dict:
-    env_config, seed, checkpoint = request
+    env_config, seed, checkpoint, leader_quiet = request
     policies = None
     if checkpoint is not None:
         if str(checkpoint) not in _POLICIES:
             _POLICIES[str(checkpoint)] = load_policies(checkpoint)
         policies = _POLICIES[str(checkpoint)]
-    return run_episode(env_config, seed, policies)
+    return run_episode(env_config, seed, policies, leader_quiet)
 
 
-def run_episodes(env_config: dict, seeds, checkpoint, jobs: int = 1) -> list[dict]:
+def run_episodes(env_config: dict, seeds, checkpoint, jobs: int = 1, leader_quiet: float | None = None) -> list[dict]:
     """:func:`run_episode` on each seed with the checkpoint's policies (None: the paper's
     controllers), in order; ``jobs > 1`` in that many forked processes, each loading it once."""
-    return map_episodes(_run_request, [(env_config, int(s), checkpoint) for s in seeds], jobs)
+    return map_episodes(_run_request, [(env_config, int(s), checkpoint, leader_quiet) for s in seeds], jobs)
 
 
 def summarise(name: str, eps: list[dict]) -> dict:
@@ -274,7 +284,7 @@ def main(argv=None) -> int:
     rows, episodes = [], {}
     sets = [(f"learned {roles}", args.checkpoint)] + ([] if args.no_baseline else [("paper's controllers", None)])
     for name, checkpoint in sets:
-        eps = run_episodes(env_config, seeds, checkpoint, args.jobs)
+        eps = run_episodes(env_config, seeds, checkpoint, args.jobs, args.leader_quiet if checkpoint else None)
         episodes[name] = eps
         rows.append(summarise(name, eps))
         print(f"{name}: satisfied {rows[-1]['satisfaction_rate']:.2%} "
