@@ -133,11 +133,13 @@ class LeaderRoleConfig(_RoleTerm):
     funnels ask for a slow, settled approach: 0.055 of its force limit on reach, and a few
     hundredths of a newton sideways at the horizon), so a weight small beside the robustness keeps
     the task the leader's first goal. The handover part charges, in the steps it is spent, the
-    force whose release moves the object once the leader lets go (a learned leader that held ~1 N
-    at the horizon left the slab 5-7 cm from where it handed it over); the leader sees the time to
-    its segment's end, so it can plan for it. The rest part needs release phases: the leader agent
-    keeps acting (its wrench held at zero) through them, so the object's motion there is charged to
-    what it did before the horizon.
+    force the leader still holds when it lets go (a learned leader held ~1 N at the horizon where
+    PPC holds a few hundredths sideways); the leader sees the time to its segment's end, so it can
+    plan for it. Measured on the whole team (docs/multi-agent.md): zeroing that force cut the
+    slab's drift after the release only in part, and a team trained with the part on (2 over the
+    last 4 s) still held ~1 N and drifted further, so the committed configs leave it off. The rest
+    part needs release phases: the leader agent keeps acting (its wrench held at zero) through
+    them, so the object's motion there is charged to what it did before the horizon.
 
     Attributes:
         weight: the term's weight (0: off, the default).

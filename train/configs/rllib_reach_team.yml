@@ -2,8 +2,7 @@
 # --roles follower leader. rllib_reach_follower.yml's followers (damping actions, role term, release phases)
 # and rllib_reach_leader.yml's leader (target-relative features), the observation filter and initial noise
 # for both, the leader agent held still for the first 0.6 s as the PPC leader holds itself, and a
-# cost on the leader's effort, squeeze, the force it hands over and the motion it leaves for the
-# release (leader_role).
+# cost on the leader's effort, squeeze and the motion it leaves for the release (leader_role).
 training:                      # PPOConfig.training
   lr: 3.0e-4
   gamma: 0.99
@@ -39,9 +38,8 @@ env_kwargs:                    # extra coopenv.parallel_env keywords (EnvConfig 
                                # the PPC leader would pay ~0.24 of a ~0.9 return (20 s released), the
                                # leader learned without it ~1.5 (it pushed through the followers' damping);
                                # 0.01 left 6.8 N of squeeze and 7.2 cm of drift (docs/multi-agent.md)
-    handover: 2.0              # and the force it holds over 1 N in the last 4 s before the horizon: without
-    handover_seconds: 4.0      # it the leader held ~1 N to the end and the slab moved 6.2 cm once released
-                               # (the 4.0 N leader's force ramped to zero 4-3 s before it: 1.2-3.0 cm)
+                               # (a handover part, the force held in the last 4 s over 1 N at weight 2, was
+                               # tried: 50/50 met, 3.3 N, but 10.3 cm of drift; docs/multi-agent.md)
 observation_filter:            # RLlib's MeanStdFilter connector: each agent's observation standardised by
   clip: 10.0                   # running statistics (saved in the checkpoint, applied by load_policies)
 log_std_init: -1.0             # a free log std started here: std 0.37 of an action unit (RLlib's default 1.0)
