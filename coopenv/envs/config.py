@@ -119,12 +119,13 @@ class LeaderRoleConfig(_RoleTerm):
     over and the motion it leaves when it goes idle.
 
     Per env step, a leader agent gets ``- weight * dt * (effort * |f_l| / leader_force_limit +
-    internal * |f_int| / internal_scale + handover * last * |f_l| / handover_force + rest * idle *
-    |pdot_o| / rest_speed)``, dt the control period: f_l the force it applied in the step (zero
-    while held by ``leader_start_delay`` or idle), f_int the team's internal force (the norm of
-    every robot's internal force stacked, the ``internal_force_N`` of ``info``), last whether the
-    step is one of the task's final ``handover_seconds`` before its horizon, idle a release phase
-    (:class:`ReleaseConfig`).
+    internal * |f_int| / internal_scale + handover * last * |f_l| / handover_force + level *
+    |(phi_o, theta_o)| / level_angle + rest * idle * |pdot_o| / rest_speed)``, dt the control
+    period: f_l the force it applied in the step (zero while held by ``leader_start_delay`` or
+    idle), f_int the team's internal force (the norm of every robot's internal force stacked, the
+    ``internal_force_N`` of ``info``), last whether the step is one of the task's final
+    ``handover_seconds`` before its horizon, (phi_o, theta_o) the object's roll and pitch after the
+    step (rad), idle a release phase (:class:`ReleaseConfig`).
 
     Unlike the followers' role term this *changes the leader's objective*: the task's robustness
     alone rewards any push that reaches the target, and a leader that learns it pushes through the
@@ -137,7 +138,10 @@ class LeaderRoleConfig(_RoleTerm):
     PPC holds a few hundredths sideways); the leader sees the time to its segment's end, so it can
     plan for it. Measured on the whole team (docs/multi-agent.md): zeroing that force cut the
     slab's drift after the release only in part, and a team trained with the part on (2 over the
-    last 4 s) still held ~1 N and drifted further, so the committed configs leave it off. The rest
+    last 4 s) still held ~1 N and drifted further, so the committed configs leave it off. What
+    moved the slab was its tilt: the learned leader handed it over rolled 2.5-18 degrees (PPC: level)
+    and the tilted slab crept once released; the level part charges the roll and pitch at every
+    step, the release's included (the reach formula constrains the position only). The rest
     part needs release phases: the leader agent keeps acting (its wrench held at zero) through
     them, so the object's motion there is charged to what it did before the horizon.
 
@@ -147,10 +151,13 @@ class LeaderRoleConfig(_RoleTerm):
         internal: weight of the team's internal force over ``internal_scale``.
         handover: weight of the applied force over ``handover_force`` in the last
             ``handover_seconds`` before the horizon (default 0: no handover part).
+        level: weight of the object's tilt |(roll, pitch)| over ``level_angle`` (default 0: no
+            level part).
         rest: weight of the object's speed over ``rest_speed`` while the leader is idle.
         internal_scale: the force (N) that counts as one unit of squeeze (default 10 N).
         handover_force: the force (N) that counts as one unit at the handover (default 1 N).
         handover_seconds: the handover window before the horizon, s (default 2 s).
+        level_angle: the tilt (rad) that counts as one unit (default 0.1 rad, 5.7 degrees).
         rest_speed: the speed (m/s) that counts as one unit while idle (default 0.005 m/s).
     """
 
@@ -162,23 +169,28 @@ class LeaderRoleConfig(_RoleTerm):
     internal_scale: float = 10.0
     handover_force: float = 1.0
     handover_seconds: float = 2.0
+    level: float = 0.0
+    level_angle: float = 0.1
     rest_speed: float = 0.005
 
     _field: ClassVar[str] = "leader_role"
-    _weights: ClassVar[tuple[str, ...]] = ("weight", "effort", "internal", "handover", "rest")
+    _weights: ClassVar[tuple[str, ...]] = ("weight", "effort", "internal", "handover", "level", "rest")
 
     def __post_init__(self):
         super().__post_init__()
         check_positive(f"{self._field}.handover_force", self.handover_force)
         check_non_negative(f"{self._field}.handover_seconds", self.handover_seconds)
+        check_positive(f"{self._field}.level_angle", self.level_angle)
 
-    def cost(self, signals, force: float, force_limit: float, idle: bool, handing_over: bool, dt: float) -> float:
+    def cost(self, signals, force: float, force_limit: float, idle: bool, handing_over: bool, tilt: float,
+             dt: float) -> float:
         """The term a leader loses in one env step of ``dt`` s: ``force`` the force it applied
         (N), ``force_limit`` its limit, ``handing_over`` whether the step is in the handover
-        window, ``signals`` the team's :class:`~coopenv.team.roles.FollowerSignals` after the
-        step (see the class)."""
+        window, ``tilt`` the object's |(roll, pitch)| after the step (rad), ``signals`` the team's
+        :class:`~coopenv.team.roles.FollowerSignals` after the step (see the class)."""
         rate = (self.effort * force / force_limit
                 + (self.handover * force / self.handover_force if handing_over else 0.0)
+                + self.level * tilt / self.level_angle
                 + self._squeeze_and_rest(signals.internal_force_total, signals.object_speed, idle))
         return self.weight * dt * rate
 

@@ -31,6 +31,8 @@ the object, a grasp breaks, the orientation nears the J_or singularity or the ph
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
@@ -84,9 +86,9 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
     (with the optional ``target_potential`` shaping), less ``failure_penalty`` on a step that ends
     the episode by a failure (see :class:`CoopManipEnv`); follower agents less their role term
     (``follower_role``, off by default), leader agents less their cost (``leader_role``: effort,
-    squeeze, the force held at the handover, motion left for the release; off by default). The
-    task: a family (``paper``, ``reach``, ``sequence``, ``lift``, ``avoid``, ``either``,
-    ``until``, ``mix``) or any STL formula.
+    squeeze, the force held at the handover, the object's tilt, motion left for the release; off by
+    default). The task: a family (``paper``, ``reach``, ``sequence``, ``lift``, ``avoid``,
+    ``either``, ``until``, ``mix``) or any STL formula.
 
     ## Starting state, episode end
 
@@ -246,9 +248,11 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
                 for a in self._follower_agents:
                     rewards[a] = reward - cfg.follower_role.cost(signals, self._index[a], idle, cfg.control_dt)
             if cfg.leader_role.weight > 0:
+                roll, pitch = sim.scene.payload.state.eta[:2]
+                tilt = math.hypot(roll, pitch)
                 for a in self._leader_agents:
                     rewards[a] = reward - cfg.leader_role.cost(signals, leader_force[a], cfg.leader_force_limit,
-                                                               idle, handing_over, cfg.control_dt)
+                                                               idle, handing_over, tilt, cfg.control_dt)
         terms = {a: terminated for a in agents}
         truncs = {a: truncated for a in agents}
         infos = {a: dict(info) for a in agents}

@@ -88,6 +88,7 @@ def test_a_learned_leader_observes_the_target_relative_features():
     quiet = evaluate_multiagent.run_episode(env_config, 10002, {"leader": leader}, leader_quiet=1.0)
     assert quiet["handover_force_N"] == pytest.approx(0.25 * np.linalg.norm(push[:3]) * 64.0, rel=0.1)
     assert quiet["leader_force"] < row["leader_force"]
+    assert 0.0 <= row["release_tilt_deg"] < 90.0
 
 
 def test_the_command_line_takes_the_leader_roles_and_refuses_a_bad_leader_wrapper(tmp_path):
