@@ -138,10 +138,10 @@ class LeaderRoleConfig(_RoleTerm):
     PPC holds a few hundredths sideways); the leader sees the time to its segment's end, so it can
     plan for it. Measured on the whole team (docs/multi-agent.md): zeroing that force cut the
     slab's drift after the release only in part, and a team trained with the part on (2 over the
-    last 4 s) still held ~1 N and drifted further, so the committed configs leave it off. What
-    moved the slab was its tilt: the learned leader handed it over rolled 2.5-18 degrees (PPC: level)
-    and the tilted slab crept once released; the level part charges the roll and pitch at every
-    step, the release's included (the reach formula constrains the position only). The rest
+    last 4 s) still held ~1 N and drifted further, so the committed configs leave it off. The
+    level part charges the object's roll and pitch at every step, the release's included: the
+    reach formula constrains the position only, and a learned leader handed the slab over tilted
+    2-18 degrees where PPC keeps it level (off by default, not yet trained with). The rest
     part needs release phases: the leader agent keeps acting (its wrench held at zero) through
     them, so the object's motion there is charged to what it did before the horizon.
 
