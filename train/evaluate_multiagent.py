@@ -15,7 +15,7 @@ what the paper asks of them:
 * ``release_speed`` / ``release_drift_m``: after the task's horizon the leader lets go (zero
   wrench) and the followers alone hold the object for 20 s: its speed at the end and how far it
   moved (Theorem 1: it comes to rest); ``release_tilt_deg``: the object's tilt |(roll, pitch)|
-  when the leader let go (PPC hands it over level; a tilted slab creeps);
+  when the leader let go (PPC hands it over level);
 * ``load_share``: each follower's vertical force over its share of the weight (m_o g / N_f),
   averaged over the last 5 s of the task (the paper's followers carry ~1 each: the weight is
   theirs); ``load_share`` is the followers' mean, ``load_share_min`` / ``_max`` the extremes over
