@@ -112,7 +112,6 @@ def run_episode(env_config: dict, seed: int, learned: dict | None, leader_quiet:
     nf = sim.n_followers
     t0 = time.perf_counter()
     ratios, shares, efforts, squeeze, leader_force, handover = [], [], [], [], [], []
-    handover_from = ep.task.horizon - ep.config.leader_role.handover_seconds - 1e-6
     leaders = [a for a in penv.possible_agents if a.startswith("leader")]
     last_seconds = 5.0
     task_info, p_release, info = None, None, {}
@@ -127,7 +126,7 @@ def run_episode(env_config: dict, seed: int, learned: dict | None, leader_quiet:
             efforts.append(np.mean(list(force.values())))
             if leaders and sim.time >= ep.config.leader_start_delay:  # a leader agent's force over its limit
                 leader_force.append(np.mean([force[a] for a in leaders]))
-                if sim.time >= handover_from:
+                if ep.in_final_seconds(ep.config.leader_role.handover_seconds):
                     handover.append(np.mean([force[a] for a in leaders]) * ep.config.leader_force_limit)
         obs, _, _, _, infos = penv.step(actions)
         info = infos[penv.possible_agents[0]]

@@ -189,6 +189,13 @@ class Episode:
         """Whether the leader is idle now: the release phase after the horizon (ReleaseConfig)."""
         return self.release_steps > 0 and self.env_steps >= self.horizon_steps
 
+    def in_final_seconds(self, seconds: float) -> bool:
+        """Whether the next env step is one of the task's last ``seconds`` before its horizon,
+        counted in control periods (the leader's handover window, :class:`~coopenv.envs.config.LeaderRoleConfig`);
+        False once the horizon is reached."""
+        steps_left = self.horizon_steps - self.env_steps
+        return steps_left > 0 and steps_left * self.config.control_dt <= seconds + 1e-9
+
     def follower_signals(self) -> FollowerSignals:
         """Load shares, internal forces and the object's speed after the last step
         (:mod:`coopenv.team.roles`), with the episode's true mass."""

@@ -228,8 +228,7 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
         if cfg.leader_role.weight > 0:
             leader_force = {a: 0.0 if idle else float(np.linalg.norm(w[:3]))
                             for a, w in zip(held, wrenches) if a.startswith("leader")}
-            handing_over = (not idle and (ep.horizon_steps - ep.env_steps) * cfg.control_dt
-                            <= cfg.leader_role.handover_seconds + 1e-9)
+            handing_over = ep.in_final_seconds(cfg.leader_role.handover_seconds)
         if idle:  # every leader robot (an inside PPC leader's too) holds zero
             wrenches = [w for a, w in zip(held, wrenches) if not a.startswith("leader")]
             wrenches += [np.zeros(6)] * cfg.n_leaders
