@@ -120,12 +120,13 @@ class LeaderRoleConfig(_RoleTerm):
 
     Per env step, a leader agent gets ``- weight * dt * (effort * |f_l| / leader_force_limit +
     internal * |f_int| / internal_scale + handover * last * |f_l| / handover_force + level *
-    |(phi_o, theta_o)| / level_angle + rest * idle * |pdot_o| / rest_speed)``, dt the control
+    |(phi_o, theta_o)| / level_angle + rest * idle * |pdot_o| / rest_speed + spin * idle * |omega_o| /
+    spin_rate)``, dt the control
     period: f_l the force it applied in the step (zero while held by ``leader_start_delay`` or
     idle), f_int the team's internal force (the norm of every robot's internal force stacked, the
     ``internal_force_N`` of ``info``), last whether the step is one of the task's final
     ``handover_seconds`` before its horizon, (phi_o, theta_o) the object's roll and pitch after the
-    step (rad), idle a release phase (:class:`ReleaseConfig`).
+    step (rad), omega_o its angular velocity, idle a release phase (:class:`ReleaseConfig`).
 
     Unlike the followers' role term this *changes the leader's objective*: the task's robustness
     alone rewards any push that reaches the target, and a leader that learns it pushes through the
@@ -141,9 +142,13 @@ class LeaderRoleConfig(_RoleTerm):
     last 4 s) still held ~1 N and drifted further, so the committed configs leave it off. The
     level part charges the object's roll and pitch at every step, the release's included: the
     reach formula constrains the position only, and a learned leader handed the slab over tilted
-    2-18 degrees where PPC keeps it level (off by default, not yet trained with). The rest
-    part needs release phases: the leader agent keeps acting (its wrench held at zero) through
-    them, so the object's motion there is charged to what it did before the horizon.
+    2-18 degrees where PPC keeps it level (off by default, not yet trained with). The rest and
+    spin parts need release phases: the leader agent keeps acting (its wrench held at zero) through
+    them, so the object's motion there is charged to what it did before the horizon. The spin part
+    charges the turn the rest part misses: a learned leader yawed the slab 7-62 degrees on reach
+    (the formula constrains the position only) and let go of it still turning at 1-9 degrees/s,
+    the bases circling at 15-114 mm/s while its centre moved at a few mm/s; the team coasted
+    centimetres on that momentum (PPC lets go with the bases at ~1 mm/s).
 
     Attributes:
         weight: the term's weight (0: off, the default).
@@ -154,11 +159,15 @@ class LeaderRoleConfig(_RoleTerm):
         level: weight of the object's tilt |(roll, pitch)| over ``level_angle`` (default 0: no
             level part).
         rest: weight of the object's speed over ``rest_speed`` while the leader is idle.
+        spin: weight of the object's angular speed over ``spin_rate`` while the leader is idle
+            (default 0: no spin part).
         internal_scale: the force (N) that counts as one unit of squeeze (default 10 N).
         handover_force: the force (N) that counts as one unit at the handover (default 1 N).
         handover_seconds: the handover window before the horizon, s (default 2 s).
         level_angle: the tilt (rad) that counts as one unit (default 0.1 rad, 5.7 degrees).
         rest_speed: the speed (m/s) that counts as one unit while idle (default 0.005 m/s).
+        spin_rate: the angular speed (rad/s) that counts as one unit while idle (default 0.01
+            rad/s: a grasp point 0.5 m from the centre then moves at ``rest_speed``).
     """
 
     weight: float = 0.0
@@ -172,15 +181,18 @@ class LeaderRoleConfig(_RoleTerm):
     level: float = 0.0
     level_angle: float = 0.1
     rest_speed: float = 0.005
+    spin: float = 0.0
+    spin_rate: float = 0.01
 
     _field: ClassVar[str] = "leader_role"
-    _weights: ClassVar[tuple[str, ...]] = ("weight", "effort", "internal", "handover", "level", "rest")
+    _weights: ClassVar[tuple[str, ...]] = ("weight", "effort", "internal", "handover", "level", "rest", "spin")
 
     def __post_init__(self):
         super().__post_init__()
         check_positive(f"{self._field}.handover_force", self.handover_force)
         check_non_negative(f"{self._field}.handover_seconds", self.handover_seconds)
         check_positive(f"{self._field}.level_angle", self.level_angle)
+        check_positive(f"{self._field}.spin_rate", self.spin_rate)
 
     def cost(self, signals, force: float, force_limit: float, idle: bool, handing_over: bool, tilt: float,
              dt: float) -> float:
@@ -191,6 +203,7 @@ class LeaderRoleConfig(_RoleTerm):
         rate = (self.effort * force / force_limit
                 + (self.handover * force / self.handover_force if handing_over else 0.0)
                 + self.level * tilt / self.level_angle
+                + (self.spin * signals.object_spin / self.spin_rate if idle else 0.0)
                 + self._squeeze_and_rest(signals.internal_force_total, signals.object_speed, idle))
         return self.weight * dt * rate
 

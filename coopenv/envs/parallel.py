@@ -242,7 +242,7 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
         if cfg.n_followers and ep.termination_reason != "physics_failed":
             signals = ep.follower_signals()
             info.update(load_share=signals.load_share.tolist(), internal_force_N=signals.internal_force_total,
-                        object_speed=signals.object_speed)
+                        object_speed=signals.object_speed, object_spin=signals.object_spin)
             if cfg.follower_role.weight > 0:
                 for a in self._follower_agents:
                     rewards[a] = reward - cfg.follower_role.cost(signals, self._index[a], idle, cfg.control_dt)

@@ -39,12 +39,14 @@ class FollowerSignals:
         internal_force: (N,) the norm of the force part of each robot's internal wrench (N).
         internal_force_total: the norm of all robots' internal forces stacked (N).
         object_speed: |pdot_o| (m/s).
+        object_spin: |omega_o|, the object's angular speed (rad/s).
     """
 
     load_share: np.ndarray
     internal_force: np.ndarray
     internal_force_total: float
     object_speed: float
+    object_spin: float
 
 
 def follower_signals(sim, mass: float) -> FollowerSignals:
@@ -61,4 +63,5 @@ def follower_signals(sim, mass: float) -> FollowerSignals:
         internal_force=per_robot,
         internal_force_total=float(np.sqrt(np.sum(per_robot ** 2))),
         object_speed=float(np.linalg.norm(sim.scene.payload.state.v[:3])),
+        object_spin=float(np.linalg.norm(sim.scene.payload.state.v[3:])),
     )

@@ -60,6 +60,7 @@ def test_info_reports_the_signals_from_the_teams_wrenches():
     internal = internal_wrenches(sim.grasp_offsets, sim.wrenches)
     assert info["internal_force_N"] == pytest.approx(np.linalg.norm(internal[:, :3]))
     assert info["object_speed"] == pytest.approx(np.linalg.norm(sim.scene.payload.state.v[:3]))
+    assert info["object_spin"] == pytest.approx(np.linalg.norm(sim.scene.payload.state.v[3:]))
     assert 0.5 < np.mean(info["load_share"]) < 1.5  # the paper's followers carry the weight
     penv.close()
 
@@ -120,23 +121,23 @@ def test_release_inside_ppc_and_configs_are_checked():
 
 def test_the_leaders_cost_is_its_effort_squeeze_handover_tilt_and_the_motion_it_leaves():
     """A leader agent's reward = the team reward less weight * dt * (effort + squeeze + handover +
-    level + rest), each part from what the step did: the force it applied (none while the start
-    delay holds it, none while idle), the team's internal force, the force again in the last
-    handover_seconds before the horizon, the object's roll and pitch and, while idle, its speed.
-    The followers' rewards are untouched by it."""
-    role = LeaderRoleConfig(weight=0.3, effort=2.0, internal=0.5, handover=1.5, level=0.7, rest=3.0,
+    level + rest + spin), each part from what the step did: the force it applied (none while the
+    start delay holds it, none while idle), the team's internal force, the force again in the last
+    handover_seconds before the horizon, the object's roll and pitch and, while idle, its speed and
+    angular speed. The followers' rewards are untouched by it."""
+    role = LeaderRoleConfig(weight=0.3, effort=2.0, internal=0.5, handover=1.5, level=0.7, rest=3.0, spin=0.4,
                             internal_scale=4.0, handover_force=0.5, handover_seconds=1.0, level_angle=0.2,
-                            rest_speed=0.02)
+                            rest_speed=0.02, spin_rate=0.05)
     kwargs = {"task": "reach", "follower_action": "damping", "leader_start_delay": 0.3,
               "release": {"probability": 1.0, "seconds": (1.0, 1.0)}}
     on = coopenv.parallel_env(**kwargs, leader_role=role)
     off = coopenv.parallel_env(**kwargs)
-    push = np.array([0.1, -0.05, 0.02, 0.05, 0.0, 0.0])  # and a moment that rolls the slab
+    push = np.array([0.1, -0.05, 0.02, 0.05, 0.0, 0.3])  # and moments that roll and turn the slab
     for penv in (on, off):
         penv.reset(seed=10003)
     dt, limit = on.config.control_dt, on.config.leader_force_limit
     horizon = on.episode.task.horizon
-    parts = {"effort": 0, "handover": 0, "idle": 0, "tilted": 0}
+    parts = {"effort": 0, "handover": 0, "idle": 0, "tilted": 0, "turning": 0}
     while on.agents:
         t = on.episode.sim.time
         held = t < 0.3
@@ -147,18 +148,22 @@ def test_the_leaders_cost_is_its_effort_squeeze_handover_tilt_and_the_motion_it_
         _, r_off, *_ = off.step(act)
         info = info["leader_0"]
         tilt = float(np.linalg.norm(on.episode.sim.scene.payload.state.eta[:2]))
+        spin = float(np.linalg.norm(on.episode.sim.scene.payload.state.v[3:]))
         force = 0.0 if held or idle else float(np.linalg.norm(push[:3])) * limit
         rate = (2.0 * force / limit + 0.5 * info["internal_force_N"] / 4.0
                 + (1.5 * force / 0.5 if handing_over else 0.0) + 0.7 * tilt / 0.2
-                + (3.0 * info["object_speed"] / 0.02 if idle else 0.0))
+                + (3.0 * info["object_speed"] / 0.02 + 0.4 * spin / 0.05 if idle else 0.0))
         assert r_off["leader_0"] - r_on["leader_0"] == pytest.approx(0.3 * dt * rate, rel=1e-9, abs=1e-12)
         assert r_on["follower_0"] == r_off["follower_0"]
         parts["effort"] += force > 0
         parts["handover"] += handing_over
         parts["idle"] += idle
         parts["tilted"] += tilt > 0.01
-    # every kind of step was checked: a second of handover and of release at 20 Hz, a tilted slab
+        parts["turning"] += idle and spin > 0.005
+    # every kind of step was checked: a second of handover and of release at 20 Hz, a tilted slab,
+    # one still turning after the release
     assert parts["effort"] > 100 and parts["handover"] == 20 and parts["idle"] == 20 and parts["tilted"] > 20
+    assert parts["turning"] > 5
     on.close()
     off.close()
 
@@ -180,6 +185,10 @@ def test_the_leaders_cost_is_off_by_default_and_checked():
         LeaderRoleConfig(level_angle=0.0)
     with pytest.raises(ValueError, match="leader_role.level"):
         LeaderRoleConfig(level=-1.0)
+    with pytest.raises(ValueError, match="leader_role.spin_rate"):
+        LeaderRoleConfig(spin_rate=0.0)
+    with pytest.raises(ValueError, match="leader_role.spin"):
+        LeaderRoleConfig(spin=-1.0)
     with pytest.raises(TypeError, match="leader_role"):
         coopenv.parallel_env(leader_role=0.1)
     with pytest.raises(ValueError, match="leader_role.weight"):

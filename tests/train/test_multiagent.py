@@ -89,6 +89,8 @@ def test_a_learned_leader_observes_the_target_relative_features():
     assert quiet["handover_force_N"] == pytest.approx(0.25 * np.linalg.norm(push[:3]) * 64.0, rel=0.1)
     assert quiet["leader_force"] < row["leader_force"]
     assert 0.0 <= row["release_tilt_deg"] < 90.0
+    # the push moves the team to the end: the bases still roll when the leader lets go
+    assert row["release_base_speed"] > 0.005 and row["release_spin_deg_s"] >= 0.0
 
 
 def test_the_command_line_takes_the_leader_roles_and_refuses_a_bad_leader_wrapper(tmp_path):
