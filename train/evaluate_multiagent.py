@@ -15,9 +15,10 @@ what the paper asks of them:
 * ``release_speed`` / ``release_drift_m``: after the task's horizon the leader lets go (zero
   wrench) and the followers alone hold the object for 20 s: its speed at the end and how far it
   moved (Theorem 1: it comes to rest); ``release_tilt_deg``: the object's tilt |(roll, pitch)|
-  when the leader let go (PPC hands it over level), ``release_spin_deg_s`` its angular speed then
-  and ``release_base_speed`` the fastest robot base's planar speed then (m/s): the motion the
-  team still has when the followers are left alone with it;
+  when the leader let go (PPC hands it over level), ``release_turn_deg`` how far it had turned
+  in yaw from its start (|Delta psi|), ``release_spin_deg_s`` its angular speed then and
+  ``release_base_speed`` the fastest robot base's planar speed then (m/s): the motion the team
+  still has when the followers are left alone with it;
 * ``load_share``: each follower's vertical force over its share of the weight (m_o g / N_f),
   averaged over the last 5 s of the task (the paper's followers carry ~1 each: the weight is
   theirs); ``load_share`` is the followers' mean, ``load_share_min`` / ``_max`` the extremes over
@@ -117,12 +118,14 @@ def run_episode(env_config: dict, seed: int, learned: dict | None, leader_quiet:
     leaders = [a for a in penv.possible_agents if a.startswith("leader")]
     last_seconds = 5.0
     task_info, p_release, info = None, None, {}
+    yaw_start = float(sim.scene.payload.state.eta[2])
     while penv.agents:
         idle = ep.leader_idle
         if idle and p_release is None:
             p_release = sim.scene.payload.state.p.copy()
             tilt_release = math.degrees(math.hypot(*sim.scene.payload.state.eta[:2]))
             spin_release = math.degrees(float(np.linalg.norm(sim.scene.payload.state.v[3:])))
+            turn = (float(sim.scene.payload.state.eta[2]) - yaw_start + math.pi) % (2 * math.pi) - math.pi
             base_speed_release = max(float(np.linalg.norm(a.robot.state.qd[:2])) for a in sim.actuators)
         actions = {a: policy[a](obs[a]) for a in penv.agents}
         if not idle:
@@ -164,7 +167,8 @@ def run_episode(env_config: dict, seed: int, learned: dict | None, leader_quiet:
     if nf and not failed and p_release is not None:
         ps = sim.scene.payload.state
         row.update(release_speed=float(np.linalg.norm(ps.v[:3])), release_tilt_deg=tilt_release,
-                   release_spin_deg_s=spin_release, release_base_speed=base_speed_release,
+                   release_turn_deg=abs(math.degrees(turn)), release_spin_deg_s=spin_release,
+                   release_base_speed=base_speed_release,
                    release_drift_m=float(np.linalg.norm(ps.p - p_release)), release_failure=info["termination_reason"])
     penv.close()
     return row
@@ -209,7 +213,8 @@ def summarise(name: str, eps: list[dict]) -> dict:
         "load_share_max": float(np.nanmax([max(e["load_share_per_follower"], default=math.nan) for e in eps])),
         "internal_force_N": mean("internal_force_N"), "release_speed": mean("release_speed"),
         "release_drift_m": mean("release_drift_m"), "release_tilt_deg": mean("release_tilt_deg"),
-        "release_spin_deg_s": mean("release_spin_deg_s"), "release_base_speed": mean("release_base_speed"),
+        "release_turn_deg": mean("release_turn_deg"), "release_spin_deg_s": mean("release_spin_deg_s"),
+        "release_base_speed": mean("release_base_speed"),
         "release_failures": int(sum(e.get("release_failure") is not None for e in eps)),
         "wall_seconds_per_episode": mean("wall_seconds"),
     }
@@ -300,7 +305,7 @@ def main(argv=None) -> int:
     cols = ["controllers", "episodes", "satisfaction_rate", "robustness_mean", "robustness_min", "violation_rate",
             "effort", "leader_force", "handover_force_N", "failures", "load_share", "load_share_min",
             "load_share_max", "internal_force_N", "release_speed", "release_drift_m", "release_tilt_deg",
-            "release_spin_deg_s", "release_base_speed", "release_failures",
+            "release_turn_deg", "release_spin_deg_s", "release_base_speed", "release_failures",
             "wall_seconds_per_episode"]
     report_table(rows, cols, out, width=16)
     (out / "results.json").write_text(json.dumps(

@@ -91,6 +91,7 @@ def test_a_learned_leader_observes_the_target_relative_features():
     assert 0.0 <= row["release_tilt_deg"] < 90.0
     # the push moves the team to the end: the bases still roll when the leader lets go
     assert row["release_base_speed"] > 0.005 and row["release_spin_deg_s"] >= 0.0
+    assert 0.0 <= row["release_turn_deg"] <= 180.0
 
 
 def test_the_command_line_takes_the_leader_roles_and_refuses_a_bad_leader_wrapper(tmp_path):
