@@ -120,13 +120,13 @@ class LeaderRoleConfig(_RoleTerm):
 
     Per env step, a leader agent gets ``- weight * dt * (effort * |f_l| / leader_force_limit +
     internal * |f_int| / internal_scale + handover * last * |f_l| / handover_force + level *
-    |(phi_o, theta_o)| / level_angle + rest * idle * |pdot_o| / rest_speed + spin * idle * |omega_o| /
-    spin_rate)``, dt the control
-    period: f_l the force it applied in the step (zero while held by ``leader_start_delay`` or
-    idle), f_int the team's internal force (the norm of every robot's internal force stacked, the
-    ``internal_force_N`` of ``info``), last whether the step is one of the task's final
-    ``handover_seconds`` before its horizon, (phi_o, theta_o) the object's roll and pitch after the
-    step (rad), omega_o its angular velocity, idle a release phase (:class:`ReleaseConfig`).
+    |(phi_o, theta_o)| / level_angle + rest * idle * |pdot_o| / rest_speed + spin * idle * |omega_o|
+    / spin_rate)``, dt the control period: f_l the force it applied in the step (zero while held by
+    ``leader_start_delay`` or idle), f_int the team's internal force (the norm of every robot's
+    internal force stacked, the ``internal_force_N`` of ``info``), last whether the step is one of
+    the task's final ``handover_seconds`` before its horizon, (phi_o, theta_o) the object's roll and
+    pitch after the step (rad), omega_o its angular velocity, idle a release phase
+    (:class:`ReleaseConfig`).
 
     Unlike the followers' role term this *changes the leader's objective*: the task's robustness
     alone rewards any push that reaches the target, and a leader that learns it pushes through the
@@ -134,21 +134,24 @@ class LeaderRoleConfig(_RoleTerm):
     paper's team, and left it moving at the horizon). The paper's PPC leader pays little of it (its
     funnels ask for a slow, settled approach: 0.055 of its force limit on reach, and a few
     hundredths of a newton sideways at the horizon), so a weight small beside the robustness keeps
-    the task the leader's first goal. The handover part charges, in the steps it is spent, the
-    force the leader still holds when it lets go (a learned leader held ~1 N at the horizon where
-    PPC holds a few hundredths sideways); the leader sees the time to its segment's end, so it can
-    plan for it. Measured on the whole team (docs/multi-agent.md): zeroing that force cut the
-    slab's drift after the release only in part, and a team trained with the part on (2 over the
-    last 4 s) still held ~1 N and drifted further, so the committed configs leave it off. The
-    level part charges the object's roll and pitch at every step, the release's included: the
-    reach formula constrains the position only, and a learned leader handed the slab over tilted
-    2-18 degrees where PPC keeps it level (off by default, not yet trained with). The rest and
-    spin parts need release phases: the leader agent keeps acting (its wrench held at zero) through
-    them, so the object's motion there is charged to what it did before the horizon. The spin part
-    charges the turn the rest part misses: a learned leader yawed the slab 7-62 degrees on reach
-    (the formula constrains the position only) and let go of it still turning at 1-9 degrees/s,
-    the bases circling at 15-114 mm/s while its centre moved at a few mm/s; the team coasted
-    centimetres on that momentum (PPC lets go with the bases at ~1 mm/s).
+    the task the leader's first goal. The handover part charges, in the steps it is spent, the force
+    the leader still holds when it lets go (a learned leader held ~1 N at the horizon where PPC
+    holds a few hundredths sideways); the leader sees the time to its segment's end, so it can plan
+    for it. Measured on the whole team (docs/multi-agent.md): zeroing that force cut the slab's
+    drift after the release only in part, and a team trained with the part on (2 over the last 4 s)
+    still held ~1 N and drifted further, so the committed configs leave it off. The level part
+    charges the object's roll and pitch at every step, the release's included: the reach formula
+    constrains the position only, and a learned leader handed the slab over tilted 2-18 degrees
+    where PPC keeps it level (off by default; trained with only beside the spin part, below). The
+    rest and spin parts need release phases: the leader agent keeps acting (its wrench held at zero)
+    through them, so the object's motion there is charged to what it did before the horizon. The
+    spin part charges the turn the rest part misses: a learned leader yawed the slab 7-62 degrees on
+    reach (the formula constrains the position only) and let go of it still turning at 1-9
+    degrees/s, the bases circling at 15-114 mm/s while its centre moved at a few mm/s; the team
+    coasted centimetres on that momentum (PPC lets go with the bases at 0.2-8 mm/s, the slab turned
+    under 0.2 degrees). Measured: a team trained with it (and ``level``) on did not learn the task
+    in 800k env steps and still turned the slab on its way, since only the release is charged
+    (docs/multi-agent.md), so the committed configs leave it off.
 
     Attributes:
         weight: the term's weight (0: off, the default).
