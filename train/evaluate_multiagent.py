@@ -71,6 +71,9 @@ def parse_args(argv=None):
     ap.add_argument("--leader-quiet", type=nonnegative_float, default=None, metavar="SECONDS",
                     help="a diagnostic: zero the learned leader's actions over the last SECONDS before the horizon "
                          "(after a 1 s ramp down), to see what the release leaves when no force is handed over")
+    ap.add_argument("--leader-forces-only", action="store_true",
+                    help="a diagnostic: zero the learned leader's moment actions (it acts with its force alone), to "
+                         "see how much of the team's motion at the handover its moments cause")
     ap.add_argument("--jobs", type=positive_int, default=1, help="episodes run in parallel processes (default 1)")
     ap.add_argument("--out", default=None)
     args = ap.parse_args(argv)
@@ -84,14 +87,16 @@ def parse_args(argv=None):
     return args
 
 
-def run_episode(env_config: dict, seed: int, learned: dict | None, leader_quiet: float | None = None) -> dict:
+def run_episode(env_config: dict, seed: int, learned: dict | None, leader_quiet: float | None = None,
+                leader_forces_only: bool = False) -> dict:
     """One held-out episode; ``learned`` maps roles to policies (None: the paper's controllers).
     The env runs on past the task's horizon in a release phase of RELEASE_SECONDS (the leader
     idle), the one the role sets train with (:class:`coopenv.envs.ReleaseConfig`).
 
     ``leader_quiet`` (a diagnostic, None: off): the last this many seconds before the horizon a
     learned leader's actions are zeroed, after a 1 s linear ramp down: what the release leaves
-    when the leader hands the object over with no force held."""
+    when the leader hands the object over with no force held. ``leader_forces_only`` (a
+    diagnostic): a learned leader's moment actions are zeroed, it acts with its force alone."""
     import coopenv
     from coopenv.envs import baseline_policies
 
@@ -108,6 +113,9 @@ def run_episode(env_config: dict, seed: int, learned: dict | None, leader_quiet:
 
         features, predict = LeaderFeatures.CHOICES[leader_wrapper].features, learned["leader"]
         learned["leader"] = lambda o: predict(features(o))
+    if leader_forces_only and "leader" in learned:
+        forces, act_full = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0]), learned["leader"]
+        learned["leader"] = lambda o: np.asarray(act_full(o)) * forces
     if leader_quiet is not None and "leader" in learned:
         quiet_from, act = ep.task.horizon - leader_quiet, learned["leader"]
         learned["leader"] = lambda o: np.asarray(act(o)) * min(max(quiet_from - sim.time, 0.0), 1.0)
@@ -178,19 +186,21 @@ _POLICIES: dict = {}  # a worker's loaded checkpoints, by path
 
 
 def _run_request(request: tuple) -> dict:
-    env_config, seed, checkpoint, leader_quiet = request
+    env_config, seed, checkpoint, leader_quiet, leader_forces_only = request
     policies = None
     if checkpoint is not None:
         if str(checkpoint) not in _POLICIES:
             _POLICIES[str(checkpoint)] = load_policies(checkpoint)
         policies = _POLICIES[str(checkpoint)]
-    return run_episode(env_config, seed, policies, leader_quiet)
+    return run_episode(env_config, seed, policies, leader_quiet, leader_forces_only)
 
 
-def run_episodes(env_config: dict, seeds, checkpoint, jobs: int = 1, leader_quiet: float | None = None) -> list[dict]:
+def run_episodes(env_config: dict, seeds, checkpoint, jobs: int = 1, leader_quiet: float | None = None,
+                 leader_forces_only: bool = False) -> list[dict]:
     """:func:`run_episode` on each seed with the checkpoint's policies (None: the paper's
     controllers), in order; ``jobs > 1`` in that many forked processes, each loading it once."""
-    return map_episodes(_run_request, [(env_config, int(s), checkpoint, leader_quiet) for s in seeds], jobs)
+    return map_episodes(_run_request, [(env_config, int(s), checkpoint, leader_quiet, leader_forces_only)
+                                       for s in seeds], jobs)
 
 
 def summarise(name: str, eps: list[dict]) -> dict:
@@ -296,7 +306,8 @@ def main(argv=None) -> int:
     rows, episodes = [], {}
     sets = [(f"learned {roles}", args.checkpoint)] + ([] if args.no_baseline else [("paper's controllers", None)])
     for name, checkpoint in sets:
-        eps = run_episodes(env_config, seeds, checkpoint, args.jobs, args.leader_quiet if checkpoint else None)
+        eps = run_episodes(env_config, seeds, checkpoint, args.jobs, args.leader_quiet if checkpoint else None,
+                           args.leader_forces_only and checkpoint is not None)
         episodes[name] = eps
         rows.append(summarise(name, eps))
         print(f"{name}: satisfied {rows[-1]['satisfaction_rate']:.2%} "

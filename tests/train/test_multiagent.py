@@ -94,6 +94,23 @@ def test_a_learned_leader_observes_the_target_relative_features():
     assert 0.0 <= row["release_turn_deg"] <= 180.0
 
 
+def test_leader_forces_only_zeroes_a_learned_leaders_moments():
+    """--leader-forces-only: a leader that only twists the slab about z turns it 34 degrees by the
+    handover; with its moments zeroed the slab is not turned at all."""
+    cfg = yaml.safe_load(open(train_multiagent.CONFIG_DIR / "rllib_reach.yml"))
+    env_config = train_multiagent.env_config_for("reach", 2, ["leader"], cfg["env_kwargs"])
+    env_config.pop("leader_wrapper", None)
+    twist = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.05])
+
+    def leader(obs):
+        return twist
+
+    turned = evaluate_multiagent.run_episode(env_config, 10002, {"leader": leader})
+    still = evaluate_multiagent.run_episode(env_config, 10002, {"leader": leader}, leader_forces_only=True)
+    assert turned["release_turn_deg"] > 5.0, turned
+    assert still["release_turn_deg"] < 0.5, still
+
+
 def test_the_command_line_takes_the_leader_roles_and_refuses_a_bad_leader_wrapper(tmp_path):
     """parse_args builds the env it will train on (the leader's wrapper included) before Ray starts."""
     import pytest
