@@ -39,7 +39,8 @@ env_kwargs:                    # extra coopenv.parallel_env keywords (EnvConfig 
                                # leader learned without it ~1.5 (it pushed through the followers' damping);
                                # 0.01 left 6.8 N of squeeze and 7.2 cm of drift (docs/multi-agent.md)
                                # (a handover part, the force held in the last 4 s over 1 N at weight 2, was
-                               # tried: 50/50 met, 3.3 N, but 10.3 cm of drift; docs/multi-agent.md)
+                               # tried: 50/50 met, 3.3 N, but 10.3 cm of drift; and spin 1 with level 0.5,
+                               # tried: 2/50 met in 800k steps; docs/multi-agent.md)
 observation_filter:            # RLlib's MeanStdFilter connector: each agent's observation standardised by
   clip: 10.0                   # running statistics (saved in the checkpoint, applied by load_policies)
 log_std_init: -1.0             # a free log std started here: std 0.37 of an action unit (RLlib's default 1.0)
