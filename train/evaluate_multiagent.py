@@ -46,6 +46,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from coopenv.cli import nonnegative_float, nonnegative_int, positive_int  # noqa: E402
+from coopenv.spatial import wrap_angle  # noqa: E402
 from train.common import map_episodes, report_table  # noqa: E402
 from train.evaluate import wilson  # noqa: E402
 from train.train_multiagent import load_policies  # noqa: E402
@@ -132,8 +133,8 @@ def run_episode(env_config: dict, seed: int, learned: dict | None, leader_quiet:
         if idle and p_release is None:
             p_release = sim.scene.payload.state.p.copy()
             tilt_release = math.degrees(math.hypot(*sim.scene.payload.state.eta[:2]))
-            spin_release = math.degrees(float(np.linalg.norm(sim.scene.payload.state.v[3:])))
-            turn = (float(sim.scene.payload.state.eta[2]) - yaw_start + math.pi) % (2 * math.pi) - math.pi
+            spin_release = math.degrees(info.get("object_spin", math.nan))  # the last task step's, the state since
+            turn = float(wrap_angle(sim.scene.payload.state.eta[2] - yaw_start))
             base_speed_release = max(float(np.linalg.norm(a.robot.state.qd[:2])) for a in sim.actuators)
         actions = {a: policy[a](obs[a]) for a in penv.agents}
         if not idle:
