@@ -102,21 +102,28 @@ def run_episode(env_config: dict, seed: int, learned: dict | None, leader_quiet:
     from coopenv.envs import baseline_policies
 
     config = {**env_config, "release": {"probability": 1.0, "seconds": (RELEASE_SECONDS, RELEASE_SECONDS)}}
+    learned = dict(learned or {})
+    if "leader" not in learned:  # the paper's leader acts with its wrench (22), whatever a learned one had
+        config.pop("leader_action", None)
     leader_wrapper = config.pop("leader_wrapper", None)  # the features a learned leader was trained on
     penv = coopenv.parallel_env(task_seed=seed, **config)
     obs, _ = penv.reset(seed=seed)
     ep = penv.episode
     sim = ep.sim
     base = baseline_policies(penv)
-    learned = dict(learned or {})
     if leader_wrapper is not None and "leader" in learned:
         from coopenv.envs.wrappers import LeaderFeatures
 
         features, predict = LeaderFeatures.CHOICES[leader_wrapper].features, learned["leader"]
         learned["leader"] = lambda o: predict(features(o))
     if leader_forces_only and "leader" in learned:
-        forces, act_full = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0]), learned["leader"]
-        learned["leader"] = lambda o: np.asarray(act_full(o)) * forces
+        act_full = learned["leader"]
+
+        def forces_only(o):  # the moment entries zeroed; a force-only leader's 3 are left as they are
+            action = np.asarray(act_full(o))
+            return np.concatenate([action[:3], np.zeros(action.size - 3)])
+
+        learned["leader"] = forces_only
     if leader_quiet is not None and "leader" in learned:
         quiet_from, act = ep.task.horizon - leader_quiet, learned["leader"]
         learned["leader"] = lambda o: np.asarray(act(o)) * min(max(quiet_from - sim.time, 0.0), 1.0)

@@ -86,7 +86,7 @@ def env_config_for(task: str, n_followers: int, roles, extra: dict | None = None
     phases (``release`` in ``extra``) are kept only where followers learn: they are what the
     phases teach, and a learned leader would spend those steps idle. ``leader_wrapper`` (the
     features a learned leader observes, :class:`coopenv.envs.wrappers.LeaderFeatures`) is kept only
-    where the leader learns, and so is its cost ``leader_role``."""
+    where the leader learns, and so are its cost ``leader_role`` and its action ``leader_action``."""
     baseline = tuple(r for r in ROLES if r not in roles)
     extra = dict(extra or {})
     if "follower" not in roles:
@@ -94,6 +94,7 @@ def env_config_for(task: str, n_followers: int, roles, extra: dict | None = None
     if "leader" not in roles:
         extra.pop("leader_wrapper", None)  # features for a learned leader only
         extra.pop("leader_role", None)  # a learned leader's cost: no leader agent to charge
+        extra.pop("leader_action", None)  # a leader agent's action: the PPC inside keeps its wrench
     return {"task": task, "n_followers": n_followers, "baseline_roles": list(baseline), **extra}
 
 

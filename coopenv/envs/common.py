@@ -16,12 +16,13 @@ from ..control.observation import LEADER_LAYOUT
 __all__ = ["action_to_wrench", "BaselineAgent"]
 
 
-def action_to_wrench(action, limits: np.ndarray, agent: str) -> np.ndarray:
-    """A normalised action in [-1, 1]^6 to a wrench: out-of-range values are clipped to the space
-    (documented behaviour); a wrong shape or a NaN/inf raises ValueError naming the agent."""
+def action_to_wrench(action, limits: np.ndarray, agent: str, size: int = 6) -> np.ndarray:
+    """A normalised action in [-1, 1]^size (6: a wrench; 3: a force alone) times ``limits``:
+    out-of-range values are clipped to the space (documented behaviour); a wrong shape or a
+    NaN/inf raises ValueError naming the agent."""
     a = np.asarray(action, dtype=float)
-    if a.shape != (6,):
-        raise ValueError(f"action for {agent!r} must have shape (6,), got {a.shape}")
+    if a.shape != (size,):
+        raise ValueError(f"action for {agent!r} must have shape ({size},), got {a.shape}")
     if not np.isfinite(a).all():
         raise ValueError(f"action for {agent!r} holds NaN or inf: {a}")
     return np.clip(a, -1.0, 1.0) * limits
@@ -30,12 +31,14 @@ def action_to_wrench(action, limits: np.ndarray, agent: str) -> np.ndarray:
 class BaselineAgent:
     """A wrench policy seen as an environment agent: normalised actions out (wrench / limits).
     ``obs_size``: the policy reads the observation's first entries only (a PPC leader its
-    LEADER_LAYOUT, not the predicate block after it)."""
+    LEADER_LAYOUT, not the predicate block after it). ``force_only``: the action is the force
+    part alone (3 entries), for an agent whose action is a force (``leader_action="force"``)."""
 
-    def __init__(self, policy, limits: np.ndarray, obs_size: int | None = None):
+    def __init__(self, policy, limits: np.ndarray, obs_size: int | None = None, force_only: bool = False):
         self.policy = policy
         self.limits = np.asarray(limits, dtype=float)
         self.obs_size = obs_size
+        self.force_only = force_only
 
     def reset(self) -> None:
         self.policy.reset()
@@ -43,7 +46,8 @@ class BaselineAgent:
     def act(self, obs) -> np.ndarray:
         if self.obs_size is not None:
             obs = np.asarray(obs)[: self.obs_size]
-        return self.policy.act(obs) / self.limits
+        action = self.policy.act(obs) / self.limits
+        return action[:3] if self.force_only else action
 
     __call__ = act
 

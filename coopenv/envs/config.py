@@ -14,12 +14,14 @@ from ..team.capacity import check_payload
 from ..validation import check_int, check_non_negative, check_number, check_positive, is_number
 
 __all__ = ["RandomizationConfig", "FollowerRoleConfig", "LeaderRoleConfig", "ReleaseConfig", "EnvConfig", "ROLES",
-           "FOLLOWER_ACTIONS", "FOLLOWER_LAWS", "PHYSICS_RATES"]
+           "FOLLOWER_ACTIONS", "LEADER_ACTIONS", "FOLLOWER_LAWS", "PHYSICS_RATES"]
 
 #: the agents' roles, as agent names begin
 ROLES = ("follower", "leader")
 #: what a follower agent's action can mean (see :attr:`EnvConfig.follower_action`)
 FOLLOWER_ACTIONS = ("residual", "damping", "wrench")
+#: what a leader agent's action can mean (see :attr:`EnvConfig.leader_action`)
+LEADER_ACTIONS = ("wrench", "force")
 #: the followers' adaptive law (see :attr:`EnvConfig.follower_law`)
 FOLLOWER_LAWS = ("band", "projected", "paper")
 #: the environments' control rate (Hz) when ``control_substeps`` is left to follow the physics rate
@@ -316,6 +318,15 @@ class EnvConfig:
             the policy leaves at rest keeps pushing the object (0.2 N a follower moves the slab
             at 1.4 cm/s after 4 s, still gaining), so its bias must vanish to the milli-newton.
             ``wrench``: the raw end-effector wrench, held for ``control_substeps`` steps.
+        leader_action: what a leader agent's action means in the ParallelEnv. ``wrench``
+            (default): the end-effector wrench [force; moment], 6 entries over
+            ``leader_force_limit`` / ``leader_moment_limit``. ``force``: the force alone, 3
+            entries over ``leader_force_limit``, the moment held at zero: a leader that can push
+            the object but not turn it. Whatever orientation the task leaves free, the followers'
+            compliance (14) alone decides it (the paper's PPC leader (22) holds the start
+            orientation with its moment; its force part is what ``force`` leaves a learner). A
+            PPC leader run inside (``baseline_roles``) keeps its wrench. CoopManip-v0 refuses
+            ``force``.
         residual_force_limit, residual_moment_limit: the residual an action of 1 means (default
             4 N, 0.5 N m: several times the law's own wrench on the default slab).
         damping_range: the factor an action of +-1 scales the damping by under ``damping``
@@ -372,6 +383,7 @@ class EnvConfig:
     conjunct_potential: float = 0.0
     follower_law: str = "band"
     follower_action: str = "residual"
+    leader_action: str = "wrench"
     residual_force_limit: float = 4.0
     residual_moment_limit: float = 0.5
     damping_range: float = 4.0
@@ -393,6 +405,8 @@ class EnvConfig:
             raise ValueError(f"follower_law must be one of {FOLLOWER_LAWS}, got {self.follower_law!r}")
         if self.follower_action not in FOLLOWER_ACTIONS:
             raise ValueError(f"follower_action must be one of {FOLLOWER_ACTIONS}, got {self.follower_action!r}")
+        if self.leader_action not in LEADER_ACTIONS:
+            raise ValueError(f"leader_action must be one of {LEADER_ACTIONS}, got {self.leader_action!r}")
         check_number("damping_range", self.damping_range, low=1.0)
         check_non_negative("leader_start_delay", self.leader_start_delay)
         roles = self.baseline_roles

@@ -121,6 +121,9 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
         if config.leader_role.weight > 0:
             raise ValueError(f"leader_role.weight={config.leader_role.weight}: the leader's cost is the ParallelEnv's "
                              "(leader agents beside follower agents); CoopManip-v0's reward is the task's alone")
+        if config.leader_action != "wrench":
+            raise ValueError(f"leader_action={config.leader_action!r}: CoopManip-v0's leader acts with its wrench; "
+                             "a force-only leader is the ParallelEnv's")
         if config.leader_start_delay > 0:
             raise ValueError(f"leader_start_delay={config.leader_start_delay}: it holds leader agents of the "
                              "ParallelEnv; CoopManip-v0's learner acts from the first step")

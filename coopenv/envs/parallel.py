@@ -63,7 +63,8 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
     raise ValueError naming the agent. Leaders: the end-effector wrench [force; moment] (world
     frame) over ``leader_force_limit`` / ``leader_moment_limit`` (default 64 N / 8 N m), held for
     ``control_substeps`` physics steps (default 12), and held at zero before ``leader_start_delay``
-    (default 0 s). Followers, with ``follower_action="residual"`` (default): a wrench over
+    (default 0 s); with ``leader_action="force"``, ``Box(-1, 1, (3,))``: the force alone, the
+    moment held at zero. Followers, with ``follower_action="residual"`` (default): a wrench over
     ``residual_force_limit`` / ``residual_moment_limit`` (4 N / 0.5 N m) added to the paper's law,
     which runs at every physics step (zero: the paper's follower); with ``"damping"``: the law's
     damping K_v scaled entry by entry by ``damping_range ** a`` (default 4: K_v / 4 to 4 K_v; zero:
@@ -162,7 +163,10 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
         self.observation_spaces = {
             a: spaces.Box(-np.inf, np.inf, (layout(a).size,), np.float64) for a in self.possible_agents
         }
-        self.action_spaces = {a: spaces.Box(-1.0, 1.0, (6,), np.float64) for a in self.possible_agents}
+        #: leader agents act with a force alone (leader_action="force"): 3 entries, the moment held at zero
+        self._leader_force_only = config.leader_action == "force"
+        self.action_spaces = {a: spaces.Box(-1.0, 1.0, (self._action_size(a),), np.float64)
+                              for a in self.possible_agents}
 
     # ---------------------------------------------------------------------- spaces
     def observation_space(self, agent: str) -> spaces.Box:
@@ -170,6 +174,15 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
 
     def action_space(self, agent: str) -> spaces.Box:
         return self.action_spaces[agent]
+
+    def _action_size(self, agent: str) -> int:
+        return 3 if self._leader_force_only and agent.startswith("leader") else 6
+
+    def _wrench(self, agent: str, action) -> np.ndarray:
+        """An agent's action (checked: shape, NaN) as the wrench its robot applies (6 entries)."""
+        size = self._action_size(agent)
+        wrench = action_to_wrench(action, self._limits(agent)[:size], agent, size)
+        return wrench if size == 6 else np.concatenate([wrench, np.zeros(6 - size)])
 
     def _limits(self, agent: str) -> np.ndarray:
         ep = self._episode
@@ -221,7 +234,7 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
             held = self._leader_agents  # an inside PPC leader is not an agent
         else:
             held = self.agents
-        wrenches = [action_to_wrench(actions[a], self._limits(a), a) for a in held]  # checked even when idle
+        wrenches = [self._wrench(a, actions[a]) for a in held]  # checked even when idle
         if sim.time < cfg.leader_start_delay:  # leader agents wait while the followers learn the weight
             wrenches = [np.zeros(6) if a.startswith("leader") else w for a, w in zip(held, wrenches)]
         leader_force = None  # the force each leader agent applied (N): for its cost
@@ -330,14 +343,15 @@ def env(render_mode: str | None = None, **kwargs):
 def baseline_policies(penv: CoopManipParallelEnv, follower_config=None, leader_config=None) -> dict:
     """The paper's controllers for every agent of a reset ParallelEnv: ``{agent: policy}`` where
     ``policy(obs)`` returns a normalised action. Call again after each reset (the leader's funnels
-    follow the episode's task)."""
+    follow the episode's task). Under ``leader_action="force"`` a leader agent's is the PPC's
+    force part, its moment (22) dropped."""
     ep = penv.episode
     out = {}
     for a in penv.possible_agents:
         if a.startswith("leader"):
             leader = make_leader(ep.schedule, leader_config, ep.uses_paper_funnels, ep.leader_limits,
                                  ep.leader_tracking)
-            out[a] = BaselineAgent(leader, ep.leader_limits)
+            out[a] = BaselineAgent(leader, ep.leader_limits, force_only=penv.config.leader_action == "force")
         elif penv.follower_laws_inside:
             if follower_config is not None:
                 raise ValueError("follower_config: with residual or damping actions the law runs inside the env; "

@@ -171,3 +171,58 @@ def test_leader_start_delay_holds_leader_agents_while_the_followers_learn():
         coopenv.parallel_env(leader_start_delay=-1.0)
     with pytest.raises(ValueError, match="leader_start_delay"):
         gym.make("CoopManip-v0", leader_start_delay=0.6)
+
+
+def test_force_only_leader_agents_push_with_the_wrench_s_force_part_bit_for_bit():
+    """leader_action="force": a leader agent's action is 3 entries over leader_force_limit, the
+    moment held at zero: the team a wrench leader gives with its moment entries zero, exactly. A
+    6-entry action is refused naming the agent; the followers' actions are unchanged."""
+    push = np.array([0.05, -0.03, 0.02])
+
+    def run(leader_action, action, steps=15):
+        penv = coopenv.parallel_env(task="reach", follower_action="damping", leader_action=leader_action)
+        obs, _ = penv.reset(seed=10001)
+        spaces = {a: penv.action_space(a).shape for a in penv.agents}
+        trace = []
+        for _ in range(steps):
+            obs, *_ = penv.step({a: (action if a.startswith("leader") else np.zeros(6)) for a in penv.agents})
+            trace.append(penv.episode.sim.scene.payload.state.p.copy())
+        return penv, spaces, np.array(trace)
+
+    force_env, spaces, forced = run("force", push)
+    assert spaces == {"follower_0": (6,), "follower_1": (6,), "leader_0": (3,)}
+    with pytest.raises(ValueError, match=r"leader_0.*\(3,\)"):
+        force_env.step({a: np.zeros(6) for a in force_env.agents})
+    force_env.close()
+    wrench_env, spaces, wrenched = run("wrench", np.concatenate([push, np.zeros(3)]))
+    wrench_env.close()
+    assert spaces["leader_0"] == (6,)
+    np.testing.assert_array_equal(forced, wrenched)
+    assert np.linalg.norm(forced[-1] - forced[0]) > 1e-3  # the push moved the slab
+    with pytest.raises(ValueError, match="leader_action"):
+        coopenv.parallel_env(leader_action="torque")
+    with pytest.raises(ValueError, match="leader_action"):
+        gym.make("CoopManip-v0", leader_action="force")
+
+
+def test_the_ppc_baseline_of_a_force_only_leader_is_its_force_part():
+    """baseline_policies under leader_action="force": on every observation of an episode the
+    PPC leader's force (22) alone, what the wrench baseline sends as its force; without its
+    moment it still meets a held-out reach task."""
+    penv = coopenv.parallel_env(task="reach", leader_action="force")
+    full = coopenv.parallel_env(task="reach")
+    obs, _ = penv.reset(seed=10002)
+    full.reset(seed=10002)
+    policies = baseline_policies(penv)
+    act_full = baseline_policies(full)["leader_0"]  # the same task's PPC, fed the force-only team's observations
+    full.close()
+    forces = []
+    while penv.agents:
+        actions = {a: policies[a](obs[a]) for a in penv.agents}
+        forces.append(actions["leader_0"])
+        np.testing.assert_array_equal(forces[-1], act_full(obs["leader_0"])[:3])
+        obs, _, _, _, infos = penv.step(actions)
+    penv.close()
+    assert np.shape(forces)[1] == 3 and np.abs(forces).max() > 0.05
+    info = infos["leader_0"]
+    assert info["termination_reason"] is None and info["robustness"] > 0, info

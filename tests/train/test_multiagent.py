@@ -111,6 +111,23 @@ def test_leader_forces_only_zeroes_a_learned_leaders_moments():
     assert still["release_turn_deg"] < 0.5, still
 
 
+def test_a_force_only_leader_is_kept_where_the_leader_learns_and_the_papers_leader_keeps_its_wrench():
+    """leader_action="force" is a learned leader's action: env_config_for drops it where the PPC
+    leader runs inside; the evaluation's paper row runs the PPC leader with its wrench (the same
+    episode as a config without it), and --leader-forces-only leaves a 3-entry leader as it is."""
+    kwargs = {"follower_action": "damping", "leader_action": "force"}
+    assert "leader_action" not in train_multiagent.env_config_for("reach", 2, ["follower"], kwargs)
+    team = train_multiagent.env_config_for("reach", 2, ["follower", "leader"], kwargs)
+    assert team["leader_action"] == "force"
+    paper = evaluate_multiagent.run_episode(team, 10001, None)
+    wrench = evaluate_multiagent.run_episode({k: v for k, v in team.items() if k != "leader_action"}, 10001, None)
+    assert paper["robustness"] == wrench["robustness"] > 0 and paper["release_drift_m"] == wrench["release_drift_m"]
+    push = np.array([0.01, 0.0, 0.0])
+    pushed = [evaluate_multiagent.run_episode(team, 10001, {"leader": lambda obs: push}, leader_forces_only=only)
+              for only in (False, True)]
+    assert pushed[0]["robustness"] == pushed[1]["robustness"] and pushed[0]["leader_force"] > 0
+
+
 def test_the_command_line_takes_the_leader_roles_and_refuses_a_bad_leader_wrapper(tmp_path):
     """parse_args builds the env it will train on (the leader's wrapper included) before Ray starts."""
     import pytest
