@@ -16,10 +16,11 @@ SHORT_TASK = "F[0,12](norm(p - [0.5,0.3,0.4]) <= 0.2) & G[12,15](norm(p - [0.5,0
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def test_pettingzoo_parallel_api():
+@pytest.mark.parametrize("leader_action", ["wrench", "force"])
+def test_pettingzoo_parallel_api(leader_action):
     from pettingzoo.test import parallel_api_test
 
-    env = parallel_env(task="reach")
+    env = parallel_env(task="reach", leader_action=leader_action)
     parallel_api_test(env, num_cycles=30)
     env.close()
 
