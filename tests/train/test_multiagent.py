@@ -294,26 +294,43 @@ def test_the_observation_filter_merges_agents_of_different_sizes():
     assert stats.n >= 100 and 0.5 < float(np.mean(stats.mean)) < 1.5  # both runners' observations pooled
 
 
-def test_the_reference_rllib_team_meets_most_held_out_tasks_with_no_ppc_leader():
-    """train/reference/rllib_team (both roles learned: the damping-action followers and a leader on
-    the target-relative features with its cost, ``leader_role``, policies only) on held-out seeds
-    30000-30009: >= 8 of 10 tasks met, each follower's load share in 0.8-1.2, the slab at rest
-    after the release, the squeeze within twice the paper's team's (2.8 N on seeds 10000-10049) and
-    the leader's force far below the team's learned without the cost (0.47 of 64 N there; this
-    one 4.1 N and 0.080 here). (Its drift still misses the target: docs/multi-agent.md.)"""
+def test_the_two_reference_teams_leaders_act_as_their_configs_say():
+    """rllib_team's leader sends a force (3 entries), rllib_team_wrench's (the drift diagnostics
+    of docs/multi-agent.md) a wrench (6), each on its own features; both within the space."""
+    from pathlib import Path
+
+    from coopenv.envs.wrappers import TargetRelativeObservation
+
+    root = Path(train_multiagent.__file__).resolve().parent / "reference"
+    for name, size in (("rllib_team", 3), ("rllib_team_wrench", 6)):
+        meta = json.loads((root / name / "run.json").read_text())
+        assert meta["env_config"].get("leader_action", "wrench") == ("force" if size == 3 else "wrench")
+        leader = train_multiagent.load_policies(root / name)["leader"]
+        action = leader(np.linspace(-1.0, 1.0, TargetRelativeObservation.size))
+        assert action.shape == (size,) and np.all(np.abs(action) <= 1.0), (name, action)
+
+
+def test_the_reference_rllib_team_meets_the_targets_on_held_out_tasks_with_no_ppc_leader():
+    """train/reference/rllib_team (both roles learned: the damping-action followers and a
+    force-only leader, ``leader_action="force"``, on the target-relative features with its cost,
+    ``leader_role``; policies only) on held-out seeds 30000-30009, against the issue's targets:
+    >= 8 of 10 tasks met, each follower's load share in 0.8-1.2, after the release the slab at
+    rest (< 0.01 m/s) within 5 cm of where the leader let go, the squeeze within twice the paper's
+    followers' (2.08 N beside PPC), and the leader's force far below the team's learned without
+    the cost (0.47 of 64 N there). Measured: 10 of 10, 3.5 N, 0.069, drift at most 8 mm."""
     from pathlib import Path
 
     reference = Path(train_multiagent.__file__).resolve().parent / "reference" / "rllib_team"
     meta = json.loads((reference / "run.json").read_text())
     assert meta["roles"] == ["follower", "leader"] and meta["env_config"]["baseline_roles"] == []
-    assert meta["env_config"]["leader_role"]["weight"] > 0
+    assert meta["env_config"]["leader_role"]["weight"] > 0 and meta["env_config"]["leader_action"] == "force"
     assert set(train_multiagent.observation_filters(reference)) == {"follower", "leader"}
     episodes = evaluate_multiagent.run_episodes(meta["env_config"], range(30_000, 30_010), reference, jobs=2)
     rows = [(e["seed"], e["robustness"], e["termination"], e["internal_force_N"], e["leader_force"]) for e in episodes]
     assert sum(e["satisfied"] for e in episodes) >= 8, rows
-    assert np.mean([e["internal_force_N"] for e in episodes]) < 5.6, rows
+    assert np.mean([e["internal_force_N"] for e in episodes]) < 2 * 2.08, rows
     assert np.mean([e["leader_force"] for e in episodes]) < 0.15, rows
     for e in episodes:
         if e["termination"] is None:
             assert all(0.8 <= s <= 1.2 for s in e["load_share_per_follower"]), e
-            assert e["release_speed"] < 0.01, e
+            assert e["release_speed"] < 0.01 and e["release_drift_m"] < 0.05, e

@@ -1,8 +1,9 @@
 # RLlib PPO (new API stack) for the whole team learned on coopenv.parallel_env(task="reach"):
 # --roles follower leader. rllib_reach_follower.yml's followers (damping actions, role term, release phases)
 # and rllib_reach_leader.yml's leader (target-relative features), the observation filter and initial noise
-# for both, the leader agent held still for the first 0.6 s as the PPC leader holds itself, and a
-# cost on the leader's effort, squeeze and the motion it leaves for the release (leader_role).
+# for both, the leader agent held still for the first 0.6 s as the PPC leader holds itself, acting
+# with a force alone, and a cost on the leader's effort, squeeze and the motion it leaves for the
+# release (leader_role).
 training:                      # PPOConfig.training
   lr: 3.0e-4
   gamma: 0.99
@@ -33,6 +34,9 @@ env_kwargs:                    # extra coopenv.parallel_env keywords (EnvConfig 
   follower_action: damping     # a follower's action scales the law's K_v by damping_range ** a
   damping_range: 4.0           # (EnvConfig.follower_action): K_v / 4 .. 4 K_v, the zero action the paper's
   leader_start_delay: 0.6      # leader agents held at zero meanwhile: the followers learn the weight at rest
+  leader_action: force         # the leader agent pushes with a force alone, no moment (EnvConfig.leader_action):
+                               # with its wrench the learned leader turned the slab 43 deg on average and
+                               # handed it over turning, the bases circling, and the team coasted 6.2 cm
   leader_role:                 # the learned leader's cost (coopenv.envs.LeaderRoleConfig): effort over 64 N,
     weight: 0.03               # the team's internal force over 10 N, object speed over 5 mm/s while idle;
                                # the PPC leader would pay ~0.24 of a ~0.9 return (20 s released), the
