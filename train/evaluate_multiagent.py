@@ -266,35 +266,48 @@ def learning_curve(args) -> dict:
     return {"run": str(run), "seeds": seeds, "env_config": env_config, "points": points}
 
 
-def plot_curve(curve: dict, path: Path) -> None:
+def plot_curve(curves, path: Path, labels=None) -> list[str]:
     """Satisfaction, load share, internal force, and the speed and drift after the release,
-    against env steps (the suptitle: wall minutes at the last point)."""
+    against env steps, for one curve (:func:`learning_curve`'s dict) or a list of them drawn
+    over each other (one line a run, named by ``labels`` or the run folders). The suptitle gives
+    the wall minutes at each run's last point. Returns the labels drawn."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    pts = [p for p in curve["points"] if p["env_steps"] is not None]
-    steps = np.array([p["env_steps"] for p in pts], dtype=float)
+    curves = [curves] if isinstance(curves, dict) else list(curves)
+    labels = [Path(c["run"]).name for c in curves] if labels is None else list(labels)
+    if not curves or len(labels) != len(curves):
+        raise ValueError(f"plot_curve: {len(curves)} curves and {len(labels)} labels")
     panels = [("satisfaction_rate", "satisfied (held-out)", None), ("load_share", "load share", (0.8, 1.2)),
               ("internal_force_N", "internal force [N]", None),
               ("release_speed", "speed after release [m/s]", (0, 0.01)),
               ("release_drift_m", "drift after release [m, log]", (1e-4, 0.05))]
     fig, axes = plt.subplots(1, len(panels), figsize=(17, 3))
-    for ax, (key, label, band) in zip(axes, panels):
-        ax.plot(steps, [p[key] for p in pts], "o-")
+    titles = []
+    for curve, label in zip(curves, labels):
+        pts = [p for p in curve["points"] if p["env_steps"] is not None]
+        if not pts:
+            raise ValueError(f"plot_curve: {label}: no point with logged env steps")
+        steps = np.array([p["env_steps"] for p in pts], dtype=float)
+        for ax, (key, _, _) in zip(axes, panels):
+            ax.plot(steps, [p[key] for p in pts], "o-", label=label, markersize=3)
+        titles.append(f"{label}: {pts[-1]['wall_minutes']:.0f} min at the last point")
+    for ax, (_, title, band) in zip(axes, panels):
         if band is not None:
-            ax.axhspan(*band, color="tab:green", alpha=0.15, label="target")
+            ax.axhspan(*band, color="tab:green", alpha=0.15)
         ax.set_xlabel("env steps")
-        ax.set_title(label, fontsize=9)
+        ax.set_title(title, fontsize=9)
     axes[0].set_ylim(-0.05, 1.05)
     axes[-1].set_yscale("log")  # from millimetres (the paper's followers) to metres (a drifting team)
-    name = Path(curve["run"]).name
-    fig.suptitle(f"{name}: {pts[-1]['wall_minutes']:.0f} min of training at the last point" if pts else name,
-                 fontsize=9)
+    if len(curves) > 1:
+        axes[0].legend(fontsize=7)
+    fig.suptitle("; ".join(titles) + " of training", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
+    return labels
 
 
 def main(argv=None) -> int:

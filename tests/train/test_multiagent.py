@@ -334,3 +334,34 @@ def test_the_reference_rllib_team_meets_the_targets_on_held_out_tasks_with_no_pp
         if e["termination"] is None:
             assert all(0.8 <= s <= 1.2 for s in e["load_share_per_follower"]), e
             assert e["release_speed"] < 0.01 and e["release_drift_m"] < 0.05, e
+
+
+def _curve(run, satisfied):
+    points = [{"env_steps": 4000.0 * (i + 1), "wall_minutes": 1.5 * (i + 1), "satisfaction_rate": s,
+               "load_share": 1.0, "internal_force_N": 3.0, "release_speed": 1e-4, "release_drift_m": 1e-2}
+              for i, s in enumerate(satisfied)]
+    return {"run": run, "seeds": [10000], "env_config": {}, "points": points}
+
+
+def test_plot_curves_draws_one_line_a_run_and_refuses_what_it_cannot_draw(tmp_path, capsys):
+    from train import plot_curves
+
+    paths = []
+    for name, sat in [("team_s0", [0.0, 0.5, 1.0]), ("team_s1", [0.0, 0.2])]:
+        (tmp_path / name).mkdir()
+        paths.append(tmp_path / name / "curve.json")
+        paths[-1].write_text(json.dumps(_curve(f"runs/{name}", sat)))
+    out = tmp_path / "seeds.png"
+    assert plot_curves.main([*map(str, paths), "--labels", "seed 0", "seed 1", "--out", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "seed 0, seed 1" in capsys.readouterr().out
+    # the run folders name the lines without --labels; one curve as a dict is a list of one
+    assert evaluate_multiagent.plot_curve([json.loads(p.read_text()) for p in paths], out) == ["team_s0", "team_s1"]
+    assert evaluate_multiagent.plot_curve(json.loads(paths[0].read_text()), out) == ["team_s0"]
+    with pytest.raises(SystemExit):
+        plot_curves.main([str(paths[0]), "--labels", "a", "b", "--out", str(out)])
+    assert "2 names for 1 curves" in capsys.readouterr().err
+    empty = _curve("runs/empty", [0.5])
+    empty["points"][0]["env_steps"] = None
+    with pytest.raises(ValueError, match="empty: no point with logged env steps"):
+        evaluate_multiagent.plot_curve(empty, out)
