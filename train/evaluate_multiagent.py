@@ -293,7 +293,7 @@ def plot_curve(curves, path: Path, labels=None) -> list[str]:
         steps = np.array([p["env_steps"] for p in pts], dtype=float)
         for ax, (key, _, _) in zip(axes, panels):
             ax.plot(steps, [p[key] for p in pts], "o-", label=label, markersize=3)
-        titles.append(f"{label}: {pts[-1]['wall_minutes']:.0f} min at the last point")
+        titles.append(f"{label} {pts[-1]['wall_minutes']:.0f} min")
     for ax, (_, title, band) in zip(axes, panels):
         if band is not None:
             ax.axhspan(*band, color="tab:green", alpha=0.15)
@@ -303,7 +303,7 @@ def plot_curve(curves, path: Path, labels=None) -> list[str]:
     axes[-1].set_yscale("log")  # from millimetres (the paper's followers) to metres (a drifting team)
     if len(curves) > 1:
         axes[0].legend(fontsize=7)
-    fig.suptitle("; ".join(titles) + " of training", fontsize=9)
+    fig.suptitle("training wall time at the last point: " + ", ".join(titles), fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
