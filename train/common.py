@@ -108,11 +108,13 @@ def one_thread() -> None:
     torch.set_num_threads(1)
 
 
-def map_episodes(run, requests: list, jobs: int = 1) -> list:
-    """``[run(r) for r in requests]``, in order; ``jobs > 1`` in that many forked processes (one
-    torch thread each). ``run`` is a module-level function, so that it reaches the workers."""
+def map_episodes(run, requests: list, jobs: int = 1, start_method: str = "fork") -> list:
+    """``[run(r) for r in requests]``, in order; ``jobs > 1`` in that many processes (one torch
+    thread each), forked or, with ``start_method="spawn"``, fresh interpreters (for a parent whose
+    threads must not be forked: a Ray driver). ``run`` is a module-level function, so that it
+    reaches the workers."""
     one_thread()
     if jobs == 1 or len(requests) <= 1:
         return [run(r) for r in requests]
-    with multiprocessing.get_context("fork").Pool(min(jobs, len(requests)), initializer=one_thread) as pool:
+    with multiprocessing.get_context(start_method).Pool(min(jobs, len(requests)), initializer=one_thread) as pool:
         return pool.map(run, requests, chunksize=1)

@@ -204,11 +204,47 @@ def _run_request(request: tuple) -> dict:
 
 
 def run_episodes(env_config: dict, seeds, checkpoint, jobs: int = 1, leader_quiet: float | None = None,
-                 leader_forces_only: bool = False) -> list[dict]:
+                 leader_forces_only: bool = False, start_method: str = "fork") -> list[dict]:
     """:func:`run_episode` on each seed with the checkpoint's policies (None: the paper's
-    controllers), in order; ``jobs > 1`` in that many forked processes, each loading it once."""
+    controllers), in order; ``jobs > 1`` in that many processes (``start_method``, see
+    :func:`train.common.map_episodes`), each loading it once."""
     return map_episodes(_run_request, [(env_config, int(s), checkpoint, leader_quiet, leader_forces_only)
-                                       for s in seeds], jobs)
+                                       for s in seeds], jobs, start_method)
+
+
+# The follower targets of docs/multi-agent.md (beside the PPC leader and in the learned team): each
+# follower's load share within this range, and 20 s after the leader let go the object slower than
+# RELEASE_SPEED_MAX (m/s) and within RELEASE_DRIFT_MAX (m) of where it was let go (Theorem 1).
+LOAD_SHARE_RANGE = (0.8, 1.2)
+RELEASE_SPEED_MAX = 0.01
+RELEASE_DRIFT_MAX = 0.05
+
+
+def meets_targets(episode: dict, followers_learn: bool) -> bool:
+    """Whether one :func:`run_episode` row meets its role set's targets: the task satisfied and,
+    where the followers learn, every follower's load share in LOAD_SHARE_RANGE and the object at
+    rest after the release (RELEASE_SPEED_MAX, RELEASE_DRIFT_MAX)."""
+    if not episode["satisfied"]:
+        return False
+    if not followers_learn:
+        return True
+    low, high = LOAD_SHARE_RANGE
+    shares = episode["load_share_per_follower"]
+    return (bool(shares) and all(low <= s <= high for s in shares)
+            and episode.get("release_speed", math.inf) < RELEASE_SPEED_MAX
+            and episode.get("release_drift_m", math.inf) < RELEASE_DRIFT_MAX)
+
+
+def validation_score(episodes: list[dict], roles) -> dict:
+    """A checkpoint's score on validation episodes, the order in which train_multiagent.py keeps
+    its best: ``passed`` (episodes meeting every target of the role set, :func:`meets_targets`),
+    then ``robustness_mean``; with ``satisfied`` and ``episodes`` for the record."""
+    if not episodes:
+        raise ValueError("validation_score: no episodes")
+    followers_learn = "follower" in roles
+    return {"passed": int(sum(meets_targets(e, followers_learn) for e in episodes)),
+            "satisfied": int(sum(e["satisfied"] for e in episodes)), "episodes": len(episodes),
+            "robustness_mean": float(np.mean([e["robustness"] for e in episodes]))}
 
 
 def summarise(name: str, eps: list[dict]) -> dict:

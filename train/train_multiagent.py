@@ -22,6 +22,14 @@ with ``--num-env-runners`` (Ray actors, one CPU each, on this machine or on a cl
 ``--address``: start it with ``ray start --head`` and join machines with ``ray start --address``).
 Writes into ``--out``: run.json (command, config, per-iteration progress), checkpoints/iter_N
 and checkpoints/final, also after SIGINT or SIGTERM (at the end of the running iteration).
+
+``--validate-episodes M`` runs each saved checkpoint (and the final one) on M validation tasks,
+training seeds from ``--validate-seed-start`` (9000, below the held-out 10000), each with the
+evaluation's 20 s release, and keeps the best in checkpoints/best: the most episodes meeting every
+target of the role set (:func:`train.evaluate_multiagent.validation_score`), ties to the higher
+mean robustness. PPO with a constant step size can lose a task it had learned; the held-out
+evaluation then reads checkpoints/best, chosen without a held-out seed. The validation runs in
+``min(M, 2)`` fresh processes while the env runners wait, and counts in the run's wall time.
 ``Algorithm.from_checkpoint`` resumes one; :func:`load_policies` loads the policies alone.
 """
 
@@ -44,6 +52,7 @@ from train.common import read_config  # noqa: E402
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 ENV_NAME = "coopmanip_parallel"
+HELD_OUT_SEED_START = 10_000  # the evaluation's task seeds; training draws below (coopenv.envs.episode)
 
 
 def load_config(task: str, path: str | None = None) -> dict:
@@ -185,10 +194,18 @@ def parse_args(argv=None):
     ap.add_argument("--seed", type=nonnegative_int, default=0)
     ap.add_argument("--config", default=None, help="hyperparameter file (default train/configs/rllib_{task}.yml)")
     ap.add_argument("--out", default=None, help="output folder (default runs/rllib_{task}_{roles})")
+    ap.add_argument("--validate-episodes", type=nonnegative_int, default=0,
+                    help="run each saved checkpoint on this many validation tasks and keep the best in "
+                         "checkpoints/best (default 0: no validation)")
+    ap.add_argument("--validate-seed-start", type=nonnegative_int, default=9_000,
+                    help="first validation task seed (training seeds, below the held-out 10000)")
     ap.add_argument("--resume", metavar="DIR", default=None,
                     help="continue the run saved in DIR from its final checkpoint (its task, team, roles, seed and "
                          "hyperparameters; --iterations and --max-minutes count the whole run)")
     args = ap.parse_args(argv)
+    if args.validate_seed_start + args.validate_episodes > HELD_OUT_SEED_START:
+        ap.error(f"--validate-seed-start {args.validate_seed_start} with --validate-episodes {args.validate_episodes} "
+                 f"reaches the held-out seeds (from {HELD_OUT_SEED_START})")
     args.previous = None
     if args.resume is not None:
         run_file = Path(args.resume) / "run.json"
@@ -221,6 +238,42 @@ def _metric(result: dict, *keys, default=float("nan")):
         else:
             return node
     return default
+
+
+def validate(checkpoint: Path, env_config: dict, roles, seeds) -> dict:
+    """A saved checkpoint on validation task seeds, in fresh processes (the Ray driver is not
+    forked; its torch threads are left as they were):
+    :func:`train.evaluate_multiagent.validation_score` with the seconds it took."""
+    import torch
+
+    from train.evaluate_multiagent import run_episodes, validation_score
+
+    threads, t0 = torch.get_num_threads(), time.perf_counter()
+    try:
+        episodes = run_episodes(env_config, seeds, checkpoint, jobs=min(len(seeds), 2), start_method="spawn")
+    finally:
+        torch.set_num_threads(threads)
+    return {**validation_score(episodes, roles), "seconds": time.perf_counter() - t0}
+
+
+def keep_if_best(meta: dict, out: Path, checkpoint: Path, row: dict, args) -> None:
+    """Validate ``checkpoint`` (saved at ``row``'s iteration) and copy it to checkpoints/best
+    where it beats ``meta["best"]`` (more episodes passed, then a higher mean robustness)."""
+    import shutil
+
+    env_config = {k: v for k, v in meta["env_config"].items() if k != "task_seed"}
+    seeds = list(range(args.validate_seed_start, args.validate_seed_start + args.validate_episodes))
+    score = {"checkpoint": checkpoint.name, "iteration": row["iteration"], "env_steps": row["env_steps"],
+             "wall_seconds": row["wall_seconds"], **validate(checkpoint, env_config, meta["roles"], seeds)}
+    meta.setdefault("validation", []).append(score)
+    best = meta.get("best")
+    if best is None or (score["passed"], score["robustness_mean"]) > (best["passed"], best["robustness_mean"]):
+        target = out / "checkpoints" / "best"
+        shutil.rmtree(target, ignore_errors=True)
+        shutil.copytree(checkpoint, target)
+        meta["best"] = score
+    print(f"validation {checkpoint.name}: {score['passed']}/{score['episodes']} passed, robustness "
+          f"{score['robustness_mean']:.4f} ({score['seconds']:.0f} s); best {meta['best']['checkpoint']}", flush=True)
 
 
 def main(argv=None) -> int:
@@ -275,7 +328,10 @@ def main(argv=None) -> int:
             print(f"iter {it:4d}  {row['wall_seconds']:7.1f} s  env steps {row['env_steps']}  "
                   f"return {row['episode_return_mean']:.3f}  length {row['episode_len_mean']:.1f}", flush=True)
             if it % args.checkpoint_every == 0:
-                algo.save_to_path(str((out / "checkpoints" / f"iter_{it}").resolve()))
+                saved = out / "checkpoints" / f"iter_{it}"
+                algo.save_to_path(str(saved.resolve()))
+                if args.validate_episodes:
+                    keep_if_best(meta, out, saved, row, args)
             (out / "run.json").write_text(json.dumps(meta, indent=2, default=str))
             if args.max_minutes is not None and time.perf_counter() - start > 60.0 * args.max_minutes:
                 break
@@ -284,6 +340,9 @@ def main(argv=None) -> int:
                 break
         final = (out / "checkpoints" / "final").resolve()
         algo.save_to_path(str(final))
+        last = meta["iterations"][-1] if meta["iterations"] else None
+        if args.validate_episodes and last is not None and last["iteration"] % args.checkpoint_every:
+            keep_if_best(meta, out, final, last, args)  # the iterations since the last saved checkpoint
         cwd = Path.cwd().resolve()
         meta["final_checkpoint"] = str(final.relative_to(cwd) if final.is_relative_to(cwd) else final)
         meta["wall_seconds"] = time.perf_counter() - start
