@@ -2,9 +2,10 @@
 
     python train/evaluate_multiagent.py --run runs/ma_followers --episodes 50
 
-Reads the run's run.json (task, team, roles, env config) and its final checkpoint, and runs each
-held-out seed twice through the same ParallelEnv: with the learned roles, and with the paper's
-controllers in their place. The table is the single-agent benchmark's (satisfaction with its
+Reads the run's run.json (task, team, roles, env config) and its final checkpoint (``--best``:
+the one its validation kept, ``--checkpoint``: any other), and runs each held-out seed twice
+through the same ParallelEnv: with the learned roles, and with the paper's controllers in their
+place. The table is the single-agent benchmark's (satisfaction with its
 Wilson interval, robustness, funnel violations, effort: every agent's force-part action norm,
 averaged; ``leader_force``: the leader agents' alone, a fraction of their force limit, from
 ``leader_start_delay`` on; ``handover_force_N``: the leader agents' force in newtons over the
@@ -58,6 +59,9 @@ def parse_args(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--run", required=True, help="a train_multiagent.py output folder (run.json, checkpoints/)")
     ap.add_argument("--checkpoint", default=None, help="checkpoint folder (default the run's final one)")
+    ap.add_argument("--best", action="store_true",
+                    help="the run's checkpoints/best: the checkpoint its validation kept (train_multiagent.py "
+                         "--validate-episodes), chosen on training seeds")
     ap.add_argument("--episodes", type=positive_int, default=50)
     ap.add_argument("--seed-start", type=nonnegative_int, default=10_000, help="first held-out task seed")
     ap.add_argument("--n-followers", type=positive_int, default=None,
@@ -82,7 +86,12 @@ def parse_args(argv=None):
     if not (run / "run.json").is_file():
         ap.error(f"--run: no run.json in {run}")
     args.meta = json.loads((run / "run.json").read_text())
-    args.checkpoint = Path(args.checkpoint) if args.checkpoint else run / "checkpoints" / "final"
+    if args.best and args.checkpoint:
+        ap.error("--best and --checkpoint: give one")
+    if args.best and "best" not in args.meta:
+        ap.error(f"--best: {run} was trained without validation (no 'best' in its run.json)")
+    default = run / "checkpoints" / ("best" if args.best else "final")
+    args.checkpoint = Path(args.checkpoint) if args.checkpoint else default
     if not args.checkpoint.is_dir():
         ap.error(f"--checkpoint: no checkpoint folder {args.checkpoint}")
     return args

@@ -7,6 +7,8 @@ import os
 import numpy as np
 import pytest
 import yaml
+from hypothesis import given
+from hypothesis import strategies as st
 
 from train import evaluate_multiagent, train_multiagent
 
@@ -29,9 +31,15 @@ def test_one_iteration_checkpoint_restore_and_act(tmp_path):
     (tmp_path / "tiny.yml").write_text(yaml.safe_dump(cfg))
     out = tmp_path / "run"
     rc = train_multiagent.main(["--roles", "follower", "--iterations", "1", "--num-env-runners", "0",
-                                "--num-cpus", "1", "--config", str(tmp_path / "tiny.yml"), "--out", str(out)])
+                                "--num-cpus", "1", "--config", str(tmp_path / "tiny.yml"), "--out", str(out),
+                                "--validate-episodes", "1"])
     assert rc == 0
     meta = json.loads((out / "run.json").read_text())
+    # no iter_N at iteration 1 (every 10): the final checkpoint is validated, on a training seed, and kept as best
+    assert [v["checkpoint"] for v in meta["validation"]] == ["final"] and meta["best"]["checkpoint"] == "final"
+    assert meta["best"]["episodes"] == 1 and 0 <= meta["best"]["passed"] <= meta["best"]["satisfied"] <= 1
+    assert set(train_multiagent.load_policies(out / "checkpoints" / "best")) == {"follower"}
+    assert evaluate_multiagent.parse_args(["--run", str(out), "--best"]).checkpoint == out / "checkpoints" / "best"
     assert meta["roles"] == ["follower"] and meta["env_config"]["baseline_roles"] == ["leader"]
     assert meta["iterations"][0]["env_steps"] >= 256
     policies = train_multiagent.load_policies(os.path.relpath(out / "checkpoints" / "final"))  # relative works
@@ -365,3 +373,48 @@ def test_plot_curves_draws_one_line_a_run_and_refuses_what_it_cannot_draw(tmp_pa
     empty["points"][0]["env_steps"] = None
     with pytest.raises(ValueError, match="empty: no point with logged env steps"):
         evaluate_multiagent.plot_curve(empty, out)
+
+
+def _episode(satisfied=True, shares=(1.0, 1.0), speed=1e-4, drift=0.01, robustness=0.05):
+    return {"satisfied": satisfied, "load_share_per_follower": list(shares), "release_speed": speed,
+            "release_drift_m": drift, "robustness": robustness}
+
+
+@given(st.booleans(), st.lists(st.floats(0.0, 2.0), min_size=1, max_size=4), st.floats(0.0, 0.05),
+       st.floats(0.0, 0.2))
+def test_an_episode_meets_the_follower_targets_only_inside_every_range(satisfied, shares, speed, drift):
+    episode = _episode(satisfied, shares, speed, drift)
+    inside = (all(0.8 <= s <= 1.2 for s in shares) and speed < 0.01 and drift < 0.05)
+    assert evaluate_multiagent.meets_targets(episode, followers_learn=True) == (satisfied and inside)
+    assert evaluate_multiagent.meets_targets(episode, followers_learn=False) == satisfied  # the leader's: the task
+
+
+def test_validation_scores_by_targets_met_and_a_torn_episode_never_passes():
+    torn = {"satisfied": False, "load_share_per_follower": [1.0, 1.0], "robustness": -0.5}  # no release ran
+    drifting = _episode(drift=0.2)
+    score = evaluate_multiagent.validation_score([_episode(), drifting, torn], ["follower", "leader"])
+    assert score == {"passed": 1, "satisfied": 2, "episodes": 3, "robustness_mean": pytest.approx(-0.4 / 3)}
+    assert evaluate_multiagent.validation_score([drifting], ["leader"])["passed"] == 1
+    with pytest.raises(ValueError, match="no episodes"):
+        evaluate_multiagent.validation_score([], ["leader"])
+
+
+def test_validation_runs_a_checkpoint_in_fresh_processes_and_keeps_the_validation_seeds_below_the_held_out(capsys):
+    """validate() spawns its workers (the Ray driver is never forked) and leaves the driver's torch
+    threads as they were; a validation range that reaches seed 10000 is refused by name."""
+    from pathlib import Path
+
+    import torch
+
+    reference = Path(train_multiagent.__file__).resolve().parent / "reference" / "rllib_leader"
+    meta = json.loads((reference / "run.json").read_text())
+    threads = torch.get_num_threads()
+    score = train_multiagent.validate(reference, meta["env_config"], meta["roles"], [9000, 9001])
+    assert torch.get_num_threads() == threads
+    assert score["episodes"] == 2 and 0 <= score["passed"] == score["satisfied"] <= 2 and score["seconds"] > 0
+    with pytest.raises(SystemExit):
+        train_multiagent.parse_args(["--roles", "leader", "--validate-episodes", "10", "--validate-seed-start", "9995"])
+    assert "--validate-seed-start 9995" in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # a run trained without validation has no best to evaluate
+        evaluate_multiagent.parse_args(["--run", str(reference), "--best"])
+    assert "trained without validation" in capsys.readouterr().err
