@@ -355,6 +355,44 @@ def plot_curve(curves, path: Path, labels=None) -> list[str]:
     return labels
 
 
+def plot_validation(runs, path: Path, labels) -> list[str]:
+    """The validation of one or more runs (their run.json dicts, trained with
+    ``--validate-episodes``), one label each: the fraction of validation episodes meeting the
+    role set's targets at each validated checkpoint, against env steps and wall minutes, the
+    checkpoint kept (``best``) ringed. Returns the labels drawn."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    runs = [runs] if isinstance(runs, dict) else list(runs)
+    labels = list(labels)
+    if not runs or len(labels) != len(runs):
+        raise ValueError(f"plot_validation: {len(runs)} runs and {len(labels)} labels")
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3))
+    for run, label in zip(runs, labels):
+        points = run.get("validation")
+        if not points or "best" not in run:
+            raise ValueError(f"plot_validation: {label}: no validation in its run.json")
+        passed = [v["passed"] / v["episodes"] for v in points]
+        best = run["best"]
+        for ax, key, scale in ((axes[0], "env_steps", 1.0), (axes[1], "wall_seconds", 60.0)):
+            (line,) = ax.plot([v[key] / scale for v in points], passed, "o-", markersize=3, label=label)
+            ax.plot(best[key] / scale, best["passed"] / best["episodes"], "o", markersize=10, fillstyle="none",
+                    color=line.get_color())
+    axes[0].set_xlabel("env steps")
+    axes[1].set_xlabel("wall minutes")
+    for ax in axes:
+        ax.set_ylim(-0.05, 1.05)
+        ax.set_ylabel("validation episodes meeting the targets", fontsize=8)
+    axes[0].legend(fontsize=7)
+    fig.suptitle("validation on training seeds at each saved checkpoint; ringed: the one kept", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    return labels
+
+
 def main(argv=None) -> int:
     args = parse_args(argv)
     out = Path(args.out or Path(args.run) / "eval")

@@ -418,3 +418,23 @@ def test_validation_runs_a_checkpoint_in_fresh_processes_and_keeps_the_validatio
     with pytest.raises(SystemExit):  # a run trained without validation has no best to evaluate
         evaluate_multiagent.parse_args(["--run", str(reference), "--best"])
     assert "trained without validation" in capsys.readouterr().err
+
+
+def test_plot_curves_draws_the_runs_validation_and_refuses_a_run_without_one(tmp_path, capsys):
+    from train import plot_curves
+
+    points = [{"checkpoint": f"iter_{20 * (i + 1)}", "env_steps": 80_000.0 * (i + 1), "wall_seconds": 240.0 * (i + 1),
+               "passed": p, "episodes": 20} for i, p in enumerate([0, 19, 12])]
+    (tmp_path / "leader_s2").mkdir()
+    (tmp_path / "leader_s2" / "run.json").write_text(json.dumps({"validation": points, "best": points[1]}))
+    (tmp_path / "plain").mkdir()
+    (tmp_path / "plain" / "run.json").write_text(json.dumps({"iterations": []}))
+    out = tmp_path / "validation.png"
+    assert plot_curves.main(["--validation", str(tmp_path / "leader_s2"), "--out", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and "leader_s2" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        plot_curves.main(["--validation", str(tmp_path / "leader_s2"), str(tmp_path / "plain"), "--out", str(out)])
+    assert "plain: no validation in its run.json" in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # a curve.json where a run folder is wanted
+        plot_curves.main(["--validation", str(tmp_path / "leader_s2" / "run.json"), "--out", str(out)])
+    assert "no file" in capsys.readouterr().err
