@@ -30,6 +30,8 @@ target of the role set (:func:`train.evaluate_multiagent.validation_score`), tie
 mean robustness. PPO with a constant step size can lose a task it had learned; the held-out
 evaluation then reads checkpoints/best, chosen without a held-out seed. The validation runs in
 ``min(M, 2)`` fresh processes while the env runners wait, and counts in the run's wall time.
+``--validate-run DIR --validate-episodes M`` does the same after the fact for a run trained
+without it, over the checkpoints it saved.
 ``Algorithm.from_checkpoint`` resumes one; :func:`load_policies` loads the policies alone.
 """
 
@@ -199,6 +201,10 @@ def parse_args(argv=None):
                          "checkpoints/best (default 0: no validation)")
     ap.add_argument("--validate-seed-start", type=nonnegative_int, default=9_000,
                     help="first validation task seed (training seeds, below the held-out 10000)")
+    ap.add_argument("--validate-run", metavar="DIR", default=None,
+                    help="no training: validate the checkpoints a finished run saved in DIR at multiples of "
+                         "--checkpoint-every (with --validate-episodes), and keep the best in DIR/checkpoints/best, "
+                         "as the run would have")
     ap.add_argument("--resume", metavar="DIR", default=None,
                     help="continue the run saved in DIR from its final checkpoint (its task, team, roles, seed and "
                          "hyperparameters; --iterations and --max-minutes count the whole run)")
@@ -207,6 +213,12 @@ def parse_args(argv=None):
         ap.error(f"--validate-seed-start {args.validate_seed_start} with --validate-episodes {args.validate_episodes} "
                  f"reaches the held-out seeds (from {HELD_OUT_SEED_START})")
     args.previous = None
+    if args.validate_run is not None:
+        if not args.validate_episodes:
+            ap.error("--validate-run: give --validate-episodes (how many validation tasks a checkpoint)")
+        if not (Path(args.validate_run) / "run.json").is_file():
+            ap.error(f"--validate-run: no run.json in {args.validate_run!r}")
+        return args
     if args.resume is not None:
         run_file = Path(args.resume) / "run.json"
         if not run_file.is_file() or not (Path(args.resume) / "checkpoints" / "final").is_dir():
@@ -276,8 +288,38 @@ def keep_if_best(meta: dict, out: Path, checkpoint: Path, row: dict, args) -> No
           f"{score['robustness_mean']:.4f} ({score['seconds']:.0f} s); best {meta['best']['checkpoint']}", flush=True)
 
 
+def validate_saved(args) -> int:
+    """``--validate-run``: each checkpoint the finished run saved at a multiple of
+    ``--checkpoint-every`` (checkpoints/iter_N in order, then checkpoints/final where its iteration
+    was not one of them) through :func:`keep_if_best`, its earlier validation replaced; run.json
+    rewritten."""
+    import shutil
+
+    out = Path(args.validate_run)
+    meta = json.loads((out / "run.json").read_text())
+    logged = {row["iteration"]: row for row in meta["iterations"]}
+    saved = sorted((out / "checkpoints").glob("iter_*"), key=lambda d: int(d.name.split("_")[1]))
+    checkpoints = [(d, logged[it]) for d in saved
+                   if (it := int(d.name.split("_")[1])) in logged and it % args.checkpoint_every == 0]
+    last = meta["iterations"][-1] if meta["iterations"] else None
+    if last is not None and (out / "checkpoints" / "final").is_dir() and last["iteration"] not in {
+            row["iteration"] for _, row in checkpoints}:
+        checkpoints.append((out / "checkpoints" / "final", last))
+    if not checkpoints:
+        raise SystemExit(f"--validate-run: no saved checkpoint with a logged iteration in {out}")
+    meta["validation"], meta["validated_by"] = [], f"--validate-run --validate-episodes {args.validate_episodes}"
+    meta.pop("best", None)
+    shutil.rmtree(out / "checkpoints" / "best", ignore_errors=True)
+    for checkpoint, row in checkpoints:
+        keep_if_best(meta, out, checkpoint, row, args)
+        (out / "run.json").write_text(json.dumps(meta, indent=2, default=str))
+    return 0
+
+
 def main(argv=None) -> int:
     args = parse_args(argv)
+    if args.validate_run is not None:
+        return validate_saved(args)
     import ray
 
     out = Path(args.out or f"runs/rllib_{args.task}_{'_'.join(sorted(set(args.roles)))}")

@@ -60,6 +60,11 @@ def test_one_iteration_checkpoint_restore_and_act(tmp_path):
     assert [r["iteration"] for r in resumed["iterations"]] == [1, 2] and len(resumed["resumed_by"]) == 1
     assert resumed["iterations"][1]["env_steps"] > resumed["iterations"][0]["env_steps"]
     assert resumed["iterations"][1]["wall_seconds"] > resumed["iterations"][0]["wall_seconds"]
+    # validated after the fact: its saved checkpoints (here the final one, iteration 2), the earlier validation replaced
+    assert train_multiagent.main(["--validate-run", str(out), "--validate-episodes", "1"]) == 0
+    validated = json.loads((out / "run.json").read_text())
+    assert [(v["checkpoint"], v["iteration"]) for v in validated["validation"]] == [("final", 2)]
+    assert validated["best"]["iteration"] == 2 and (out / "checkpoints" / "best").is_dir()
     leader_only = train_multiagent.env_config_for("reach", 2, ["leader"], cfg["env_kwargs"])
     assert "release" not in leader_only and leader_only["baseline_roles"] == ["follower"]
     assert leader_only["leader_wrapper"] == "target_relative" and "leader_wrapper" not in meta["env_config"]
@@ -415,6 +420,9 @@ def test_validation_runs_a_checkpoint_in_fresh_processes_and_keeps_the_validatio
     with pytest.raises(SystemExit):
         train_multiagent.parse_args(["--roles", "leader", "--validate-episodes", "10", "--validate-seed-start", "9995"])
     assert "--validate-seed-start 9995" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        train_multiagent.parse_args(["--validate-run", str(reference)])
+    assert "give --validate-episodes" in capsys.readouterr().err
     with pytest.raises(SystemExit):  # a run trained without validation has no best to evaluate
         evaluate_multiagent.parse_args(["--run", str(reference), "--best"])
     assert "trained without validation" in capsys.readouterr().err
