@@ -22,6 +22,7 @@ with ``--num-env-runners`` (Ray actors, one CPU each, on this machine or on a cl
 ``--address``: start it with ``ray start --head`` and join machines with ``ray start --address``).
 Writes into ``--out``: run.json (command, config, per-iteration progress), checkpoints/iter_N
 and checkpoints/final, also after SIGINT or SIGTERM (at the end of the running iteration).
+``Algorithm.from_checkpoint`` resumes one (``--resume``); :func:`load_policies` loads the policies alone.
 
 ``--validate-episodes M`` runs each saved checkpoint (and the final one) on M validation tasks,
 training seeds from ``--validate-seed-start`` (9000, below the held-out 10000), each with the
@@ -32,7 +33,6 @@ evaluation then reads checkpoints/best, chosen without a held-out seed. The vali
 ``min(M, 2)`` fresh processes while the env runners wait, and counts in the run's wall time.
 ``--validate-run DIR --validate-episodes M`` does the same after the fact for a run trained
 without it, over the checkpoints it saved.
-``Algorithm.from_checkpoint`` resumes one; :func:`load_policies` loads the policies alone.
 """
 
 from __future__ import annotations
@@ -214,6 +214,8 @@ def parse_args(argv=None):
                  f"reaches the held-out seeds (from {HELD_OUT_SEED_START})")
     args.previous = None
     if args.validate_run is not None:
+        if args.resume is not None:
+            ap.error("--validate-run and --resume: give one")
         if not args.validate_episodes:
             ap.error("--validate-run: give --validate-episodes (how many validation tasks a checkpoint)")
         if not (Path(args.validate_run) / "run.json").is_file():
