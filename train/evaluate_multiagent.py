@@ -283,11 +283,23 @@ def summarise(name: str, eps: list[dict]) -> dict:
     }
 
 
-def _env_config(args) -> dict:
-    env_config = {k: v for k, v in args.meta["env_config"].items() if k != "task_seed"}
-    if args.n_followers is not None:
-        env_config["n_followers"] = args.n_followers
+def episode_env_config(run_env_config: dict, n_followers: int | None = None) -> dict:
+    """A run's env config for evaluation episodes: its fixed training task seed dropped (each
+    episode sets its own), the team size replaced where ``n_followers`` is given."""
+    env_config = {k: v for k, v in run_env_config.items() if k != "task_seed"}
+    if n_followers is not None:
+        env_config["n_followers"] = n_followers
     return env_config
+
+
+def saved_checkpoints(run: Path) -> list[tuple[int, Path]]:
+    """``[(iteration, checkpoints/iter_N)]`` a run saved, in the order of their iterations."""
+    saved = [(int(d.name.split("_")[1]), d) for d in (Path(run) / "checkpoints").glob("iter_*")]
+    return sorted(saved, key=lambda pair: pair[0])
+
+
+def _env_config(args) -> dict:
+    return episode_env_config(args.meta["env_config"], args.n_followers)
 
 
 def learning_curve(args) -> dict:
@@ -298,9 +310,8 @@ def learning_curve(args) -> dict:
     seeds = list(range(args.seed_start, args.seed_start + args.episodes))
     logged = {row["iteration"]: row for row in meta["iterations"]}
     points = []
-    saved = sorted((run / "checkpoints").glob("iter_*"), key=lambda d: int(d.name.split("_")[1]))
-    for ckpt in [c for i, c in enumerate(saved) if i % args.every == 0 or i == len(saved) - 1]:
-        it = int(ckpt.name.split("_")[1])
+    saved = saved_checkpoints(run)
+    for it, ckpt in [c for i, c in enumerate(saved) if i % args.every == 0 or i == len(saved) - 1]:
         row = summarise(ckpt.name, run_episodes(env_config, seeds, ckpt, args.jobs))
         row.update(iteration=it, env_steps=logged.get(it, {}).get("env_steps"),
                    wall_minutes=logged.get(it, {}).get("wall_seconds", math.nan) / 60.0)

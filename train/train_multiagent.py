@@ -50,11 +50,11 @@ if str(ROOT) not in sys.path:
 
 from coopenv.cli import nonnegative_int, positive_int  # noqa: E402
 from coopenv.envs.config import ROLES  # noqa: E402
+from coopenv.stl import EVAL_SEED_START  # noqa: E402
 from train.common import read_config  # noqa: E402
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 ENV_NAME = "coopmanip_parallel"
-HELD_OUT_SEED_START = 10_000  # the evaluation's task seeds; training draws below (coopenv.envs.episode)
 
 
 def load_config(task: str, path: str | None = None) -> dict:
@@ -209,9 +209,9 @@ def parse_args(argv=None):
                     help="continue the run saved in DIR from its final checkpoint (its task, team, roles, seed and "
                          "hyperparameters; --iterations and --max-minutes count the whole run)")
     args = ap.parse_args(argv)
-    if args.validate_seed_start + args.validate_episodes > HELD_OUT_SEED_START:
+    if args.validate_seed_start + args.validate_episodes > EVAL_SEED_START:
         ap.error(f"--validate-seed-start {args.validate_seed_start} with --validate-episodes {args.validate_episodes} "
-                 f"reaches the held-out seeds (from {HELD_OUT_SEED_START})")
+                 f"reaches the held-out seeds (from {EVAL_SEED_START})")
     args.previous = None
     if args.validate_run is not None:
         if args.resume is not None:
@@ -275,7 +275,9 @@ def keep_if_best(meta: dict, out: Path, checkpoint: Path, row: dict, args) -> No
     where it beats ``meta["best"]`` (more episodes passed, then a higher mean robustness)."""
     import shutil
 
-    env_config = {k: v for k, v in meta["env_config"].items() if k != "task_seed"}
+    from train.evaluate_multiagent import episode_env_config
+
+    env_config = episode_env_config(meta["env_config"])
     seeds = list(range(args.validate_seed_start, args.validate_seed_start + args.validate_episodes))
     score = {"checkpoint": checkpoint.name, "iteration": row["iteration"], "env_steps": row["env_steps"],
              "wall_seconds": row["wall_seconds"], **validate(checkpoint, env_config, meta["roles"], seeds)}
@@ -297,12 +299,13 @@ def validate_saved(args) -> int:
     rewritten."""
     import shutil
 
+    from train.evaluate_multiagent import saved_checkpoints
+
     out = Path(args.validate_run)
     meta = json.loads((out / "run.json").read_text())
     logged = {row["iteration"]: row for row in meta["iterations"]}
-    saved = sorted((out / "checkpoints").glob("iter_*"), key=lambda d: int(d.name.split("_")[1]))
-    checkpoints = [(d, logged[it]) for d in saved
-                   if (it := int(d.name.split("_")[1])) in logged and it % args.checkpoint_every == 0]
+    checkpoints = [(d, logged[it]) for it, d in saved_checkpoints(out)
+                   if it in logged and it % args.checkpoint_every == 0]
     last = meta["iterations"][-1] if meta["iterations"] else None
     if last is not None and (out / "checkpoints" / "final").is_dir() and last["iteration"] not in {
             row["iteration"] for _, row in checkpoints}:
