@@ -17,7 +17,8 @@ each agent's observation standardised by running statistics, as SB3's VecNormali
 single-agent leaders; the statistics travel in the checkpoint and :func:`load_policies` applies
 them) and ``log_std_init`` (a state-independent log standard deviation of the Gaussian policy,
 started at this value as SB3's ``log_std_init``: RLlib's default starts at 0, a standard deviation
-of one full action unit). Sampling scales
+of one full action unit; a number for every learning role, or a mapping ``{role: number}`` that
+names each of them). Sampling scales
 with ``--num-env-runners`` (Ray actors, one CPU each, on this machine or on a cluster given by
 ``--address``: start it with ``ray start --head`` and join machines with ``ray start --address``).
 Writes into ``--out``: run.json (command, config, per-iteration progress), checkpoints/iter_N
@@ -137,11 +138,28 @@ def observation_filter_clip(cfg: dict) -> float | None:
     return float(clip)
 
 
-def set_log_std(algo, roles, value: float) -> None:
-    """Start the learning roles' free log standard deviations at ``value`` (``log_std_init``) on
-    the learner, then send the weights to the env runners."""
+def initial_log_stds(cfg: dict, roles) -> dict[str, float] | None:
+    """``log_std_init`` of a hyperparameter dict for each learning role (None: RLlib's default).
+    A number serves every role; a mapping ``{role: number}`` must name exactly the learning roles
+    (a role it leaves out, or one that does not learn, is refused by name, as a non-number)."""
+    value = cfg.get("log_std_init")
+    if value is None:
+        return None
+    roles = sorted(set(roles))
+    values = value if isinstance(value, dict) else dict.fromkeys(roles, value)
+    if set(values) != set(roles):
+        raise ValueError(f"log_std_init: a mapping must name the learning roles {roles}, got {sorted(values)}")
+    for role, v in values.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or v != v:
+            raise ValueError(f"log_std_init must be a number (for role {role!r}), got {v!r}")
+    return {role: float(v) for role, v in values.items()}
+
+
+def set_log_std(algo, values: dict[str, float]) -> None:
+    """Start each learning role's free log standard deviation at its value (``log_std_init``,
+    :func:`initial_log_stds`) on the learner, then send the weights to the env runners."""
     def fill(learner):
-        for role in roles:
+        for role, value in values.items():
             learner.module[role].pi.log_std.data.fill_(value)
 
     algo.learner_group.foreach_learner(fill)
@@ -232,9 +250,7 @@ def parse_args(argv=None):
     try:
         args.cfg = args.previous["hyperparameters"] if args.previous else load_config(args.task, args.config)
         observation_filter_clip(args.cfg)
-        log_std_init = args.cfg.get("log_std_init")
-        if log_std_init is not None and (isinstance(log_std_init, bool) or not isinstance(log_std_init, (int, float))):
-            raise ValueError(f"log_std_init must be a number, got {log_std_init!r}")
+        initial_log_stds(args.cfg, args.roles)
         extra = args.cfg.get("env_kwargs")
         parallel_env_for(env_config_for(args.task, args.n_followers, args.roles, extra)).close()
     except ValueError as exc:
@@ -350,8 +366,9 @@ def main(argv=None) -> int:
             "num_env_runners": args.num_env_runners, "address": args.address, "iterations": [],
         }
         algo = config.build_algo()
-        if args.cfg.get("log_std_init") is not None:
-            set_log_std(algo, meta["roles"], float(args.cfg["log_std_init"]))
+        log_stds = initial_log_stds(args.cfg, meta["roles"])
+        if log_stds is not None:
+            set_log_std(algo, log_stds)
         done = {"iteration": 0, "wall_seconds": 0.0, "env_steps": 0}
     start = time.perf_counter() - done["wall_seconds"]
     steps_offset = None
