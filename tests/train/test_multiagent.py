@@ -228,12 +228,48 @@ def test_bad_filter_and_log_std_settings_are_refused_naming_the_field(tmp_path, 
 
     cfg = yaml.safe_load(open(train_multiagent.CONFIG_DIR / "rllib_reach.yml"))
     for key, value, name in (("observation_filter", {"clip": -1.0}, "observation_filter.clip"),
-                             ("log_std_init", "small", "log_std_init")):
+                             ("log_std_init", "small", "log_std_init"),
+                             ("log_std_init", {"follower": -2.0}, "['leader']"),
+                             ("log_std_init", {"leader": "small"}, "role 'leader'")):
         bad = {**cfg, key: value}
         (tmp_path / "bad.yml").write_text(yaml.safe_dump(bad))
         with pytest.raises(SystemExit):
             train_multiagent.parse_args(["--roles", "leader", "--config", str(tmp_path / "bad.yml")])
         assert name in capsys.readouterr().err
+
+
+def test_every_committed_rllib_config_is_accepted_for_its_role_set():
+    """Each train/configs/rllib_*.yml parses and builds its ParallelEnv for the roles its name
+    says (team: both; leader; followers otherwise), its log_std_init naming those roles."""
+    files = sorted(train_multiagent.CONFIG_DIR.glob("rllib_*.yml"))
+    assert any("team_wrench" in f.name for f in files)
+    for path in files:
+        roles = (["follower", "leader"] if "team" in path.stem else ["leader"] if "leader" in path.stem
+                 else ["follower"])
+        args = train_multiagent.parse_args(["--roles", *roles, "--config", str(path)])
+        assert train_multiagent.initial_log_stds(args.cfg, roles) is None or set(
+            train_multiagent.initial_log_stds(args.cfg, roles)) == set(roles)
+    wrench = yaml.safe_load(open(train_multiagent.CONFIG_DIR / "rllib_reach_team_wrench.yml"))
+    penv = train_multiagent.parallel_env_for(train_multiagent.env_config_for(
+        "reach", 2, ["follower", "leader"], wrench["env_kwargs"]))
+    assert not penv.follower_laws_inside and penv.possible_agents == ["follower_0", "follower_1", "leader_0"]
+    penv.close()
+
+
+def test_initial_log_stds_serve_every_learning_role_from_a_number_or_name_each_in_a_mapping():
+    import pytest
+
+    initial = train_multiagent.initial_log_stds
+    assert initial({}, ["leader"]) is None
+    assert initial({"log_std_init": -1}, ["leader", "follower"]) == {"follower": -1.0, "leader": -1.0}
+    assert initial({"log_std_init": {"follower": -2, "leader": -1.0}}, ["follower", "leader"]) == {
+        "follower": -2.0, "leader": -1.0}
+    with pytest.raises(ValueError, match="learning roles"):  # a role that does not learn
+        initial({"log_std_init": {"follower": -2, "leader": -1}}, ["leader"])
+    with pytest.raises(ValueError, match="'follower'"):
+        initial({"log_std_init": {"follower": float("nan")}}, ["follower"])
+    with pytest.raises(ValueError, match="got True"):
+        initial({"log_std_init": True}, ["follower"])
 
 
 def test_the_reference_rllib_leader_meets_most_held_out_tasks():
