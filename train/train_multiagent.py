@@ -166,6 +166,64 @@ def set_log_std(algo, values: dict[str, float]) -> None:
     algo.env_runner_group.sync_weights(from_worker_or_learner_group=algo.learner_group, inference_only=True)
 
 
+def role_training(cfg: dict, roles) -> dict:
+    """``role_training`` of a hyperparameter dict: ``{role: {PPOConfig.training key: value}}``
+    that overrides ``training`` for that role's module alone (RLlib's per-module overrides: a
+    cloned follower fine-tuned at a smaller ``lr`` than the leader learns at). A role that does
+    not learn, or a key PPOConfig does not know, is refused by name."""
+    from ray.rllib.algorithms.ppo import PPOConfig
+
+    section = cfg.get("role_training") or {}
+    if not isinstance(section, dict):
+        raise ValueError(f"role_training must be a mapping {{role: {{key: value}}}}, got {section!r}")
+    out = {}
+    for role, keys in section.items():
+        if role not in roles:
+            raise ValueError(f"role_training: {role!r} is not a learning role ({sorted(set(roles))})")
+        if not isinstance(keys, dict):
+            raise ValueError(f"role_training.{role} must be a mapping of training keys, got {keys!r}")
+        try:
+            out[role] = PPOConfig.overrides(**keys)
+        except (KeyError, AttributeError, TypeError) as exc:
+            raise ValueError(f"role_training.{role}: {exc}") from None
+    return out
+
+
+def init_followers(algo, module_state: dict, stats: dict) -> None:
+    """Start the follower policy from a clone (:mod:`train.clone_followers`): its RLModule state
+    on the learner (sent on to the env runners), and its observation statistics in every env
+    runner's observation filter, for each follower agent, as if that filter had seen the clone's
+    data (the clone was fitted on observations so standardised; its critic is untrained)."""
+    from ray.rllib.connectors.env_to_module.mean_std_filter import MeanStdFilter
+    from ray.rllib.utils.filter import RunningStat
+
+    def load(learner):
+        learner.module["follower"].set_state(module_state)
+
+    algo.learner_group.foreach_learner(load)
+    algo.env_runner_group.sync_weights(from_worker_or_learner_group=algo.learner_group, inference_only=True)
+    count = int(stats["count"])
+    seeded = RunningStat(stats["mean"].shape)
+    seeded.num_pushes = count  # the statistics themselves; their deltas (what a merge adds) zero
+    seeded.mean_array[...] = stats["mean"]
+    seeded.sum_sq_diff_array[...] = stats["std"] ** 2 * (count - 1)
+    running = [seeded.to_state()]
+
+    def seed_filter(env_runner):
+        filters = [c for c in env_runner._env_to_module.connectors if isinstance(c, MeanStdFilter)]
+        if not filters:
+            raise ValueError("--init-followers: the clone was fitted on standardised observations; the config "
+                             "needs observation_filter")
+        for connector in filters:
+            state = connector.get_state()
+            for agent_id in state:
+                if policy_for(agent_id) == "follower":
+                    state[agent_id]["running_stats"] = running
+            connector.set_state(state)
+
+    algo.env_runner_group.foreach_env_runner(seed_filter, local_env_runner=True)
+
+
 def build_config(args, cfg: dict):
     """The PPOConfig for these arguments and hyperparameters (new API stack)."""
     from ray.rllib.algorithms.ppo import PPOConfig
@@ -190,7 +248,8 @@ def build_config(args, cfg: dict):
         .env_runners(num_env_runners=args.num_env_runners, **sampling)
         .learners(num_learners=0)
         .training(**cfg["training"])
-        .multi_agent(policies=set(roles), policy_mapping_fn=policy_for, policies_to_train=roles)
+        .multi_agent(policies=set(roles), policy_mapping_fn=policy_for, policies_to_train=roles,
+                     algorithm_config_overrides_per_module=role_training(cfg, roles))
         .rl_module(
             rl_module_spec=MultiRLModuleSpec(rl_module_specs={r: RLModuleSpec() for r in roles}),
             model_config=DefaultModelConfig(**model),
@@ -223,6 +282,9 @@ def parse_args(argv=None):
                     help="no training: validate the checkpoints a finished run saved in DIR at multiples of "
                          "--checkpoint-every (with --validate-episodes), and keep the best in DIR/checkpoints/best, "
                          "as the run would have")
+    ap.add_argument("--init-followers", metavar="DIR", default=None,
+                    help="start the follower policy from a clone of the paper's raw-wrench followers "
+                         "(train/clone_followers.py's folder): its network and observation statistics")
     ap.add_argument("--resume", metavar="DIR", default=None,
                     help="continue the run saved in DIR from its final checkpoint (its task, team, roles, seed and "
                          "hyperparameters; --iterations and --max-minutes count the whole run)")
@@ -231,6 +293,11 @@ def parse_args(argv=None):
         ap.error(f"--validate-seed-start {args.validate_seed_start} with --validate-episodes {args.validate_episodes} "
                  f"reaches the held-out seeds (from {EVAL_SEED_START})")
     args.previous = None
+    if args.init_followers is not None:
+        if args.resume is not None or args.validate_run is not None:
+            ap.error("--init-followers starts a new run: not with --resume or --validate-run")
+        if "follower" not in args.roles:
+            ap.error("--init-followers: the followers must learn (--roles follower ...)")
     if args.validate_run is not None:
         if args.resume is not None:
             ap.error("--validate-run and --resume: give one")
@@ -251,8 +318,21 @@ def parse_args(argv=None):
         args.cfg = args.previous["hyperparameters"] if args.previous else load_config(args.task, args.config)
         observation_filter_clip(args.cfg)
         initial_log_stds(args.cfg, args.roles)
+        role_training(args.cfg, args.roles)
         extra = args.cfg.get("env_kwargs")
-        parallel_env_for(env_config_for(args.task, args.n_followers, args.roles, extra)).close()
+        penv = parallel_env_for(env_config_for(args.task, args.n_followers, args.roles, extra))
+        penv.close()
+        if args.init_followers is not None:
+            from train.clone_followers import load_clone
+
+            if penv.follower_laws_inside:
+                raise ValueError("--init-followers: the clone acts with raw wrenches; the config's followers run the "
+                                 f"paper's law inside (follower_action {penv.config.follower_action!r})")
+            args.clone = load_clone(args.init_followers)
+            size = penv.observation_space("follower_0").shape[0]
+            if args.clone[1]["mean"].shape != (size,):
+                raise ValueError(f"--init-followers: the clone observes {args.clone[1]['mean'].shape[0]} entries, "
+                                 f"the followers {size}")
     except ValueError as exc:
         ap.error(str(exc))
     return args
@@ -366,6 +446,9 @@ def main(argv=None) -> int:
             "num_env_runners": args.num_env_runners, "address": args.address, "iterations": [],
         }
         algo = config.build_algo()
+        if args.init_followers is not None:
+            init_followers(algo, *args.clone)
+            meta["init_followers"] = str(args.init_followers)
         log_stds = initial_log_stds(args.cfg, meta["roles"])
         if log_stds is not None:
             set_log_std(algo, log_stds)
@@ -453,12 +536,30 @@ def observation_filters(checkpoint: str | Path) -> dict:
     return out
 
 
+def module_predictor(module, standardise=None):
+    """``predict(obs) -> action`` of an RLModule: the deterministic action (the Gaussian's mean,
+    clipped to [-1, 1]) of the observation standardised by ``(mean, std, clip)`` as RLlib's
+    MeanStdFilter does (None: as it is)."""
+    import numpy as np
+    import torch
+
+    def predict(obs):
+        x = np.asarray(obs, dtype=np.float32)
+        if standardise is not None:  # as RLlib's MeanStdFilter (1e-6 its SMALL_NUMBER)
+            mean, std, clip = standardise
+            x = np.clip((x - mean) / (std + 1e-6), -clip, clip).astype(np.float32)
+        with torch.no_grad():
+            dist = module.forward_inference({"obs": torch.as_tensor(x)[None]})["action_dist_inputs"][0].numpy()
+        mean_action = dist[: dist.shape[0] // 2]
+        return np.clip(mean_action.astype(np.float64), -1.0, 1.0)
+
+    return predict
+
+
 def load_policies(checkpoint: str | Path) -> dict:
     """``{role: predict(obs) -> action}`` from an RLlib checkpoint's RLModules, without Ray: the
     deterministic action (the Gaussian's mean, clipped to [-1, 1]) of the observation standardised
     as the env runners did (:func:`observation_filters`), where the run filtered observations."""
-    import numpy as np
-    import torch
     from ray.rllib.core import COMPONENT_LEARNER, COMPONENT_LEARNER_GROUP, COMPONENT_RL_MODULE
     from ray.rllib.core.rl_module.rl_module import RLModule
 
@@ -469,20 +570,7 @@ def load_policies(checkpoint: str | Path) -> dict:
     filters = observation_filters(Path(checkpoint).resolve())
     out = {}
     for module_dir in sorted(p for p in base.iterdir() if p.is_dir() and p.name in ROLES):
-        module = RLModule.from_checkpoint(module_dir)
-        standardise = filters.get(module_dir.name)
-
-        def predict(obs, module=module, standardise=standardise):
-            x = np.asarray(obs, dtype=np.float32)
-            if standardise is not None:  # as RLlib's MeanStdFilter (1e-6 its SMALL_NUMBER)
-                mean, std, clip = standardise
-                x = np.clip((x - mean) / (std + 1e-6), -clip, clip).astype(np.float32)
-            with torch.no_grad():
-                dist = module.forward_inference({"obs": torch.as_tensor(x)[None]})["action_dist_inputs"][0].numpy()
-            mean_action = dist[: dist.shape[0] // 2]
-            return np.clip(mean_action.astype(np.float64), -1.0, 1.0)
-
-        out[module_dir.name] = predict
+        out[module_dir.name] = module_predictor(RLModule.from_checkpoint(module_dir), filters.get(module_dir.name))
     if not out:
         raise ValueError(f"checkpoint: no follower or leader module under {base}")
     return out

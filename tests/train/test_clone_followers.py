@@ -1,0 +1,113 @@
+"""train/clone_followers.py: the paper's raw-wrench followers collected and cloned, and a run
+started from the clone (its network on the learner, its statistics in the observation filter)."""
+
+import json
+import pickle
+
+import numpy as np
+import pytest
+import yaml
+
+from train import clone_followers, train_multiagent
+
+WRENCH_TEAM = train_multiagent.CONFIG_DIR / "rllib_reach_team_wrench.yml"
+
+
+def _env_config():
+    cfg = yaml.safe_load(open(WRENCH_TEAM))
+    env_config = train_multiagent.env_config_for("reach", 2, ["follower", "leader"], cfg["env_kwargs"])
+    return clone_followers.collection_config(env_config, 2.0)
+
+
+def test_collected_actions_are_the_papers_followers_carrying_their_share_and_released():
+    """The labels are the paper's law acting as an agent: after it has learned the weight each
+    follower's vertical force is its share of the slab's weight, and the episode runs on through
+    the release (the 2 s after the horizon)."""
+    import coopenv
+
+    config = _env_config()
+    assert config["release"]["probability"] == 1.0 and "leader_action" not in config
+    x, y = clone_followers.collect_episode((config, 8000, 0.0))
+    penv = coopenv.parallel_env(task_seed=8000, **config)
+    penv.reset(seed=8000)
+    ep = penv.episode
+    horizon_steps = int(round(ep.task.horizon / penv.config.control_dt))
+    share = ep.mass * 9.81 / 2 / penv.config.follower_force_limit  # of an action unit
+    penv.close()
+    assert x.shape[1] == 28 and y.shape[1] == 6 and len(x) == len(y) >= 2 * horizon_steps
+    settled = y[2 * 40:2 * 200:2, 2]  # follower_0 from 2 s to 10 s (20 Hz)
+    assert abs(np.median(settled) / share - 1.0) < 0.1
+    with pytest.raises(ValueError, match="follower_action"):
+        clone_followers.collection_config({**config, "follower_action": "damping"}, 2.0)
+
+
+def test_the_fit_regresses_the_modules_mean_onto_a_known_function():
+    """The regression reaches a smooth function of the observation, entry by entry, the small
+    entries (an action's weight share is 0.015) as well as the large."""
+    import torch
+
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(6000, 28)).astype(np.float32)
+    y = np.stack([0.3 * np.tanh(x[:, 0]), 0.015 + 0.01 * x[:, 1], -0.2 * x[:, 2] * 0.5,
+                  0.05 * x[:, 3], np.zeros(len(x)), 0.1 * np.sin(x[:, 4])], axis=1).astype(np.float32)
+    module = clone_followers.build_module({"fcnet_hiddens": [64, 64], "fcnet_activation": "tanh"}, 28, 6)
+    report = clone_followers.fit(module, x, y, epochs=120, seed=0)
+    assert min(report["r2"][:4]) > 0.85 and report["r2"][5] > 0.6
+    with torch.no_grad():
+        mean = module.forward_train({"obs": torch.as_tensor(x[:500])})["action_dist_inputs"][:, :6].numpy()
+    assert abs(mean[:, 1].mean() - 0.015) < 0.002  # the share's scale of bias, kept
+
+
+def test_a_run_starts_from_the_clone_its_network_and_its_observation_statistics(tmp_path, capsys):
+    clone = tmp_path / "clone"
+    assert clone_followers.main(["--episodes", "2", "--epochs", "2", "--validate-episodes", "1", "--jobs", "1",
+                                 "--release-seconds", "2", "--out", str(clone)]) == 0
+    meta = json.loads((clone / "clone.json").read_text())
+    assert meta["collection"]["seeds"] == [8000, 8001] and set(meta["validation"]) == {
+        "clone + PPC leader", "paper's followers + PPC leader"}
+    state, stats = clone_followers.load_clone(clone)
+    cfg = yaml.safe_load(open(WRENCH_TEAM))
+    cfg["training"].update(train_batch_size_per_learner=256, minibatch_size=128, num_epochs=1, lr=1e-6)
+    cfg["env_runners"]["rollout_fragment_length"] = 256
+    cfg["role_training"] = {"follower": {"lr": 1e-7}}
+    (tmp_path / "tiny.yml").write_text(yaml.safe_dump(cfg))
+    out = tmp_path / "run"
+    assert train_multiagent.main(["--roles", "follower", "leader", "--iterations", "1", "--num-env-runners", "0",
+                                  "--num-cpus", "1", "--init-followers", str(clone),
+                                  "--config", str(tmp_path / "tiny.yml"), "--out", str(out)]) == 0
+    final = out / "checkpoints" / "final"
+    trained = pickle.load(open(final / "learner_group" / "learner" / "rl_module" / "follower" / "module_state.pkl",
+                               "rb"))
+    for key in ("encoder.actor_encoder.net.mlp.0.weight", "pi.net.mlp.0.weight", "pi.net.mlp.0.bias"):
+        np.testing.assert_allclose(trained[key], state[key], atol=1e-4)  # lr 1e-7: the clone's
+    np.testing.assert_allclose(trained["pi.log_std"], cfg["log_std_init"]["follower"], atol=1e-3)
+    from ray.rllib.utils.filter import RunningStat
+
+    connectors = final / "env_runner" / "env_to_module_connector" / "PerAgentMeanStdFilter" / "state.pkl"
+    filters = {a: RunningStat.from_state(s["running_stats"][0]) for a, s in pickle.load(open(connectors, "rb")).items()}
+    sampled = filters["leader_0"].n  # the leader's filter saw the run's steps alone
+    for agent in ("follower_0", "follower_1"):  # each follower's, the clone's data and then the same steps
+        assert filters[agent].n == int(stats["count"]) + sampled
+    assert json.loads((out / "run.json").read_text())["init_followers"] == str(clone)
+    # what the clone cannot start
+    damping = train_multiagent.CONFIG_DIR / "rllib_reach_team.yml"
+    for argv, message in ((["--roles", "leader"], "followers must learn"),
+                          (["--roles", "follower", "leader", "--config", str(damping)], "follower_action"),
+                          (["--roles", "follower", "leader", "--resume", str(out)], "new run")):
+        with pytest.raises(SystemExit):
+            train_multiagent.parse_args([*argv, "--init-followers", str(clone)])
+        assert message in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        train_multiagent.parse_args(["--roles", "follower", "leader", "--config", str(WRENCH_TEAM),
+                                     "--init-followers", str(tmp_path)])
+    assert "module_state.pkl" in capsys.readouterr().err
+
+
+def test_role_training_overrides_one_learning_roles_training_and_refuses_the_rest():
+    out = train_multiagent.role_training({"role_training": {"follower": {"lr": 3e-5}}}, ["follower", "leader"])
+    assert out == {"follower": {"lr": 3e-5}}
+    assert train_multiagent.role_training({}, ["leader"]) == {}
+    with pytest.raises(ValueError, match="'follower' is not a learning role"):
+        train_multiagent.role_training({"role_training": {"follower": {"lr": 1e-5}}}, ["leader"])
+    with pytest.raises(ValueError, match="role_training.leader"):
+        train_multiagent.role_training({"role_training": {"leader": {"learning_rate": 1e-5}}}, ["leader"])
