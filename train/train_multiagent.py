@@ -9,7 +9,9 @@ the others are driven inside the env by the paper's controllers (``baseline_role
 followers + PPC leader" (``--roles follower``), "PPC followers + learned leader" (``--roles
 leader``) and "both learned" (``--roles follower leader``) are one flag. Followers act through
 residual wrenches added to the paper's law at every physics step (the env's default action mode) or,
-with ``follower_action: damping`` in ``env_kwargs``, by scaling the law's damping (a variable impedance).
+with ``follower_action: damping`` in ``env_kwargs``, by scaling the law's damping (a variable impedance),
+or, with ``follower_action: wrench``, by their raw wrench, no law inside; ``--init-followers DIR``
+starts such followers from a clone of the paper's (:mod:`train.clone_followers`).
 
 Hyperparameters come from ``train/configs/rllib_{task}.yml`` (or ``--config``); besides PPOConfig's
 sections it may hold ``observation_filter`` (RLlib's MeanStdFilter connector on every env runner:
@@ -18,7 +20,9 @@ single-agent leaders; the statistics travel in the checkpoint and :func:`load_po
 them) and ``log_std_init`` (a state-independent log standard deviation of the Gaussian policy,
 started at this value as SB3's ``log_std_init``: RLlib's default starts at 0, a standard deviation
 of one full action unit; a number for every learning role, or a mapping ``{role: number}`` that
-names each of them). Sampling scales
+names each of them), ``role_training`` (``{role: {training key: value}}``: one role's module
+trained with its own ``lr`` or other PPOConfig.training keys) and ``frozen_roles`` (roles that act
+with the policy ``--init-followers`` started them with, never trained). Sampling scales
 with ``--num-env-runners`` (Ray actors, one CPU each, on this machine or on a cluster given by
 ``--address``: start it with ``ray start --head`` and join machines with ``ray start --address``).
 Writes into ``--out``: run.json (command, config, per-iteration progress), checkpoints/iter_N
@@ -166,6 +170,18 @@ def set_log_std(algo, values: dict[str, float]) -> None:
     algo.env_runner_group.sync_weights(from_worker_or_learner_group=algo.learner_group, inference_only=True)
 
 
+def frozen_roles(cfg: dict, roles) -> list[str]:
+    """``frozen_roles`` of a hyperparameter dict: learned roles whose policy acts as it was
+    started (``--init-followers``) and is not trained (RLlib's ``policies_to_train`` leaves it
+    out). A role that is not learned, or every learned role, is refused by name."""
+    frozen = cfg.get("frozen_roles") or []
+    if not isinstance(frozen, list) or any(r not in roles for r in frozen):
+        raise ValueError(f"frozen_roles must list learned roles of {sorted(set(roles))}, got {frozen!r}")
+    if set(frozen) >= set(roles):
+        raise ValueError(f"frozen_roles {frozen}: no role left to train")
+    return list(frozen)
+
+
 def role_training(cfg: dict, roles) -> dict:
     """``role_training`` of a hyperparameter dict: ``{role: {PPOConfig.training key: value}}``
     that overrides ``training`` for that role's module alone (RLlib's per-module overrides: a
@@ -248,7 +264,8 @@ def build_config(args, cfg: dict):
         .env_runners(num_env_runners=args.num_env_runners, **sampling)
         .learners(num_learners=0)
         .training(**cfg["training"])
-        .multi_agent(policies=set(roles), policy_mapping_fn=policy_for, policies_to_train=roles,
+        .multi_agent(policies=set(roles), policy_mapping_fn=policy_for,
+                     policies_to_train=[r for r in roles if r not in frozen_roles(cfg, roles)],
                      algorithm_config_overrides_per_module=role_training(cfg, roles))
         .rl_module(
             rl_module_spec=MultiRLModuleSpec(rl_module_specs={r: RLModuleSpec() for r in roles}),
@@ -319,6 +336,8 @@ def parse_args(argv=None):
         observation_filter_clip(args.cfg)
         initial_log_stds(args.cfg, args.roles)
         role_training(args.cfg, args.roles)
+        if frozen_roles(args.cfg, args.roles) and args.init_followers is None and args.resume is None:
+            raise ValueError(f"frozen_roles {args.cfg['frozen_roles']}: a frozen role starts from --init-followers")
         extra = args.cfg.get("env_kwargs")
         penv = parallel_env_for(env_config_for(args.task, args.n_followers, args.roles, extra))
         penv.close()

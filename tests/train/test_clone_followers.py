@@ -69,7 +69,7 @@ def test_a_run_starts_from_the_clone_its_network_and_its_observation_statistics(
     cfg = yaml.safe_load(open(WRENCH_TEAM))
     cfg["training"].update(train_batch_size_per_learner=256, minibatch_size=128, num_epochs=1, lr=1e-6)
     cfg["env_runners"]["rollout_fragment_length"] = 256
-    cfg["role_training"] = {"follower": {"lr": 1e-7}}
+    cfg["frozen_roles"] = ["follower"]  # the clone acts, never trained: its weights stay exactly
     (tmp_path / "tiny.yml").write_text(yaml.safe_dump(cfg))
     out = tmp_path / "run"
     assert train_multiagent.main(["--roles", "follower", "leader", "--iterations", "1", "--num-env-runners", "0",
@@ -79,7 +79,7 @@ def test_a_run_starts_from_the_clone_its_network_and_its_observation_statistics(
     trained = pickle.load(open(final / "learner_group" / "learner" / "rl_module" / "follower" / "module_state.pkl",
                                "rb"))
     for key in ("encoder.actor_encoder.net.mlp.0.weight", "pi.net.mlp.0.weight", "pi.net.mlp.0.bias"):
-        np.testing.assert_allclose(trained[key], state[key], atol=1e-4)  # lr 1e-7: the clone's
+        np.testing.assert_array_equal(trained[key], state[key])
     np.testing.assert_allclose(trained["pi.log_std"], cfg["log_std_init"]["follower"], atol=1e-3)
     from ray.rllib.utils.filter import RunningStat
 
@@ -101,6 +101,19 @@ def test_a_run_starts_from_the_clone_its_network_and_its_observation_statistics(
         train_multiagent.parse_args(["--roles", "follower", "leader", "--config", str(WRENCH_TEAM),
                                      "--init-followers", str(tmp_path)])
     assert "module_state.pkl" in capsys.readouterr().err
+
+
+def test_frozen_roles_are_learned_roles_started_from_a_clone_and_leave_one_to_train(tmp_path, capsys):
+    assert train_multiagent.frozen_roles({"frozen_roles": ["follower"]}, ["follower", "leader"]) == ["follower"]
+    assert train_multiagent.frozen_roles({}, ["leader"]) == []
+    with pytest.raises(ValueError, match="no role left"):
+        train_multiagent.frozen_roles({"frozen_roles": ["follower"]}, ["follower"])
+    with pytest.raises(ValueError, match="learned roles"):
+        train_multiagent.frozen_roles({"frozen_roles": ["follower"]}, ["leader"])
+    cloned = train_multiagent.CONFIG_DIR / "rllib_reach_team_cloned.yml"
+    with pytest.raises(SystemExit):  # a frozen role with nothing to start it from
+        train_multiagent.parse_args(["--roles", "follower", "leader", "--config", str(cloned)])
+    assert "starts from --init-followers" in capsys.readouterr().err
 
 
 def test_role_training_overrides_one_learning_roles_training_and_refuses_the_rest():

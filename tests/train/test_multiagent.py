@@ -240,10 +240,13 @@ def test_bad_filter_and_log_std_settings_are_refused_naming_the_field(tmp_path, 
 
 def test_every_committed_rllib_config_is_accepted_for_its_role_set():
     """Each train/configs/rllib_*.yml parses and builds its ParallelEnv for the roles its name
-    says (team: both; leader; followers otherwise), its log_std_init naming those roles."""
+    says (team: both; leader; followers otherwise), its log_std_init naming those roles (one
+    whose roles start frozen from a clone needs --init-followers: tests/train/test_clone_followers.py)."""
     files = sorted(train_multiagent.CONFIG_DIR.glob("rllib_*.yml"))
     assert any("team_wrench" in f.name for f in files)
     for path in files:
+        if yaml.safe_load(open(path)).get("frozen_roles"):
+            continue
         roles = (["follower", "leader"] if "team" in path.stem else ["leader"] if "leader" in path.stem
                  else ["follower"])
         args = train_multiagent.parse_args(["--roles", *roles, "--config", str(path)])

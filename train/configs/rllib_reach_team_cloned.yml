@@ -1,9 +1,10 @@
 # RLlib PPO (new API stack) for the whole team learned with no analytic controller anywhere, the followers
-# started from a clone of the paper's: rllib_reach_team_wrench.yml (raw-wrench followers, no law inside), run
-# with train_multiagent.py --init-followers on train/clone_followers.py's folder (the follower network
-# regressed on the paper's followers' actions beside the PPC leader, made with this file), the cloned
-# followers fine-tuned at a tenth of the leader's step size and with less noise, so that PPO's first updates,
-# their critic still untrained, do not undo what the clone carries.
+# a clone of the paper's: rllib_reach_team_wrench.yml (raw-wrench followers, no law inside), run with
+# train_multiagent.py --init-followers on train/clone_followers.py's folder (the follower network regressed
+# on the paper's followers' actions beside the PPC leader, made with this file). The followers act with
+# the clone and are not trained (frozen_roles) while the leader learns beside them: fine-tuned by PPO at a
+# tenth of the leader's step size (role_training follower lr 3e-5, log std -2.5), their critic untrained,
+# they lost the weight share within 80k env steps (docs/multi-agent.md).
 training:                      # PPOConfig.training
   lr: 3.0e-4
   gamma: 0.99
@@ -47,8 +48,6 @@ env_kwargs:                    # extra coopenv.parallel_env keywords (EnvConfig 
 observation_filter:            # RLlib's MeanStdFilter connector: each agent's observation standardised by
   clip: 10.0                   # running statistics (saved in the checkpoint, applied by load_policies)
 log_std_init:                  # a free log std per role started here (RLlib's default 0: std 1.0)
-  follower: -2.5               # std 0.08 of an action unit: 1.3 N
+  follower: -4.0               # std 0.018 of an action unit (0.3 N): the frozen clone samples near its mean
   leader: -1.0                 # std 0.37, as rllib_reach_team.yml
-role_training:                 # PPOConfig.training keys for one role's module alone (RLlib's per-module overrides)
-  follower:
-    lr: 3.0e-5
+frozen_roles: [follower]       # learned roles that act as --init-followers started them, never trained
