@@ -47,6 +47,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from coopenv.cli import nonnegative_float, nonnegative_int, positive_int  # noqa: E402
+from coopenv.envs.config import ROLES  # noqa: E402
 from coopenv.spatial import wrap_angle  # noqa: E402
 from train.common import map_episodes, report_table  # noqa: E402
 from train.evaluate import wilson  # noqa: E402
@@ -68,6 +69,9 @@ def parse_args(argv=None):
                     help="evaluate with this many followers (default the run's; a follower's observation does "
                          "not depend on the team size, so a follower policy runs on any)")
     ap.add_argument("--no-baseline", action="store_true", help="leave the paper's controllers' row out")
+    ap.add_argument("--learned", nargs="+", choices=ROLES, default=None, metavar="ROLE",
+                    help="the checkpoint's roles that act (default all it holds); the rest of the team are the "
+                         "paper's controllers as agents at the control rate (the run's env, no law inside)")
     ap.add_argument("--curve", action="store_true",
                     help="a learning curve: every checkpoints/iter_N of the run on the held-out seeds, "
                          "against env steps and wall minutes (curve.json in --out)")
@@ -203,21 +207,23 @@ _POLICIES: dict = {}  # a worker's loaded checkpoints, by path
 
 
 def _run_request(request: tuple) -> dict:
-    env_config, seed, checkpoint, leader_quiet, leader_forces_only = request
+    env_config, seed, checkpoint, leader_quiet, leader_forces_only, roles = request
     policies = None
     if checkpoint is not None:
         if str(checkpoint) not in _POLICIES:
             _POLICIES[str(checkpoint)] = load_policies(checkpoint)
-        policies = _POLICIES[str(checkpoint)]
+        policies = {r: p for r, p in _POLICIES[str(checkpoint)].items() if roles is None or r in roles}
     return run_episode(env_config, seed, policies, leader_quiet, leader_forces_only)
 
 
 def run_episodes(env_config: dict, seeds, checkpoint, jobs: int = 1, leader_quiet: float | None = None,
-                 leader_forces_only: bool = False, start_method: str = "fork") -> list[dict]:
+                 leader_forces_only: bool = False, start_method: str = "fork", roles=None) -> list[dict]:
     """:func:`run_episode` on each seed with the checkpoint's policies (None: the paper's
-    controllers), in order; ``jobs > 1`` in that many processes (``start_method``, see
-    :func:`train.common.map_episodes`), each loading it once."""
-    return map_episodes(_run_request, [(env_config, int(s), checkpoint, leader_quiet, leader_forces_only)
+    controllers), in order; ``roles`` (None: all) the checkpoint's roles that act, the rest of the
+    team the paper's controllers as agents; ``jobs > 1`` in that many processes
+    (``start_method``, see :func:`train.common.map_episodes`), each loading it once."""
+    roles = None if roles is None else tuple(roles)
+    return map_episodes(_run_request, [(env_config, int(s), checkpoint, leader_quiet, leader_forces_only, roles)
                                        for s in seeds], jobs, start_method)
 
 
@@ -416,13 +422,15 @@ def main(argv=None) -> int:
     env_config = _env_config(args)
     learned = load_policies(args.checkpoint)
     _POLICIES[str(args.checkpoint)] = learned  # loaded once: this process and forked workers reuse it
+    if args.learned is not None and not set(args.learned) <= set(learned):
+        raise SystemExit(f"--learned {args.learned}: the checkpoint holds {sorted(learned)}")
     seeds = list(range(args.seed_start, args.seed_start + args.episodes))
-    roles = "+".join(sorted(learned))
+    roles = "+".join(sorted(args.learned or learned))
     rows, episodes = [], {}
     sets = [(f"learned {roles}", args.checkpoint)] + ([] if args.no_baseline else [("paper's controllers", None)])
     for name, checkpoint in sets:
         eps = run_episodes(env_config, seeds, checkpoint, args.jobs, args.leader_quiet if checkpoint else None,
-                           args.leader_forces_only and checkpoint is not None)
+                           args.leader_forces_only and checkpoint is not None, roles=args.learned)
         episodes[name] = eps
         rows.append(summarise(name, eps))
         print(f"{name}: satisfied {rows[-1]['satisfaction_rate']:.2%} "

@@ -88,7 +88,18 @@ def test_a_run_starts_from_the_clone_its_network_and_its_observation_statistics(
     sampled = filters["leader_0"].n  # the leader's filter saw the run's steps alone
     for agent in ("follower_0", "follower_1"):  # each follower's, the clone's data and then the same steps
         assert filters[agent].n == int(stats["count"]) + sampled
-    assert json.loads((out / "run.json").read_text())["init_followers"] == str(clone)
+    run_meta = json.loads((out / "run.json").read_text())
+    assert run_meta["init_followers"] == str(clone)
+    # evaluate_multiagent.py --learned follower: the run's followers beside the paper's leader as an agent
+    from train import evaluate_multiagent
+
+    assert evaluate_multiagent.main(["--run", str(out), "--learned", "follower", "--episodes", "1", "--no-baseline",
+                                     "--out", str(tmp_path / "eval")]) == 0
+    row = json.loads((tmp_path / "eval" / "results.json").read_text())["episodes"]["learned follower"][0]
+    direct = evaluate_multiagent.run_episode(evaluate_multiagent.episode_env_config(run_meta["env_config"]), 10000,
+                                             {"follower": train_multiagent.load_policies(final)["follower"]})
+    assert {k: v for k, v in row.items() if k != "wall_seconds"} == json.loads(json.dumps(
+        {k: v for k, v in direct.items() if k != "wall_seconds"}))
     # what the clone cannot start
     damping = train_multiagent.CONFIG_DIR / "rllib_reach_team.yml"
     for argv, message in ((["--roles", "leader"], "followers must learn"),
