@@ -135,3 +135,34 @@ def test_role_training_overrides_one_learning_roles_training_and_refuses_the_res
         train_multiagent.role_training({"role_training": {"follower": {"lr": 1e-5}}}, ["leader"])
     with pytest.raises(ValueError, match="role_training.leader"):
         train_multiagent.role_training({"role_training": {"leader": {"learning_rate": 1e-5}}}, ["leader"])
+
+
+def test_the_reference_team_with_no_analytic_controller_meets_the_targets_on_held_out_tasks():
+    """train/reference/rllib_team_cloned (raw-wrench followers cloned from the paper's, a leader
+    learned by PPO beside them; policies and filter only) on held-out seeds 30000-30009: no law
+    runs inside the env, >= 8 of 10 tasks met, each follower's load share in 0.8-1.2, after the
+    release the slab at rest (< 0.01 m/s) within 5 cm of where the leader let go, the squeeze within
+    twice the paper's followers' (2.08 N beside PPC), the leader's force far below the team's learned
+    without its cost (0.47 of 64 N). Measured: 10 of 10, every follower target, 3.2 N, 0.065 of the
+    leader's limit, load share 0.95-0.99, drift at most 2.5 cm."""
+    from pathlib import Path
+
+    from train import evaluate_multiagent
+
+    reference = Path(train_multiagent.__file__).resolve().parent / "reference" / "rllib_team_cloned"
+    meta = json.loads((reference / "run.json").read_text())
+    assert meta["roles"] == ["follower", "leader"] and meta["env_config"]["baseline_roles"] == []
+    assert meta["env_config"]["follower_action"] == "wrench" and meta["hyperparameters"]["frozen_roles"] == ["follower"]
+    penv = train_multiagent.parallel_env_for(meta["env_config"])
+    assert not penv.follower_laws_inside  # no analytic controller inside: every wrench is a policy's
+    penv.close()
+    episodes = evaluate_multiagent.run_episodes(meta["env_config"], range(30_000, 30_010), reference, jobs=2)
+    rows = [(e["seed"], e["robustness"], e["termination"], e["internal_force_N"], e.get("release_drift_m"))
+            for e in episodes]
+    assert sum(e["satisfied"] for e in episodes) >= 8, rows
+    assert np.mean([e["internal_force_N"] for e in episodes]) < 2 * 2.08, rows
+    assert np.mean([e["leader_force"] for e in episodes]) < 0.15, rows
+    for e in episodes:
+        if e["termination"] is None:
+            assert all(0.8 <= s <= 1.2 for s in e["load_share_per_follower"]), e
+            assert e["release_speed"] < 0.01 and e["release_drift_m"] < 0.05, e
