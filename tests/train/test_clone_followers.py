@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
+from tests.train.test_multiagent import assert_team_targets
 from train import clone_followers, train_multiagent
 
 WRENCH_TEAM = train_multiagent.CONFIG_DIR / "rllib_reach_team_wrench.yml"
@@ -156,13 +157,4 @@ def test_the_reference_team_with_no_analytic_controller_meets_the_targets_on_hel
     penv = train_multiagent.parallel_env_for(meta["env_config"])
     assert not penv.follower_laws_inside  # no analytic controller inside: every wrench is a policy's
     penv.close()
-    episodes = evaluate_multiagent.run_episodes(meta["env_config"], range(30_000, 30_010), reference, jobs=2)
-    rows = [(e["seed"], e["robustness"], e["termination"], e["internal_force_N"], e.get("release_drift_m"))
-            for e in episodes]
-    assert sum(e["satisfied"] for e in episodes) >= 8, rows
-    assert np.mean([e["internal_force_N"] for e in episodes]) < 2 * 2.08, rows
-    assert np.mean([e["leader_force"] for e in episodes]) < 0.15, rows
-    for e in episodes:
-        if e["termination"] is None:
-            assert all(0.8 <= s <= 1.2 for s in e["load_share_per_follower"]), e
-            assert e["release_speed"] < 0.01 and e["release_drift_m"] < 0.05, e
+    assert_team_targets(evaluate_multiagent.run_episodes(meta["env_config"], range(30_000, 30_010), reference, jobs=2))

@@ -377,9 +377,15 @@ def test_the_reference_rllib_team_meets_the_targets_on_held_out_tasks_with_no_pp
     assert meta["roles"] == ["follower", "leader"] and meta["env_config"]["baseline_roles"] == []
     assert meta["env_config"]["leader_role"]["weight"] > 0 and meta["env_config"]["leader_action"] == "force"
     assert set(train_multiagent.observation_filters(reference)) == {"follower", "leader"}
-    episodes = evaluate_multiagent.run_episodes(meta["env_config"], range(30_000, 30_010), reference, jobs=2)
+    assert_team_targets(evaluate_multiagent.run_episodes(meta["env_config"], range(30_000, 30_010), reference, jobs=2))
+
+
+def assert_team_targets(episodes):
+    """A learned team's held-out episodes against the issue's targets: >= 80 % met, the squeeze
+    within twice the paper's followers' 2.08 N, the leader's force under 0.15 of its limit, and
+    every episode that ends without a failure inside every follower range."""
     rows = [(e["seed"], e["robustness"], e["termination"], e["internal_force_N"], e["leader_force"]) for e in episodes]
-    assert sum(e["satisfied"] for e in episodes) >= 8, rows
+    assert sum(e["satisfied"] for e in episodes) >= 0.8 * len(episodes), rows
     assert np.mean([e["internal_force_N"] for e in episodes]) < 2 * 2.08, rows
     assert np.mean([e["leader_force"] for e in episodes]) < 0.15, rows
     for e in episodes:
