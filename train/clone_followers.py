@@ -176,6 +176,9 @@ def parse_args(argv=None):
     ap.add_argument("--seed", type=nonnegative_int, default=0, help="the network's and the fit's seed")
     ap.add_argument("--out", default="runs/follower_clone")
     args = ap.parse_args(argv)
+    if 9000 + args.validate_episodes > EVAL_SEED_START:
+        ap.error(f"--validate-episodes {args.validate_episodes}: validation seeds from 9000 would reach the held-out "
+                 f"seeds (from {EVAL_SEED_START})")
     if args.seed_start + args.episodes > 9000:
         ap.error(f"--seed-start {args.seed_start} + --episodes {args.episodes}: collection seeds must stay below "
                  "9000 (9000-9999 validate, 10000 on are held out)")
@@ -222,8 +225,7 @@ def main(argv=None) -> int:
                            "seconds": collect_s},
             "fit": {**report, "epochs": args.epochs, "seconds": fit_s}}
     if args.validate_episodes:
-        seeds = range(9000, 9000 + args.validate_episodes)
-        assert seeds[-1] < EVAL_SEED_START
+        seeds = range(9000, 9000 + args.validate_episodes)  # training seeds, below the held-out (parse_args)
         eval_config = episode_env_config(config)  # run_episode gives each its 20 s release
         clone = map_episodes(_validate_request, [(str(out), model, clip, eval_config, s) for s in seeds], args.jobs)
         paper = run_episodes(eval_config, seeds, None, args.jobs)

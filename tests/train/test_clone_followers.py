@@ -42,6 +42,14 @@ def test_collected_actions_are_the_papers_followers_carrying_their_share_and_rel
         clone_followers.collection_config({**config, "follower_action": "damping"}, 2.0)
 
 
+def test_collection_and_validation_seeds_stay_below_the_held_out_ones(capsys):
+    for argv, message in ((["--seed-start", "8990", "--episodes", "20"], "below 9000"),
+                          (["--validate-episodes", "1001"], "held-out")):
+        with pytest.raises(SystemExit):
+            clone_followers.parse_args(argv)
+        assert message in capsys.readouterr().err
+
+
 def test_the_fit_regresses_the_modules_mean_onto_a_known_function():
     """The regression reaches a smooth function of the observation, entry by entry, the small
     entries (an action's weight share is 0.015) as well as the large."""
