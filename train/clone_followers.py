@@ -42,7 +42,13 @@ from coopenv.cli import nonnegative_int, positive_int  # noqa: E402
 from coopenv.stl import EVAL_SEED_START  # noqa: E402
 from train.common import map_episodes  # noqa: E402
 from train.evaluate_multiagent import episode_env_config, run_episodes, validation_score  # noqa: E402
-from train.train_multiagent import env_config_for, load_config, module_predictor  # noqa: E402
+from train.train_multiagent import (  # noqa: E402
+    env_config_for,
+    load_config,
+    module_predictor,
+    observation_filter_clip,
+    standardised,
+)
 
 STATS_FILE = "observation_stats.npz"
 MODULE_FILE = "module_state.pkl"
@@ -153,11 +159,16 @@ def clone_predictor(folder: str | Path, model: dict, clip: float):
     return module_predictor(module, (stats["mean"], stats["std"], clip))
 
 
+_CLONES: dict = {}  # a worker's loaded clone, by folder: built once, not once an episode
+
+
 def _validate_request(request):
     folder, model, clip, env_config, seed = request
     from train.evaluate_multiagent import run_episode
 
-    return run_episode(env_config, seed, {"follower": clone_predictor(folder, model, clip)})
+    if folder not in _CLONES:
+        _CLONES[folder] = clone_predictor(folder, model, clip)
+    return run_episode(env_config, seed, {"follower": _CLONES[folder]})
 
 
 def parse_args(argv=None):
@@ -208,14 +219,15 @@ def main(argv=None) -> int:
     y = np.concatenate([p[1] for p in parts])
     collect_s = time.perf_counter() - t0
     mean, std = x.mean(axis=0), x.std(axis=0, ddof=1)
-    clip = float((args.cfg.get("observation_filter") or {}).get("clip", 10.0))
-    xs = np.clip((x - mean) / (std + 1e-6), -clip, clip).astype(np.float32)  # as RLlib's MeanStdFilter
+    clip = observation_filter_clip(args.cfg) or 10.0
+    xs = standardised(x, mean, std, clip)
     model = dict(args.cfg.get("model", {}))
     module = build_module(model, x.shape[1], y.shape[1])
     report = fit(module, xs, y, args.epochs, args.seed)
     with open(out / MODULE_FILE, "wb") as fh:
         pickle.dump(module.get_state(), fh)
     np.savez(out / STATS_FILE, mean=mean, std=std, count=np.array(len(x)))
+    _CLONES.pop(str(out), None)  # a clone written again in this process is loaded again
     fit_s = time.perf_counter() - t0 - collect_s
     print(f"collected {len(x)} follower steps from {args.episodes} episodes ({collect_s:.0f} s); fit {fit_s:.0f} s: "
           f"r2 {np.round(report['r2'], 3).tolist()}", flush=True)

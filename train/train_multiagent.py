@@ -555,6 +555,13 @@ def observation_filters(checkpoint: str | Path) -> dict:
     return out
 
 
+def standardised(x, mean, std, clip: float):
+    """Observations as RLlib's MeanStdFilter maps them (1e-6 its SMALL_NUMBER), as float32."""
+    import numpy as np
+
+    return np.clip((np.asarray(x) - mean) / (std + 1e-6), -clip, clip).astype(np.float32)
+
+
 def module_predictor(module, standardise=None):
     """``predict(obs) -> action`` of an RLModule: the deterministic action (the Gaussian's mean,
     clipped to [-1, 1]) of the observation standardised by ``(mean, std, clip)`` as RLlib's
@@ -564,9 +571,8 @@ def module_predictor(module, standardise=None):
 
     def predict(obs):
         x = np.asarray(obs, dtype=np.float32)
-        if standardise is not None:  # as RLlib's MeanStdFilter (1e-6 its SMALL_NUMBER)
-            mean, std, clip = standardise
-            x = np.clip((x - mean) / (std + 1e-6), -clip, clip).astype(np.float32)
+        if standardise is not None:
+            x = standardised(x, *standardise)
         with torch.no_grad():
             dist = module.forward_inference({"obs": torch.as_tensor(x)[None]})["action_dist_inputs"][0].numpy()
         mean_action = dist[: dist.shape[0] // 2]
