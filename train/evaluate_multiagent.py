@@ -257,9 +257,22 @@ def validation_score(episodes: list[dict], roles) -> dict:
     if not episodes:
         raise ValueError("validation_score: no episodes")
     followers_learn = "follower" in roles
-    return {"passed": int(sum(meets_targets(e, followers_learn) for e in episodes)),
-            "satisfied": int(sum(e["satisfied"] for e in episodes)), "episodes": len(episodes),
-            "robustness_mean": float(np.mean([e["robustness"] for e in episodes]))}
+    score = {"passed": int(sum(meets_targets(e, followers_learn) for e in episodes)),
+             "satisfied": int(sum(e["satisfied"] for e in episodes)), "episodes": len(episodes),
+             "robustness_mean": float(np.mean([e["robustness"] for e in episodes]))}
+    if followers_learn:  # the follower metrics' curve (means as summarise's; NaN where no episode has one)
+        shares = [s for e in episodes for s in e["load_share_per_follower"]]
+        score["followers"] = {"load_share_min": float(min(shares, default=math.nan)),
+                              "load_share_max": float(max(shares, default=math.nan)),
+                              **{k: finite_mean(episodes, k) for k in ("internal_force_N", "release_speed",
+                                                                       "release_drift_m")}}
+    return score
+
+
+def finite_mean(episodes: list[dict], key: str) -> float:
+    """The mean of ``key`` over the episodes that report it finite (NaN where none does)."""
+    vals = [e[key] for e in episodes if e.get(key) is not None and np.isfinite(e[key])]
+    return float(np.mean(vals)) if vals else math.nan
 
 
 def summarise(name: str, eps: list[dict]) -> dict:
@@ -268,8 +281,7 @@ def summarise(name: str, eps: list[dict]) -> dict:
     rho = np.array([e["robustness"] for e in eps])
 
     def mean(key):
-        vals = [e[key] for e in eps if key in e and e[key] is not None and np.isfinite(e[key])]
-        return float(np.mean(vals)) if vals else math.nan
+        return finite_mean(eps, key)
 
     return {
         "controllers": name, "episodes": n, "satisfaction_rate": k / n, "satisfaction_ci95": list(wilson(k, n)),

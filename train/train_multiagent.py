@@ -11,7 +11,8 @@ leader``) and "both learned" (``--roles follower leader``) are one flag. Followe
 residual wrenches added to the paper's law at every physics step (the env's default action mode) or,
 with ``follower_action: damping`` in ``env_kwargs``, by scaling the law's damping (a variable impedance),
 or, with ``follower_action: wrench``, by their raw wrench, no law inside; ``--init-followers DIR``
-starts such followers from a clone of the paper's (:mod:`train.clone_followers`).
+starts such followers from a clone of the paper's (:mod:`train.clone_followers`), which PPO can then
+fine-tune after a critic warm-up (``rllib_reach_team_finetune.yml``).
 
 Hyperparameters come from ``train/configs/rllib_{task}.yml`` (or ``--config``); besides PPOConfig's
 sections it may hold ``observation_filter`` (RLlib's MeanStdFilter connector on every env runner:
@@ -21,8 +22,12 @@ them) and ``log_std_init`` (a state-independent log standard deviation of the Ga
 started at this value as SB3's ``log_std_init``: RLlib's default starts at 0, a standard deviation
 of one full action unit; a number for every learning role, or a mapping ``{role: number}`` that
 names each of them), ``role_training`` (``{role: {training key: value}}``: one role's module
-trained with its own ``lr`` or other PPOConfig.training keys) and ``frozen_roles`` (roles that act
-with the policy ``--init-followers`` started them with, never trained). Sampling scales
+trained with its own ``lr`` or other PPOConfig.training keys), ``frozen_roles`` (roles that act
+with the policy ``--init-followers`` or ``--init-leader`` started them with, never trained) and
+``critic_warmup`` (``{role: iterations}``: the first iterations in which that role's critic learns
+while its actor is held, :class:`train.rllib_learners.CriticWarmupPPOTorchLearner`). ``--init-leader
+CHECKPOINT`` starts the leader from a finished run's checkpoint (network and observation
+statistics; it keeps its log std). Sampling scales
 with ``--num-env-runners`` (Ray actors, one CPU each, on this machine or on a cluster given by
 ``--address``: start it with ``ray start --head`` and join machines with ``ray start --address``).
 Writes into ``--out``: run.json (command, config, per-iteration progress), checkpoints/iter_N
@@ -205,16 +210,45 @@ def role_training(cfg: dict, roles) -> dict:
     return out
 
 
-def init_followers(algo, module_state: dict, stats: dict) -> None:
-    """Start the follower policy from a clone (:mod:`train.clone_followers`): its RLModule state
-    on the learner (sent on to the env runners), and its observation statistics in every env
-    runner's observation filter, for each follower agent, as if that filter had seen the clone's
-    data (the clone was fitted on observations so standardised; its critic is untrained)."""
+def critic_warmup(cfg: dict, roles) -> dict[str, int]:
+    """``critic_warmup`` of a hyperparameter dict: ``{role: iterations}``, the first training
+    iterations in which that role's critic learns and its actor is held
+    (:class:`train.rllib_learners.CriticWarmupPPOTorchLearner`): a policy started from a clone
+    acts as the clone while its value function learns that policy's returns. A role that does not
+    learn or is frozen, a count that is not a positive integer, and a config whose actor and
+    critic share layers (``model.vf_share_layers``) are refused by name."""
+    section = cfg.get("critic_warmup") or {}
+    if not isinstance(section, dict):
+        raise ValueError(f"critic_warmup must be a mapping {{role: iterations}}, got {section!r}")
+    trained = set(roles) - set(frozen_roles(cfg, roles))
+    for role, count in section.items():
+        if role not in trained:
+            raise ValueError(f"critic_warmup: {role!r} is not a trained role ({sorted(trained)})")
+        if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+            raise ValueError(f"critic_warmup.{role} must be a positive number of iterations, got {count!r}")
+    if section and cfg.get("model", {}).get("vf_share_layers", True):
+        raise ValueError("critic_warmup holds the actor while the critic learns: it needs model.vf_share_layers "
+                         f"false, got {cfg.get('model', {}).get('vf_share_layers', True)!r}")
+    return dict(section)
+
+
+def actors_held(warmup: dict[str, int], iteration: int) -> list[str]:
+    """The roles whose actor is held in training iteration ``iteration`` (counted from 1)."""
+    return sorted(role for role, count in warmup.items() if iteration <= count)
+
+
+def init_role(algo, role: str, module_state: dict, stats: dict) -> None:
+    """Start a role's policy from elsewhere: its RLModule state on the learner (sent on to the
+    env runners), and its observation statistics ``{"mean", "std", "count"}`` in every env
+    runner's observation filter, for each agent of the role, as if that filter had seen the data
+    the policy was fitted or trained on (deltas zero, so merges do not count them again). The
+    followers from a clone (``--init-followers``, :mod:`train.clone_followers`: its critic
+    untrained), the leader from a finished run's checkpoint (``--init-leader``)."""
     from ray.rllib.connectors.env_to_module.mean_std_filter import MeanStdFilter
     from ray.rllib.utils.filter import RunningStat
 
     def load(learner):
-        learner.module["follower"].set_state(module_state)
+        learner.module[role].set_state(module_state)
 
     algo.learner_group.foreach_learner(load)
     algo.env_runner_group.sync_weights(from_worker_or_learner_group=algo.learner_group, inference_only=True)
@@ -228,16 +262,31 @@ def init_followers(algo, module_state: dict, stats: dict) -> None:
     def seed_filter(env_runner):
         filters = [c for c in env_runner._env_to_module.connectors if isinstance(c, MeanStdFilter)]
         if not filters:
-            raise ValueError("--init-followers: the clone was fitted on standardised observations; the config "
+            raise ValueError(f"--init-{role}s: the {role} policy acts on standardised observations; the config "
                              "needs observation_filter")
         for connector in filters:
             state = connector.get_state()
             for agent_id in state:
-                if policy_for(agent_id) == "follower":
+                if policy_for(agent_id) == role:
                     state[agent_id]["running_stats"] = running
             connector.set_state(state)
 
     algo.env_runner_group.foreach_env_runner(seed_filter, local_env_runner=True)
+
+
+def checkpoint_role(checkpoint: str | Path, role: str) -> tuple[dict, dict]:
+    """``(module_state, stats)`` of one role in an RLlib checkpoint of this script, as
+    :func:`init_role` takes them (the filter's statistics of the role's agents pooled)."""
+    import pickle
+
+    path = Path(checkpoint) / "learner_group" / "learner" / "rl_module" / role / "module_state.pkl"
+    if not path.is_file():
+        raise ValueError(f"--init-{role}: no {role} module in checkpoint {str(checkpoint)!r}")
+    stats = filter_statistics(checkpoint).get(role)
+    if stats is None:
+        raise ValueError(f"--init-{role}: checkpoint {str(checkpoint)!r} has no observation filter for the {role}")
+    with open(path, "rb") as fh:
+        return pickle.load(fh), stats
 
 
 def build_config(args, cfg: dict):
@@ -258,11 +307,16 @@ def build_config(args, cfg: dict):
     model = dict(cfg.get("model", {}))
     if cfg.get("log_std_init") is not None:
         model["free_log_std"] = True  # one parameter per action dimension, as SB3's Gaussian
+    learners = {"num_learners": 0}
+    if critic_warmup(cfg, roles):
+        from train.rllib_learners import CriticWarmupPPOTorchLearner
+
+        learners["learner_class"] = CriticWarmupPPOTorchLearner
     return (
         PPOConfig()
         .environment(ENV_NAME, env_config=env_config)
         .env_runners(num_env_runners=args.num_env_runners, **sampling)
-        .learners(num_learners=0)
+        .learners(**learners)
         .training(**cfg["training"])
         .multi_agent(policies=set(roles), policy_mapping_fn=policy_for,
                      policies_to_train=[r for r in roles if r not in frozen_roles(cfg, roles)],
@@ -273,6 +327,13 @@ def build_config(args, cfg: dict):
         )
         .debugging(seed=args.seed)
     )
+
+
+def fresh_roles(args) -> list[str]:
+    """The learning roles whose log std ``log_std_init`` starts: all but a leader that
+    ``--init-leader`` (or the run resumed) started from a checkpoint, which keeps that one's."""
+    from_checkpoint = args.init_leader is not None or bool((args.previous or {}).get("init_leader"))
+    return [r for r in dict.fromkeys(args.roles) if not (r == "leader" and from_checkpoint)]
 
 
 def parse_args(argv=None):
@@ -302,6 +363,9 @@ def parse_args(argv=None):
     ap.add_argument("--init-followers", metavar="DIR", default=None,
                     help="start the follower policy from a clone of the paper's raw-wrench followers "
                          "(train/clone_followers.py's folder): its network and observation statistics")
+    ap.add_argument("--init-leader", metavar="CHECKPOINT", default=None,
+                    help="start the leader policy from a checkpoint of this script (its network and observation "
+                         "statistics), e.g. a finished team run's checkpoints/best")
     ap.add_argument("--resume", metavar="DIR", default=None,
                     help="continue the run saved in DIR from its final checkpoint (its task, team, roles, seed and "
                          "hyperparameters; --iterations and --max-minutes count the whole run)")
@@ -315,6 +379,11 @@ def parse_args(argv=None):
             ap.error("--init-followers starts a new run: not with --resume or --validate-run")
         if "follower" not in args.roles:
             ap.error("--init-followers: the followers must learn (--roles follower ...)")
+    if args.init_leader is not None:
+        if args.resume is not None or args.validate_run is not None:
+            ap.error("--init-leader starts a new run: not with --resume or --validate-run")
+        if "leader" not in args.roles:
+            ap.error("--init-leader: the leader must learn (--roles ... leader)")
     if args.validate_run is not None:
         if args.resume is not None:
             ap.error("--validate-run and --resume: give one")
@@ -334,10 +403,14 @@ def parse_args(argv=None):
     try:
         args.cfg = args.previous["hyperparameters"] if args.previous else load_config(args.task, args.config)
         observation_filter_clip(args.cfg)
-        initial_log_stds(args.cfg, args.roles)
+        started = {"follower": args.init_followers, "leader": args.init_leader}
+        unstarted = [r for r in frozen_roles(args.cfg, args.roles) if started[r] is None]
+        if unstarted and args.resume is None:
+            raise ValueError(f"frozen_roles {args.cfg['frozen_roles']}: a frozen role starts from --init-followers "
+                             f"or --init-leader (none for {unstarted})")
+        initial_log_stds(args.cfg, fresh_roles(args))
         role_training(args.cfg, args.roles)
-        if frozen_roles(args.cfg, args.roles) and args.init_followers is None and args.resume is None:
-            raise ValueError(f"frozen_roles {args.cfg['frozen_roles']}: a frozen role starts from --init-followers")
+        critic_warmup(args.cfg, args.roles)
         extra = args.cfg.get("env_kwargs")
         penv = parallel_env_for(env_config_for(args.task, args.n_followers, args.roles, extra))
         penv.close()
@@ -352,6 +425,16 @@ def parse_args(argv=None):
             if args.clone[1]["mean"].shape != (size,):
                 raise ValueError(f"--init-followers: the clone observes {args.clone[1]['mean'].shape[0]} entries, "
                                  f"the followers {size}")
+        if args.init_leader is not None:
+            args.leader_start = checkpoint_role(Path(args.init_leader).resolve(), "leader")
+            state, stats = args.leader_start
+            size, actions = penv.observation_space("leader_0").shape[0], penv.action_space("leader_0").shape[0]
+            if stats["mean"].shape != (size,):
+                raise ValueError(f"--init-leader: the checkpoint's leader observes {stats['mean'].shape[0]} entries, "
+                                 f"this config's {size} (its leader_wrapper must match)")
+            if "pi.log_std" in state and tuple(state["pi.log_std"].shape) != (actions,):
+                raise ValueError(f"--init-leader: the checkpoint's leader acts with {state['pi.log_std'].shape[0]} "
+                                 f"entries, this config's {actions} (its leader_action must match)")
     except ValueError as exc:
         ap.error(str(exc))
     return args
@@ -466,9 +549,12 @@ def main(argv=None) -> int:
         }
         algo = config.build_algo()
         if args.init_followers is not None:
-            init_followers(algo, *args.clone)
+            init_role(algo, "follower", *args.clone)
             meta["init_followers"] = str(args.init_followers)
-        log_stds = initial_log_stds(args.cfg, meta["roles"])
+        if args.init_leader is not None:
+            init_role(algo, "leader", *args.leader_start)
+            meta["init_leader"] = str(args.init_leader)
+        log_stds = initial_log_stds(args.cfg, fresh_roles(args))
         if log_stds is not None:
             set_log_std(algo, log_stds)
         done = {"iteration": 0, "wall_seconds": 0.0, "env_steps": 0}
@@ -477,8 +563,13 @@ def main(argv=None) -> int:
     stop = {}
     previous = {sig: signal.signal(sig, lambda signum, _f: stop.setdefault("signal", signal.Signals(signum).name))
                 for sig in (signal.SIGINT, signal.SIGTERM)}
+    warmup = critic_warmup(args.cfg, meta["roles"])
+    held = None
     try:
         for it in range(done["iteration"] + 1, args.iterations + 1):
+            if warmup and actors_held(warmup, it) != held:
+                held = actors_held(warmup, it)
+                algo.learner_group.foreach_learner(lambda learner, ids=tuple(held): learner.hold_actors(ids))
             result = algo.train()
             steps = _metric(result, "env_runners/num_env_steps_sampled_lifetime", "num_env_steps_sampled_lifetime")
             if steps_offset is None:  # a restored algorithm may count its env steps from zero again
@@ -490,6 +581,8 @@ def main(argv=None) -> int:
                 "episode_return_mean": _metric(result, "env_runners/episode_return_mean"),
                 "episode_len_mean": _metric(result, "env_runners/episode_len_mean"),
             }
+            if warmup:
+                row["actors_held"] = held
             meta["iterations"].append(row)
             print(f"iter {it:4d}  {row['wall_seconds']:7.1f} s  env steps {row['env_steps']}  "
                   f"return {row['episode_return_mean']:.3f}  length {row['episode_len_mean']:.1f}", flush=True)
@@ -522,10 +615,10 @@ def main(argv=None) -> int:
     return 0
 
 
-def observation_filters(checkpoint: str | Path) -> dict:
-    """``{role: (mean, std, clip)}``: the MeanStdFilter statistics saved in an RLlib checkpoint
-    (``observation_filter``), the agents of one role pooled (followers share one policy, so a
-    team of another size reads the same statistics); ``{}`` for a run without the filter."""
+def filter_statistics(checkpoint: str | Path) -> dict:
+    """``{role: {"mean", "std", "count", "clip"}}``: the MeanStdFilter statistics saved in an RLlib
+    checkpoint (``observation_filter``), the agents of one role pooled (followers share one
+    policy, so a team of another size reads the same statistics); ``{}`` for a run without the filter."""
     import pickle
 
     import numpy as np
@@ -551,8 +644,14 @@ def observation_filters(checkpoint: str | Path) -> dict:
         mean = (n[:, None] * means).sum(axis=0) / n.sum()  # pooled (Chan et al.): the stats of all the role's steps
         sum_sq = sum(st.sum_sq_diff_array for st in stats) + (n[:, None] * (means - mean) ** 2).sum(axis=0)
         std = np.sqrt(np.maximum(sum_sq / (n.sum() - 1.0), 0.0))
-        out[role] = (mean, std, float(states[0]["clip_by_value"]))
+        out[role] = {"mean": mean, "std": std, "count": int(n.sum()), "clip": float(states[0]["clip_by_value"])}
     return out
+
+
+def observation_filters(checkpoint: str | Path) -> dict:
+    """``{role: (mean, std, clip)}`` of :func:`filter_statistics`: how the env runners
+    standardised each role's observations."""
+    return {role: (s["mean"], s["std"], s["clip"]) for role, s in filter_statistics(checkpoint).items()}
 
 
 def standardised(x, mean, std, clip: float):

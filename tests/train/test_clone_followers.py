@@ -12,6 +12,25 @@ from tests.train.test_multiagent import assert_team_targets
 from train import clone_followers, train_multiagent
 
 WRENCH_TEAM = train_multiagent.CONFIG_DIR / "rllib_reach_team_wrench.yml"
+TEAM_FINETUNE = train_multiagent.CONFIG_DIR / "rllib_reach_team_finetune.yml"
+REFERENCE_TEAM = train_multiagent.ROOT / "train" / "reference" / "rllib_team_cloned"
+
+
+@pytest.fixture(scope="module")
+def tiny_clone(tmp_path_factory):
+    """A clone of the paper's followers from two short episodes (the pipeline, not a good fit)."""
+    clone = tmp_path_factory.mktemp("clone")
+    assert clone_followers.main(["--episodes", "2", "--epochs", "2", "--validate-episodes", "1", "--jobs", "1",
+                                 "--release-seconds", "2", "--out", str(clone)]) == 0
+    return clone
+
+
+def _tiny(cfg: dict, path):
+    """``cfg`` with iterations of 256 env steps, one epoch, written to ``path``."""
+    cfg["training"].update(train_batch_size_per_learner=256, minibatch_size=128, num_epochs=1)
+    cfg["env_runners"]["rollout_fragment_length"] = 256
+    path.write_text(yaml.safe_dump(cfg))
+    return str(path)
 
 
 def _env_config():
@@ -67,23 +86,20 @@ def test_the_fit_regresses_the_modules_mean_onto_a_known_function():
     assert abs(mean[:, 1].mean() - 0.015) < 0.002  # the share's scale of bias, kept
 
 
-def test_a_run_starts_from_the_clone_its_network_and_its_observation_statistics(tmp_path, capsys):
-    clone = tmp_path / "clone"
-    assert clone_followers.main(["--episodes", "2", "--epochs", "2", "--validate-episodes", "1", "--jobs", "1",
-                                 "--release-seconds", "2", "--out", str(clone)]) == 0
+def test_a_run_starts_from_the_clone_its_network_and_its_observation_statistics(tiny_clone, tmp_path, capsys):
+    clone = tiny_clone
     meta = json.loads((clone / "clone.json").read_text())
     assert meta["collection"]["seeds"] == [8000, 8001] and set(meta["validation"]) == {
         "clone + PPC leader", "paper's followers + PPC leader"}
     state, stats = clone_followers.load_clone(clone)
     cfg = yaml.safe_load(open(WRENCH_TEAM))
-    cfg["training"].update(train_batch_size_per_learner=256, minibatch_size=128, num_epochs=1, lr=1e-6)
-    cfg["env_runners"]["rollout_fragment_length"] = 256
+    cfg["training"]["lr"] = 1e-6
     cfg["frozen_roles"] = ["follower"]  # the clone acts, never trained: its weights stay exactly
-    (tmp_path / "tiny.yml").write_text(yaml.safe_dump(cfg))
+    tiny = _tiny(cfg, tmp_path / "tiny.yml")
     out = tmp_path / "run"
     assert train_multiagent.main(["--roles", "follower", "leader", "--iterations", "1", "--num-env-runners", "0",
                                   "--num-cpus", "1", "--init-followers", str(clone),
-                                  "--config", str(tmp_path / "tiny.yml"), "--out", str(out)]) == 0
+                                  "--config", tiny, "--out", str(out)]) == 0
     final = out / "checkpoints" / "final"
     trained = pickle.load(open(final / "learner_group" / "learner" / "rl_module" / "follower" / "module_state.pkl",
                                "rb"))
@@ -154,11 +170,10 @@ def test_the_reference_team_with_no_analytic_controller_meets_the_targets_on_hel
     twice the paper's followers' (2.08 N beside PPC), the leader's force far below the team's learned
     without its cost (0.47 of 64 N). Measured: 10 of 10, every follower target, 3.2 N, 0.065 of the
     leader's limit, load share 0.95-0.99, drift at most 2.5 cm."""
-    from pathlib import Path
 
     from train import evaluate_multiagent
 
-    reference = Path(train_multiagent.__file__).resolve().parent / "reference" / "rllib_team_cloned"
+    reference = REFERENCE_TEAM
     meta = json.loads((reference / "run.json").read_text())
     assert meta["roles"] == ["follower", "leader"] and meta["env_config"]["baseline_roles"] == []
     assert meta["env_config"]["follower_action"] == "wrench" and meta["hyperparameters"]["frozen_roles"] == ["follower"]
@@ -166,3 +181,85 @@ def test_the_reference_team_with_no_analytic_controller_meets_the_targets_on_hel
     assert not penv.follower_laws_inside  # no analytic controller inside: every wrench is a policy's
     penv.close()
     assert_team_targets(evaluate_multiagent.run_episodes(meta["env_config"], range(30_000, 30_010), reference, jobs=2))
+
+
+def _module_state(checkpoint, role="follower"):
+    return pickle.load(open(checkpoint / "learner_group" / "learner" / "rl_module" / role / "module_state.pkl", "rb"))
+
+
+def test_critic_warmup_holds_the_clones_actor_while_its_critic_learns_then_releases_it(tiny_clone, tmp_path):
+    """rllib_reach_team_finetune.yml: the followers from a clone, the leader from a finished team's
+    checkpoint (frozen, its own log std and filter statistics kept). In the held iteration the
+    followers' actor (its encoder, the Gaussian's head, the log std) stays the clone's bit for bit
+    while their critic moves; the next iteration trains both; the leader never moves."""
+    from ray.rllib.utils.filter import RunningStat
+
+    from train.rllib_learners import CRITIC_PARAMETER_PREFIXES
+
+    state, _ = clone_followers.load_clone(tiny_clone)
+    leader_state, leader_stats = train_multiagent.checkpoint_role(REFERENCE_TEAM, "leader")
+    cfg = yaml.safe_load(open(TEAM_FINETUNE))
+    cfg["training"]["lr"] = 1e-3
+    cfg["critic_warmup"] = {"follower": 1}
+    out = tmp_path / "run"
+    assert train_multiagent.main(["--roles", "follower", "leader", "--iterations", "2", "--num-env-runners", "0",
+                                  "--num-cpus", "1", "--checkpoint-every", "1", "--init-followers", str(tiny_clone),
+                                  "--init-leader", str(REFERENCE_TEAM), "--config", _tiny(cfg, tmp_path / "tiny.yml"),
+                                  "--out", str(out)]) == 0
+    held, released = (_module_state(out / "checkpoints" / name) for name in ("iter_1", "iter_2"))
+    critic = [k for k in state if k.startswith(CRITIC_PARAMETER_PREFIXES)]
+    actor = [k for k in state if k not in critic and k != "pi.log_std"]
+    assert critic and actor and all(k.startswith(("encoder.actor_encoder.", "pi.")) for k in actor)
+    for key in actor:
+        np.testing.assert_array_equal(held[key], state[key])
+    np.testing.assert_allclose(held["pi.log_std"], cfg["log_std_init"]["follower"], atol=1e-6)
+    assert any(not np.array_equal(held[k], state[k]) for k in critic)
+    assert any(not np.array_equal(released[k], held[k]) for k in [*actor, "pi.log_std"])
+    leader = _module_state(out / "checkpoints" / "iter_2", "leader")
+    for key, value in leader_state.items():  # frozen, and its log std the checkpoint's, not log_std_init's
+        np.testing.assert_array_equal(leader[key], value)
+    connectors = out / "checkpoints" / "iter_2" / "env_runner" / "env_to_module_connector"
+    filters = pickle.load(open(connectors / "PerAgentMeanStdFilter" / "state.pkl", "rb"))
+    seen = RunningStat.from_state(filters["leader_0"]["running_stats"][0]).n
+    assert seen > leader_stats["count"]  # the checkpoint's statistics, then this run's steps
+    meta = json.loads((out / "run.json").read_text())
+    assert [row["actors_held"] for row in meta["iterations"]] == [["follower"], []]
+    assert meta["init_leader"] == str(REFERENCE_TEAM)
+
+
+def test_init_leader_needs_a_learning_leader_a_checkpoint_with_one_and_matching_features(tmp_path, capsys):
+    for argv, message in ((["--roles", "follower"], "leader must learn"),
+                          (["--roles", "follower", "leader", "--init-leader", str(tmp_path)], "no leader module"),
+                          (["--roles", "follower", "leader", "--resume", str(tmp_path)], "new run")):
+        argv = argv if "--init-leader" in argv else [*argv, "--init-leader", str(REFERENCE_TEAM)]
+        with pytest.raises(SystemExit):
+            train_multiagent.parse_args([*argv, "--config", str(TEAM_FINETUNE)])
+        assert message in capsys.readouterr().err
+    cfg = yaml.safe_load(open(TEAM_FINETUNE))
+    del cfg["env_kwargs"]["leader_wrapper"]  # the leader's raw observation, not the features it learned on
+    (tmp_path / "raw.yml").write_text(yaml.safe_dump(cfg))
+    with pytest.raises(SystemExit):
+        train_multiagent.parse_args(["--roles", "follower", "leader", "--config", str(tmp_path / "raw.yml"),
+                                     "--init-leader", str(REFERENCE_TEAM)])
+    assert "leader_wrapper must match" in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # a frozen leader with nothing to start it from
+        train_multiagent.parse_args(["--roles", "follower", "leader", "--config", str(TEAM_FINETUNE)])
+    assert "none for ['leader']" in capsys.readouterr().err
+
+
+def test_critic_warmup_is_a_trained_roles_positive_count_with_separate_critic_layers():
+    warmup = train_multiagent.critic_warmup
+    cfg = {"model": {"vf_share_layers": False}}
+    assert warmup({**cfg, "critic_warmup": {"follower": 3}}, ["follower"]) == {"follower": 3}
+    assert warmup(cfg, ["leader"]) == {}
+    assert train_multiagent.actors_held({"follower": 3, "leader": 1}, 2) == ["follower"]
+    assert train_multiagent.actors_held({"follower": 3}, 4) == []
+    for bad, message in (({"leader": 3}, "not a trained role"), ({"follower": 0}, "critic_warmup.follower"),
+                         ({"follower": 2.5}, "critic_warmup.follower"), ({"follower": True}, "critic_warmup.follower"),
+                         ([3], "mapping")):
+        with pytest.raises(ValueError, match=message):
+            warmup({**cfg, "critic_warmup": bad}, ["follower"])
+    with pytest.raises(ValueError, match="not a trained role"):  # a frozen role has no actor to release
+        warmup({**cfg, "critic_warmup": {"follower": 2}, "frozen_roles": ["follower"]}, ["follower", "leader"])
+    with pytest.raises(ValueError, match="vf_share_layers"):
+        warmup({"model": {"vf_share_layers": True}, "critic_warmup": {"follower": 2}}, ["follower"])

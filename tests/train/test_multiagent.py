@@ -443,7 +443,11 @@ def test_validation_scores_by_targets_met_and_a_torn_episode_never_passes():
     torn = {"satisfied": False, "load_share_per_follower": [1.0, 1.0], "robustness": -0.5}  # no release ran
     drifting = _episode(drift=0.2)
     score = evaluate_multiagent.validation_score([_episode(), drifting, torn], ["follower", "leader"])
+    followers = score.pop("followers")
     assert score == {"passed": 1, "satisfied": 2, "episodes": 3, "robustness_mean": pytest.approx(-0.4 / 3)}
+    assert followers["load_share_min"] == followers["load_share_max"] == 1.0
+    assert followers["release_drift_m"] == pytest.approx(0.105)  # the torn episode ran no release
+    assert "followers" not in evaluate_multiagent.validation_score([drifting], ["leader"])
     assert evaluate_multiagent.validation_score([drifting], ["leader"])["passed"] == 1
     with pytest.raises(ValueError, match="no episodes"):
         evaluate_multiagent.validation_score([], ["leader"])
