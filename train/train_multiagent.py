@@ -237,6 +237,10 @@ def actors_held(warmup: dict[str, int], iteration: int) -> list[str]:
     return sorted(role for role, count in warmup.items() if iteration <= count)
 
 
+#: the flag that starts each role's policy from elsewhere (:func:`init_role`)
+INIT_FLAGS = {"follower": "--init-followers", "leader": "--init-leader"}
+
+
 def init_role(algo, role: str, module_state: dict, stats: dict) -> None:
     """Start a role's policy from elsewhere: its RLModule state on the learner (sent on to the
     env runners), and its observation statistics ``{"mean", "std", "count"}`` in every env
@@ -262,7 +266,7 @@ def init_role(algo, role: str, module_state: dict, stats: dict) -> None:
     def seed_filter(env_runner):
         filters = [c for c in env_runner._env_to_module.connectors if isinstance(c, MeanStdFilter)]
         if not filters:
-            raise ValueError(f"--init-{role}s: the {role} policy acts on standardised observations; the config "
+            raise ValueError(f"{INIT_FLAGS[role]}: the {role} policy acts on standardised observations; the config "
                              "needs observation_filter")
         for connector in filters:
             state = connector.get_state()
@@ -281,10 +285,11 @@ def checkpoint_role(checkpoint: str | Path, role: str) -> tuple[dict, dict]:
 
     path = Path(checkpoint) / "learner_group" / "learner" / "rl_module" / role / "module_state.pkl"
     if not path.is_file():
-        raise ValueError(f"--init-{role}: no {role} module in checkpoint {str(checkpoint)!r}")
+        raise ValueError(f"{INIT_FLAGS[role]}: no {role} module in checkpoint {str(checkpoint)!r}")
     stats = filter_statistics(checkpoint).get(role)
     if stats is None:
-        raise ValueError(f"--init-{role}: checkpoint {str(checkpoint)!r} has no observation filter for the {role}")
+        raise ValueError(f"{INIT_FLAGS[role]}: checkpoint {str(checkpoint)!r} has no observation filter for the "
+                         f"{role}")
     with open(path, "rb") as fh:
         return pickle.load(fh), stats
 
@@ -406,8 +411,8 @@ def parse_args(argv=None):
         started = {"follower": args.init_followers, "leader": args.init_leader}
         unstarted = [r for r in frozen_roles(args.cfg, args.roles) if started[r] is None]
         if unstarted and args.resume is None:
-            raise ValueError(f"frozen_roles {args.cfg['frozen_roles']}: a frozen role starts from --init-followers "
-                             f"or --init-leader (none for {unstarted})")
+            raise ValueError(f"frozen_roles {args.cfg['frozen_roles']}: a frozen role starts from "
+                             f"{' or '.join(INIT_FLAGS[r] for r in unstarted)} (none for {unstarted})")
         initial_log_stds(args.cfg, fresh_roles(args))
         role_training(args.cfg, args.roles)
         critic_warmup(args.cfg, args.roles)
