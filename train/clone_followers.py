@@ -50,6 +50,7 @@ from train.train_multiagent import (  # noqa: E402
     standardised,
 )
 
+VALIDATION_SEED_START = 9000  # the clone's validation tasks (training seeds; collection stays below them)
 STATS_FILE = "observation_stats.npz"
 MODULE_FILE = "module_state.pkl"
 
@@ -187,12 +188,12 @@ def parse_args(argv=None):
     ap.add_argument("--seed", type=nonnegative_int, default=0, help="the network's and the fit's seed")
     ap.add_argument("--out", default="runs/follower_clone")
     args = ap.parse_args(argv)
-    if 9000 + args.validate_episodes > EVAL_SEED_START:
-        ap.error(f"--validate-episodes {args.validate_episodes}: validation seeds from 9000 would reach the held-out "
-                 f"seeds (from {EVAL_SEED_START})")
-    if args.seed_start + args.episodes > 9000:
+    if VALIDATION_SEED_START + args.validate_episodes > EVAL_SEED_START:
+        ap.error(f"--validate-episodes {args.validate_episodes}: validation seeds from {VALIDATION_SEED_START} would "
+                 f"reach the held-out seeds (from {EVAL_SEED_START})")
+    if args.seed_start + args.episodes > VALIDATION_SEED_START:
         ap.error(f"--seed-start {args.seed_start} + --episodes {args.episodes}: collection seeds must stay below "
-                 "9000 (9000-9999 validate, 10000 on are held out)")
+                 f"{VALIDATION_SEED_START} (from it they validate, from {EVAL_SEED_START} on they are held out)")
     if not args.release_seconds > 0 or not 0 <= args.leader_noise <= 1:
         ap.error(f"--release-seconds must be > 0 and --leader-noise in [0, 1], got {args.release_seconds}, "
                  f"{args.leader_noise}")
@@ -237,7 +238,8 @@ def main(argv=None) -> int:
                            "seconds": collect_s},
             "fit": {**report, "epochs": args.epochs, "seconds": fit_s}}
     if args.validate_episodes:
-        seeds = range(9000, 9000 + args.validate_episodes)  # training seeds, below the held-out (parse_args)
+        # training seeds, below the held-out ones (parse_args)
+        seeds = range(VALIDATION_SEED_START, VALIDATION_SEED_START + args.validate_episodes)
         eval_config = episode_env_config(config)  # run_episode gives each its 20 s release
         clone = map_episodes(_validate_request, [(str(out), model, clip, eval_config, s) for s in seeds], args.jobs)
         paper = run_episodes(eval_config, seeds, None, args.jobs)

@@ -278,12 +278,19 @@ def init_role(algo, role: str, module_state: dict, stats: dict) -> None:
     algo.env_runner_group.foreach_env_runner(seed_filter, local_env_runner=True)
 
 
+def rl_module_dir(checkpoint: str | Path) -> Path:
+    """The folder of an RLlib checkpoint that holds one sub-folder per role's RLModule."""
+    from ray.rllib.core import COMPONENT_LEARNER, COMPONENT_LEARNER_GROUP, COMPONENT_RL_MODULE
+
+    return Path(checkpoint) / COMPONENT_LEARNER_GROUP / COMPONENT_LEARNER / COMPONENT_RL_MODULE
+
+
 def checkpoint_role(checkpoint: str | Path, role: str) -> tuple[dict, dict]:
     """``(module_state, stats)`` of one role in an RLlib checkpoint of this script, as
     :func:`init_role` takes them (the filter's statistics of the role's agents pooled)."""
     import pickle
 
-    path = Path(checkpoint) / "learner_group" / "learner" / "rl_module" / role / "module_state.pkl"
+    path = rl_module_dir(checkpoint) / role / "module_state.pkl"
     if not path.is_file():
         raise ValueError(f"{INIT_FLAGS[role]}: no {role} module in checkpoint {str(checkpoint)!r}")
     stats = filter_statistics(checkpoint).get(role)
@@ -689,11 +696,10 @@ def load_policies(checkpoint: str | Path) -> dict:
     """``{role: predict(obs) -> action}`` from an RLlib checkpoint's RLModules, without Ray: the
     deterministic action (the Gaussian's mean, clipped to [-1, 1]) of the observation standardised
     as the env runners did (:func:`observation_filters`), where the run filtered observations."""
-    from ray.rllib.core import COMPONENT_LEARNER, COMPONENT_LEARNER_GROUP, COMPONENT_RL_MODULE
     from ray.rllib.core.rl_module.rl_module import RLModule
 
     # absolute: RLlib reads it through pyarrow's filesystem, which wants a URI or an absolute path
-    base = Path(checkpoint).resolve() / COMPONENT_LEARNER_GROUP / COMPONENT_LEARNER / COMPONENT_RL_MODULE
+    base = rl_module_dir(Path(checkpoint).resolve())
     if not base.is_dir():
         raise ValueError(f"checkpoint: no RLModules under {base}")
     filters = observation_filters(Path(checkpoint).resolve())
