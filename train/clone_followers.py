@@ -185,7 +185,8 @@ def parse_args(argv=None):
     ap.add_argument("--epochs", type=positive_int, default=30)
     ap.add_argument("--validate-episodes", type=nonnegative_int, default=10)
     ap.add_argument("--jobs", type=positive_int, default=2)
-    ap.add_argument("--seed", type=nonnegative_int, default=0, help="the network's and the fit's seed")
+    ap.add_argument("--seed", type=nonnegative_int, default=0,
+                    help="seeds the network, the fit and each episode's size of the leader's noise")
     ap.add_argument("--out", default="runs/follower_clone")
     args = ap.parse_args(argv)
     if VALIDATION_SEED_START + args.validate_episodes > EVAL_SEED_START:

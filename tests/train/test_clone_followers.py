@@ -263,3 +263,18 @@ def test_critic_warmup_is_a_trained_roles_positive_count_with_separate_critic_la
         warmup({**cfg, "critic_warmup": {"follower": 2}, "frozen_roles": ["follower"]}, ["follower", "leader"])
     with pytest.raises(ValueError, match="vf_share_layers"):
         warmup({"model": {"vf_share_layers": True}, "critic_warmup": {"follower": 2}}, ["follower"])
+
+
+def test_compare_followers_measures_a_checkpoints_followers_against_the_clone(tiny_clone, tmp_path):
+    from train import compare_followers
+
+    out = tmp_path / "compare.json"
+    assert compare_followers.main(["--clone", str(tiny_clone), "--checkpoints", str(REFERENCE_TEAM),
+                                   "--seeds", "9000", "--release-seconds", "2", "--jobs", "1", "--out", str(out)]) == 0
+    report = json.loads(out.read_text())
+    row = report["checkpoints"][str(REFERENCE_TEAM)]
+    assert report["observations"] > 100 and report["seeds"] == [9000]
+    rms, bias = np.array(row["rms_change"]), np.array(row["mean_change"])
+    assert np.all(np.isfinite(rms)) and np.all(rms >= np.abs(bias) - 1e-12)
+    assert rms.max() > 0  # two different fits of the paper's followers
+    assert np.isfinite(row["implied_release_speed_m_s"]) and row["implied_release_speed_m_s"] >= 0
