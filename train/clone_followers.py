@@ -66,6 +66,15 @@ def collection_config(env_config: dict, release_seconds: float) -> dict:
     return config
 
 
+def run_config(config: str, task: str, n_followers: int, release_seconds: float) -> tuple[dict, dict]:
+    """``(cfg, env_config)`` of a raw-wrench team's training config (the file at ``config``), the
+    env config checked for collection (:func:`collection_config`); ValueError names what is wrong."""
+    cfg = load_config(task, config)
+    env_config = env_config_for(task, n_followers, ["follower", "leader"], cfg.get("env_kwargs"))
+    collection_config(env_config, release_seconds)
+    return cfg, env_config
+
+
 def collect_episode(request: tuple) -> tuple[np.ndarray, np.ndarray]:
     """One episode of the paper's team as agents: every follower agent's (observation, action)."""
     import coopenv
@@ -199,10 +208,7 @@ def parse_args(argv=None):
         ap.error(f"--release-seconds must be > 0 and --leader-noise in [0, 1], got {args.release_seconds}, "
                  f"{args.leader_noise}")
     try:
-        args.cfg = load_config(args.task, args.config)
-        args.env_config = env_config_for(args.task, args.n_followers, ["follower", "leader"],
-                                         args.cfg.get("env_kwargs"))
-        collection_config(args.env_config, args.release_seconds)
+        args.cfg, args.env_config = run_config(args.config, args.task, args.n_followers, args.release_seconds)
     except ValueError as exc:
         ap.error(str(exc))
     return args

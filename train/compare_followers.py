@@ -33,9 +33,9 @@ from coopenv.cli import positive_int  # noqa: E402
 from coopenv.control.observation import FOLLOWER_LAYOUT  # noqa: E402
 from coopenv.envs.config import EnvConfig  # noqa: E402
 from coopenv.stl import EVAL_SEED_START  # noqa: E402
-from train.clone_followers import clone_predictor, collect_episode, collection_config  # noqa: E402
+from train.clone_followers import clone_predictor, collect_episode, collection_config, run_config  # noqa: E402
 from train.common import map_episodes  # noqa: E402
-from train.train_multiagent import env_config_for, load_config, load_policies, observation_filter_clip  # noqa: E402
+from train.train_multiagent import load_policies, observation_filter_clip  # noqa: E402
 
 REST_SPEED = 0.005  # m/s: slower than this the slab counts as at rest (the role term's rest_speed)
 
@@ -98,9 +98,7 @@ def parse_args(argv=None):
     if held_out:
         ap.error(f"--seeds: {held_out} are not training seeds (0 to {EVAL_SEED_START - 1})")
     try:
-        args.cfg = load_config("reach", args.config)
-        args.env_config = env_config_for("reach", 2, ["follower", "leader"], args.cfg.get("env_kwargs"))
-        collection_config(args.env_config, args.release_seconds)
+        args.cfg, args.env_config = run_config(args.config, "reach", 2, args.release_seconds)
     except ValueError as exc:
         ap.error(str(exc))
     return args
