@@ -94,6 +94,8 @@ def parse_args(argv=None):
     ap.add_argument("--jobs", type=positive_int, default=2)
     ap.add_argument("--out", default=None, help="write the comparison here (JSON)")
     args = ap.parse_args(argv)
+    if not args.release_seconds > 0:
+        ap.error(f"--release-seconds must be > 0, got {args.release_seconds}")
     held_out = [s for s in args.seeds if not 0 <= s < EVAL_SEED_START]
     if held_out:
         ap.error(f"--seeds: {held_out} are not training seeds (0 to {EVAL_SEED_START - 1})")
@@ -106,6 +108,12 @@ def parse_args(argv=None):
 
 def main(argv=None) -> int:
     args = parse_args(argv)
+    followers = {}
+    for checkpoint in args.checkpoints:  # every checkpoint read before the episodes run
+        policies = load_policies(checkpoint)
+        if "follower" not in policies:
+            raise ValueError(f"--checkpoints: {checkpoint!r} has no follower module (it holds {sorted(policies)})")
+        followers[checkpoint] = policies["follower"]
     config = collection_config(args.env_config, args.release_seconds)
     parts = map_episodes(collect_episode, [(config, s, 0.0) for s in args.seeds], args.jobs)
     obs = np.concatenate([p[0] for p in parts])
@@ -114,8 +122,7 @@ def main(argv=None) -> int:
     reference = np.array([clone(o) for o in obs])
     scale = wrench_scale(args.env_config)
     report = {"clone": args.clone, "seeds": args.seeds, "observations": int(len(obs)), "checkpoints": {}}
-    for checkpoint in args.checkpoints:
-        follower = load_policies(checkpoint)["follower"]
+    for checkpoint, follower in followers.items():
         moved = np.array([follower(o) for o in obs])
         row = compare(reference, moved, velocities, scale)
         report["checkpoints"][checkpoint] = row

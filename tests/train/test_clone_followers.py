@@ -278,3 +278,7 @@ def test_compare_followers_measures_a_checkpoints_followers_against_the_clone(ti
     assert np.all(np.isfinite(rms)) and np.all(rms >= np.abs(bias) - 1e-12)
     assert rms.max() > 0  # two different fits of the paper's followers
     assert np.isfinite(row["implied_release_speed_m_s"]) and row["implied_release_speed_m_s"] >= 0
+    leader_only = train_multiagent.ROOT / "train" / "reference" / "rllib_leader"
+    with pytest.raises(ValueError, match="has no follower module"):
+        compare_followers.main(["--clone", str(tiny_clone), "--checkpoints", str(leader_only), "--seeds", "9000",
+                                "--release-seconds", "2", "--jobs", "1"])

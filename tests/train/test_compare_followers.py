@@ -50,6 +50,10 @@ def test_compare_reports_the_bias_at_rest_and_the_release_speed_it_implies():
         compare(reference, moved, moving, scale)
 
 
-def test_held_out_seeds_are_refused():
+def test_held_out_seeds_and_a_release_without_time_are_refused(capsys):
     with pytest.raises(SystemExit):
         parse_args(["--clone", "x", "--checkpoints", "y", "--seeds", "9000", "10000"])
+    assert "[10000] are not training seeds" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        parse_args(["--clone", "x", "--checkpoints", "y", "--release-seconds", "0"])
+    assert "--release-seconds must be > 0, got 0.0" in capsys.readouterr().err
