@@ -66,6 +66,12 @@ def collection_config(env_config: dict, release_seconds: float) -> dict:
     return config
 
 
+def clone_clip(cfg: dict) -> float:
+    """The clip of the clone's standardised observations: the run's observation filter's, or 10
+    (RLlib's MeanStdFilter default) for a run without one."""
+    return observation_filter_clip(cfg) or 10.0
+
+
 def run_config(config: str, task: str, n_followers: int, release_seconds: float) -> tuple[dict, dict]:
     """``(cfg, env_config)`` of a raw-wrench team's training config (the file at ``config``), the
     env config checked for collection (:func:`collection_config`); ValueError names what is wrong."""
@@ -227,7 +233,7 @@ def main(argv=None) -> int:
     y = np.concatenate([p[1] for p in parts])
     collect_s = time.perf_counter() - t0
     mean, std = x.mean(axis=0), x.std(axis=0, ddof=1)
-    clip = observation_filter_clip(args.cfg) or 10.0
+    clip = clone_clip(args.cfg)
     xs = standardised(x, mean, std, clip)
     model = dict(args.cfg.get("model", {}))
     module = build_module(model, x.shape[1], y.shape[1])

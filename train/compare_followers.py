@@ -33,11 +33,17 @@ from coopenv.cli import positive_int  # noqa: E402
 from coopenv.control.observation import FOLLOWER_LAYOUT  # noqa: E402
 from coopenv.envs.config import EnvConfig  # noqa: E402
 from coopenv.stl import EVAL_SEED_START  # noqa: E402
-from train.clone_followers import clone_predictor, collect_episode, collection_config, run_config  # noqa: E402
+from train.clone_followers import (  # noqa: E402
+    clone_clip,
+    clone_predictor,
+    collect_episode,
+    collection_config,
+    run_config,
+)
 from train.common import map_episodes  # noqa: E402
-from train.train_multiagent import load_policies, observation_filter_clip  # noqa: E402
+from train.train_multiagent import load_policies  # noqa: E402
 
-REST_SPEED = 0.005  # m/s: slower than this the slab counts as at rest (the role term's rest_speed)
+REST_SPEED = 0.005  # m/s: slower than this the slab counts as at rest (a threshold of this script's)
 
 
 def wrench_scale(env_config: dict) -> np.ndarray:
@@ -118,7 +124,7 @@ def main(argv=None) -> int:
     parts = map_episodes(collect_episode, [(config, s, 0.0) for s in args.seeds], args.jobs)
     obs = np.concatenate([p[0] for p in parts])
     velocities = obs[:, FOLLOWER_LAYOUT.slice("v_o")][:, :3]
-    clone = clone_predictor(args.clone, dict(args.cfg.get("model", {})), observation_filter_clip(args.cfg) or 10.0)
+    clone = clone_predictor(args.clone, dict(args.cfg.get("model", {})), clone_clip(args.cfg))
     reference = np.array([clone(o) for o in obs])
     scale = wrench_scale(args.env_config)
     report = {"clone": args.clone, "seeds": args.seeds, "observations": int(len(obs)), "checkpoints": {}}
