@@ -17,7 +17,8 @@ training:                      # PPOConfig.training
   minibatch_size: 256
   num_epochs: 10
 env_runners:                   # PPOConfig.env_runners (besides num_env_runners)
-  num_envs_per_env_runner: 1
+  num_envs_per_env_runner: 2   # two envs a runner, one forward pass for both: 8 iterations (32k env steps)
+                               # in 88-93 s against 103 s with one (2 runners, 2 cores; docs/multi-agent.md)
   rollout_fragment_length: auto
 model:                         # DefaultModelConfig
   fcnet_hiddens: [128, 128]
