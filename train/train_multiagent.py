@@ -229,7 +229,35 @@ def critic_warmup(cfg: dict, roles) -> dict[str, int]:
     if section and cfg.get("model", {}).get("vf_share_layers", True):
         raise ValueError("critic_warmup holds the actor while the critic learns: it needs model.vf_share_layers "
                          f"false, got {cfg.get('model', {}).get('vf_share_layers', True)!r}")
+    training = cfg.get("training", {})
+    batch = training.get("train_batch_size_per_learner")
+    for role, count in section.items():
+        lr = (cfg.get("role_training") or {}).get(role, {}).get("lr", training.get("lr"))
+        if batch is None or not isinstance(lr, (list, tuple)):
+            continue
+        start, end = count * batch, (count + 1) * batch
+        late = [point for point in lr if start < point[0] <= end]
+        if late:
+            raise ValueError(
+                f"critic_warmup.{role}: the lr schedule {lr!r} has a point at {late[0][0]} env steps, inside the "
+                f"first released iteration ({start}-{end} env steps after {count} held iterations of {batch}): "
+                f"RLlib's learner sets each update's lr from the env steps sampled before it, so that iteration "
+                f"would update at {iteration_lr(lr, count + 1, batch):g}; put the point at {start} or before")
     return dict(section)
+
+
+def iteration_lr(lr, iteration: int, batch: int) -> float:
+    """The step size RLlib's PPO learner updates with in training iteration ``iteration``
+    (counted from 1) under ``lr`` (a number, or a schedule ``[[env_steps, lr], ...]``, RLlib's
+    piecewise-linear :class:`~ray.rllib.utils.schedules.scheduler.Scheduler`) with ``batch`` env
+    steps an iteration: the schedule at the env steps sampled in the iterations *before* it, since
+    the learner sets the next update's lr after each update
+    (``Learner.after_gradient_based_update``)."""
+    from ray.rllib.utils.schedules.scheduler import Scheduler
+
+    if not isinstance(lr, (list, tuple)):
+        return float(lr)
+    return float(Scheduler(lr).update(timestep=(iteration - 1) * batch))
 
 
 def actors_held(warmup: dict[str, int], iteration: int) -> list[str]:

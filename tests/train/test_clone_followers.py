@@ -265,6 +265,28 @@ def test_critic_warmup_is_a_trained_roles_positive_count_with_separate_critic_la
         warmup({"model": {"vf_share_layers": True}, "critic_warmup": {"follower": 2}}, ["follower"])
 
 
+def test_a_released_actor_updates_at_the_schedules_lr_for_the_steps_sampled_before_it():
+    """RLlib's learner sets an update's lr after the previous update, from the env steps sampled
+    so far: iteration k updates at the schedule's value at (k - 1) batches. The committed fine-tune
+    releases its followers' actor after 10 iterations of 4000 env steps at the tenth (3e-5); a drop
+    placed inside the released iteration (40k-44k, the earlier config) is refused by name."""
+    iteration_lr = train_multiagent.iteration_lr
+    schedule = [[0, 1e-3], [8000, 1e-3], [12000, 1e-4]]
+    assert [iteration_lr(schedule, k, 4000) for k in (1, 3, 4, 5)] == pytest.approx([1e-3, 1e-3, 1e-4, 1e-4])
+    assert iteration_lr(schedule, 4, 2000) == pytest.approx(1e-3)  # 6000 env steps: not yet dropping
+    assert iteration_lr(2e-4, 7, 4000) == 2e-4
+    cfg = yaml.safe_load(open(TEAM_FINETUNE))
+    warmup, batch = cfg["critic_warmup"]["follower"], cfg["training"]["train_batch_size_per_learner"]
+    assert train_multiagent.critic_warmup(cfg, ["follower", "leader"]) == {"follower": warmup}
+    assert iteration_lr(cfg["training"]["lr"], warmup, batch) == pytest.approx(3e-4)  # the last held iteration
+    assert iteration_lr(cfg["training"]["lr"], warmup + 1, batch) == pytest.approx(3e-5)  # the first released
+    cfg["training"]["lr"] = [[0, 3e-4], [40000, 3e-4], [44000, 3e-5]]
+    with pytest.raises(ValueError, match=r"critic_warmup.follower: the lr schedule .* point at 44000 env steps"):
+        train_multiagent.critic_warmup(cfg, ["follower", "leader"])
+    cfg["role_training"] = {"follower": {"lr": 3e-5}}  # a role's own lr overrides the team's schedule
+    assert train_multiagent.critic_warmup(cfg, ["follower", "leader"]) == {"follower": warmup}
+
+
 def test_compare_followers_measures_a_checkpoints_followers_against_the_clone(tiny_clone, tmp_path):
     from train import compare_followers
 

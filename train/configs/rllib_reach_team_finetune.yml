@@ -10,9 +10,10 @@
 # With the last lr point at 3e-6 the same (0/10 after 10 iterations, 54 cm).
 training:                      # PPOConfig.training
   lr:                          # piecewise-linear in env steps (RLlib's schedule): the followers' critic warms
-    - [0, 3.0e-4]              # up at the team's step size, then the released actor is fine-tuned at a tenth
-    - [40000, 3.0e-4]
-    - [44000, 3.0e-5]
+    - [0, 3.0e-4]              # up at the team's step size, then the released actor is fine-tuned at a tenth.
+    - [36000, 3.0e-4]          # RLlib sets an update's lr from the env steps sampled before it, so the drop
+    - [40000, 3.0e-5]          # ends at the warm-up's 40k (train_multiagent.iteration_lr): placed at 40k-44k, as
+                               # in the two tries below, the first released iteration updated at 3e-4
   gamma: 0.99
   lambda_: 0.95
   clip_param: 0.2
