@@ -187,11 +187,18 @@ def _module_state(checkpoint, role="follower"):
     return pickle.load(open(checkpoint / "learner_group" / "learner" / "rl_module" / role / "module_state.pkl", "rb"))
 
 
+def _optimizer_lr(checkpoint, role="follower"):
+    state = pickle.load(open(checkpoint / "learner_group" / "learner" / "state.pkl", "rb"))
+    return state["optimizer"][f"{role}_default_optimizer"]["state"]["param_groups"][0]["lr"]
+
+
 def test_critic_warmup_holds_the_clones_actor_while_its_critic_learns_then_releases_it(tiny_clone, tmp_path):
     """rllib_reach_team_finetune.yml: the followers from a clone, the leader from a finished team's
     checkpoint (frozen, its own log std and filter statistics kept). In the held iteration the
     followers' actor (its encoder, the Gaussian's head, the log std) stays the clone's bit for bit
-    while their critic moves; the next iteration trains both; the leader never moves."""
+    while their critic moves; the next iteration trains both; the leader never moves. After each
+    iteration the learner holds the lr schedule's value at the env steps sampled so far, the lr of
+    the next update (:func:`train_multiagent.iteration_lr`)."""
     from ray.rllib.utils.filter import RunningStat
 
     from train.rllib_learners import CRITIC_PARAMETER_PREFIXES
@@ -199,7 +206,7 @@ def test_critic_warmup_holds_the_clones_actor_while_its_critic_learns_then_relea
     state, _ = clone_followers.load_clone(tiny_clone)
     leader_state, leader_stats = train_multiagent.checkpoint_role(REFERENCE_TEAM, "leader")
     cfg = yaml.safe_load(open(TEAM_FINETUNE))
-    cfg["training"]["lr"] = 1e-3
+    cfg["training"]["lr"] = [[0, 1e-3], [256, 5e-4], [1024, 1e-4]]  # 256 env steps an iteration (_tiny)
     cfg["critic_warmup"] = {"follower": 1}
     out = tmp_path / "run"
     assert train_multiagent.main(["--roles", "follower", "leader", "--iterations", "2", "--num-env-runners", "0",
@@ -222,6 +229,9 @@ def test_critic_warmup_holds_the_clones_actor_while_its_critic_learns_then_relea
     filters = pickle.load(open(connectors / "PerAgentMeanStdFilter" / "state.pkl", "rb"))
     seen = RunningStat.from_state(filters["leader_0"]["running_stats"][0]).n
     assert seen > leader_stats["count"]  # the checkpoint's statistics, then this run's steps
+    for name, following in (("iter_1", 2), ("iter_2", 3)):  # the lr the learner keeps for the next update
+        assert _optimizer_lr(out / "checkpoints" / name) == pytest.approx(
+            train_multiagent.iteration_lr(cfg["training"]["lr"], following, 256))
     meta = json.loads((out / "run.json").read_text())
     assert [row["actors_held"] for row in meta["iterations"]] == [["follower"], []]
     assert meta["init_leader"] == str(REFERENCE_TEAM)

@@ -7,7 +7,9 @@
 # held while their critic learns the clone's returns (critic_warmup), then fine-tuned at a tenth of the step
 # size. Tried (docs/multi-agent.md): the followers met every target while held, and none after 10 iterations
 # of PPO (load share -0.76 to 1.99, 53 cm of drift): the warm-up did not keep the clone either.
-# With the last lr point at 3e-6 the same (0/10 after 10 iterations, 54 cm).
+# With the last lr point at 3e-6 the same (0/10 after 10 iterations, 54 cm); both tries' first released
+# iteration updated at 3e-4 (below). With the drop ending at 40k, 3e-5 from the first released update: 0/10
+# after 10 iterations again (21 cm of drift, 0.35 N of push at rest).
 training:                      # PPOConfig.training
   lr:                          # piecewise-linear in env steps (RLlib's schedule): the followers' critic warms
     - [0, 3.0e-4]              # up at the team's step size, then the released actor is fine-tuned at a tenth.
