@@ -215,8 +215,10 @@ def critic_warmup(cfg: dict, roles) -> dict[str, int]:
     iterations in which that role's critic learns and its actor is held
     (:class:`train.rllib_learners.CriticWarmupPPOTorchLearner`): a policy started from a clone
     acts as the clone while its value function learns that policy's returns. A role that does not
-    learn or is frozen, a count that is not a positive integer, and a config whose actor and
-    critic share layers (``model.vf_share_layers``) are refused by name."""
+    learn or is frozen, a count that is not a positive integer, a config whose actor and critic
+    share layers (``model.vf_share_layers``), and an lr schedule (the role's ``role_training`` or
+    the team's) with a point inside the first released iteration, which RLlib would apply an
+    iteration late (:func:`iteration_lr`), are refused by name."""
     section = cfg.get("critic_warmup") or {}
     if not isinstance(section, dict):
         raise ValueError(f"critic_warmup must be a mapping {{role: iterations}}, got {section!r}")

@@ -13,6 +13,7 @@ from train import clone_followers, train_multiagent
 
 WRENCH_TEAM = train_multiagent.CONFIG_DIR / "rllib_reach_team_wrench.yml"
 TEAM_FINETUNE = train_multiagent.CONFIG_DIR / "rllib_reach_team_finetune.yml"
+TEAM_FINETUNE_SCALED = train_multiagent.CONFIG_DIR / "rllib_reach_team_finetune_scaled.yml"
 REFERENCE_TEAM = train_multiagent.ROOT / "train" / "reference" / "rllib_team_cloned"
 
 
@@ -59,6 +60,18 @@ def test_collected_actions_are_the_papers_followers_carrying_their_share_and_rel
     assert abs(np.median(settled) / share - 1.0) < 0.1
     with pytest.raises(ValueError, match="follower_action"):
         clone_followers.collection_config({**config, "follower_action": "damping"}, 2.0)
+
+
+def test_the_scaled_followers_units_hold_what_the_papers_followers_do_beside_a_noisy_leader():
+    """rllib_reach_team_finetune_scaled.yml: an action of 1 is 1 N and 0.25 N m, and the paper's
+    followers' wrenches in a collection episode (the PPC leader's noise at the collection's 0.3)
+    stay inside, none at the clip: in these units the clone is fitted on what the law does."""
+    cfg, env_config = clone_followers.run_config(str(TEAM_FINETUNE_SCALED), "reach", 2, 2.0)
+    assert (env_config["follower_force_limit"], env_config["follower_moment_limit"]) == (1.0, 0.25)
+    assert train_multiagent.parse_args(["--roles", "follower", "leader", "--config", str(TEAM_FINETUNE_SCALED),
+                                        "--init-leader", str(REFERENCE_TEAM)]).cfg == cfg
+    _, y = clone_followers.collect_episode((clone_followers.collection_config(env_config, 2.0), 8001, 0.3))
+    assert 0.2 < np.abs(y).max() < 1.0  # the largest entry: the unit used, and nothing at the clip (1)
 
 
 def test_collection_and_validation_seeds_stay_below_the_held_out_ones(capsys):

@@ -15,7 +15,7 @@ training:                      # PPOConfig.training
     - [0, 3.0e-4]              # up at the team's step size, then the released actor is fine-tuned at a tenth.
     - [36000, 3.0e-4]          # RLlib sets an update's lr from the env steps sampled before it, so the drop
     - [40000, 3.0e-5]          # ends at the warm-up's 40k (train_multiagent.iteration_lr): placed at 40k-44k, as
-                               # in the two tries below, the first released iteration updated at 3e-4
+                               # in the two tries above, the first released iteration updated at 3e-4
   gamma: 0.99
   lambda_: 0.95
   clip_param: 0.2
