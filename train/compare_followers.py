@@ -47,10 +47,10 @@ REST_SPEED = 0.005  # m/s: slower than this the slab counts as at rest (a thresh
 
 
 def wrench_scale(env_config: dict) -> np.ndarray:
-    """Newtons (and newton metres) per action unit of each follower wrench entry."""
-    force = env_config.get("follower_force_limit", EnvConfig.follower_force_limit)
-    moment = env_config.get("follower_moment_limit", EnvConfig.follower_moment_limit)
-    return np.array([force] * 3 + [moment] * 3, dtype=float)
+    """Newtons (and newton metres) per action unit of each follower wrench entry: the env
+    config's :attr:`EnvConfig.follower_limits`."""
+    limits = {k: env_config[k] for k in ("follower_force_limit", "follower_moment_limit") if k in env_config}
+    return np.array(EnvConfig(**limits).follower_limits, dtype=float)
 
 
 def damping(actions: np.ndarray, velocities: np.ndarray) -> np.ndarray:

@@ -460,3 +460,13 @@ class EnvConfig:
     @property
     def control_dt(self) -> float:
         return self.control_substeps * self.world.time_step
+
+    @property
+    def follower_limits(self) -> tuple[float, ...]:
+        """What an action of 1 means for each entry of a follower's wrench (N, N, N, N m, N m, N m)."""
+        return (self.follower_force_limit,) * 3 + (self.follower_moment_limit,) * 3
+
+    @property
+    def leader_limits(self) -> tuple[float, ...]:
+        """What an action of 1 means for each entry of a leader's wrench (N, N, N, N m, N m, N m)."""
+        return (self.leader_force_limit,) * 3 + (self.leader_moment_limit,) * 3

@@ -108,8 +108,8 @@ class Episode:
         self.env_steps = 0
         self.termination_reason: str | None = None
         self.mass = mass
-        self.leader_limits = np.array([config.leader_force_limit] * 3 + [config.leader_moment_limit] * 3)
-        self.follower_limits = np.array([config.follower_force_limit] * 3 + [config.follower_moment_limit] * 3)
+        self.leader_limits = np.array(config.leader_limits)
+        self.follower_limits = np.array(config.follower_limits)
 
     # ------------------------------------------------------------------------- signals
     def sample(self) -> dict:
