@@ -364,18 +364,19 @@ def build_scene(config: SceneConfig | None = None, world_config: WorldConfig | N
         raise ValueError(f"object_urdf: no URDF at {str(object_file)!r}")
     world = World(world_config)
     try:
-        pose = np.asarray(config.object_pose, dtype=float)
-        payload = Payload(world, object_file, config.object_mass, pose[:3], rpy_to_quat(pose[3:]))
-        robots, grasps = [], []
-        for name, angle in zip(config.agent_names, config.angles()):  # each robot placed before the next loads
-            robot = Robot(world, robot_file, name=name)
-            robot.set_collision_group()
-            if len(config.arm_posture) != robot.n_arm:
-                raise ValueError(f"arm_posture must have {robot.n_arm} values, got {len(config.arm_posture)}")
-            offset_p, offset_q = _place_robot(config, robot, angle)
-            grasps.append(Grasp(robot, payload, offset_p, offset_q, max_force=config.grasp_max_force))
-            robots.append(robot)
-        _check_no_overlap(config, robots, world_config)
+        with world.drawing_paused():  # a GUI window draws the team once it is built
+            pose = np.asarray(config.object_pose, dtype=float)
+            payload = Payload(world, object_file, config.object_mass, pose[:3], rpy_to_quat(pose[3:]))
+            robots, grasps = [], []
+            for name, angle in zip(config.agent_names, config.angles()):  # each robot placed before the next loads
+                robot = Robot(world, robot_file, name=name)
+                robot.set_collision_group()
+                if len(config.arm_posture) != robot.n_arm:
+                    raise ValueError(f"arm_posture must have {robot.n_arm} values, got {len(config.arm_posture)}")
+                offset_p, offset_q = _place_robot(config, robot, angle)
+                grasps.append(Grasp(robot, payload, offset_p, offset_q, max_force=config.grasp_max_force))
+                robots.append(robot)
+            _check_no_overlap(config, robots, world_config)
         scene = Scene(world=world, config=config, payload=payload, robots=robots, grasps=grasps)
         scene.update()
         return scene

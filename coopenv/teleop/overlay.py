@@ -12,12 +12,14 @@ mass): they show in ``rgb_array`` frames too; the text and the camera exist only
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pybullet as pb
 
 from ..stl.formula import Formula, NormBall, Or, Until
 from ..stl.planning import box_of
+from ..validation import check_non_negative
 
 __all__ = ["TaskOverlay", "target_regions", "keep_out_regions", "corridor_boxes", "overlay_lines"]
 
@@ -82,16 +84,25 @@ class TaskOverlay:
     #: height (m) and half-thickness of the plate that shows a corridor box free in z
     CORRIDOR_PLATE = (0.33, 0.005)
 
-    def __init__(self, world, formula: Formula, help_text: str = "", camera_distance: float = 1.8):
+    def __init__(self, world, formula: Formula, help_text: str = "", camera_distance: float = 1.8,
+                 text_period: float = 0.25):
+        """``text_period``: the least wall time (s) between two refreshes of the text. Each GUI
+        text call waits on the renderer (73 ms under a virtual display, ~a frame on a GPU): sent at
+        the control rate, the text alone held a PPC run to a fifth of real time."""
+        check_non_negative("text_period", text_period)
         self.world, self.cid = world, world.client_id
         self.help_text = help_text
         self.camera_distance = camera_distance
+        self.text_period = float(text_period)
+        self._text_at = -math.inf  # the wall time (perf_counter) of the last text refresh
         self.regions = target_regions(formula)
-        self.bodies = [self._sphere(c, r, self.OTHER) for c, r in self.regions]
-        # obstacles and corridors after the targets: the highlight indexes the targets' bodies
-        self.obstacles = [self._sphere(c, r, self.OBSTACLE) for c, r in keep_out_regions(formula)]
-        self.corridors = [self._box(lo, hi) for lo, hi in corridor_boxes(formula)]
+        with world.drawing_paused():
+            self.bodies = [self._sphere(c, r, self.OTHER) for c, r in self.regions]
+            # obstacles and corridors after the targets: the highlight indexes the targets' bodies
+            self.obstacles = [self._sphere(c, r, self.OBSTACLE) for c, r in keep_out_regions(formula)]
+            self.corridors = [self._box(lo, hi) for lo, hi in corridor_boxes(formula)]
         self._text_ids: list[int] = []
+        self._shown: list[tuple[str, tuple[float, ...]]] = []  # each text item's line and position as drawn
         self._active = None
 
     def _sphere(self, centre, radius: float, rgba) -> int:
@@ -121,20 +132,30 @@ class TaskOverlay:
             self._active = active
 
     def update(self, t: float, object_position, active_target, deadline: float, interval, task_text: str) -> None:
-        """Refresh the highlight, the text and the camera (call at the control rate)."""
+        """Refresh the highlight and the camera (call at the control rate) and, at most once a
+        ``text_period`` of wall time, the text lines that changed."""
         self.highlight(active_target)
         if not self.world.config.gui:
             return
         p = np.asarray(object_position, dtype=float)
+        pb.resetDebugVisualizerCamera(self.camera_distance, 35.0, -32.0, list(p), physicsClientId=self.cid)
+        now = time.perf_counter()
+        if now - self._text_at < self.text_period:
+            return
+        self._text_at = now
         lines = overlay_lines(task_text, t, deadline, interval, self.help_text)
         for k, line in enumerate(lines):
-            position = [p[0], p[1], p[2] + 0.95 - 0.09 * k]
+            position = (round(p[0], 3), round(p[1], 3), round(p[2] + 0.95 - 0.09 * k, 3))  # to the millimetre
+            if k < len(self._shown) and self._shown[k] == (line, position):
+                continue  # a GUI text call waits on the renderer (17-33 ms): an unchanged line is not sent again
             kwargs = {"replaceItemUniqueId": self._text_ids[k]} if k < len(self._text_ids) else {}
-            item = pb.addUserDebugText(line, position, textColorRGB=[0.05, 0.05, 0.05], textSize=1.2,
+            item = pb.addUserDebugText(line, list(position), textColorRGB=[0.05, 0.05, 0.05], textSize=1.2,
                                        physicsClientId=self.cid, **kwargs)
             if k >= len(self._text_ids):
                 self._text_ids.append(item)
-        pb.resetDebugVisualizerCamera(self.camera_distance, 35.0, -32.0, list(p), physicsClientId=self.cid)
+                self._shown.append((line, position))
+            else:
+                self._shown[k] = (line, position)
 
     def remove(self) -> None:
         """Take every marker and text item out of the world, the last made first (the engine
@@ -143,4 +164,4 @@ class TaskOverlay:
             pb.removeBody(body, physicsClientId=self.cid)
         for item in self._text_ids:
             pb.removeUserDebugItem(item, physicsClientId=self.cid)
-        self.bodies, self.obstacles, self.corridors, self._text_ids = [], [], [], []
+        self.bodies, self.obstacles, self.corridors, self._text_ids, self._shown = [], [], [], [], []

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 from hypothesis import strategies as st
 
@@ -21,7 +23,11 @@ def intervals(dt: float, max_steps: int = 6):
     )
 
 
+@cache
 def formulas(dt: float, max_leaves: int = 8):
+    """Random nested formulas over :func:`predicates`, intervals on the grid of ``dt``. One strategy
+    per ``(dt, max_leaves)``, built once: a strategy built afresh inside a ``flatmap`` is validated
+    again on every draw, which cost Hypothesis more than the oracle it feeds."""
     def extend(children):
         return st.one_of(
             children.map(Not),

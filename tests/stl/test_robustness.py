@@ -12,13 +12,13 @@ from coopenv.stl.windows import sliding_min, until_kernel, window_max, window_mi
 
 from .strategies import formulas, rtamt_robustness_signal
 
+_TRACE_ROWS = {  # one strategy a trace length, built once (a fresh one in flatmap is validated on every draw)
+    n: st.lists(st.lists(st.floats(-5, 5, allow_nan=False, width=32), min_size=3, max_size=3), min_size=n, max_size=n)
+    for n in range(2, 26)
+}
 traces = (
     st.integers(2, 25)
-    .flatmap(  # rtamt cannot read a one-sample trace
-        lambda n: st.lists(
-            st.lists(st.floats(-5, 5, allow_nan=False, width=32), min_size=3, max_size=3), min_size=n, max_size=n
-        )
-    )
+    .flatmap(_TRACE_ROWS.__getitem__)  # rtamt cannot read a one-sample trace
     .map(lambda rows: np.array(rows, dtype=float))
 )
 

@@ -205,9 +205,9 @@ def test_the_gui_opens_draws_and_closes_under_a_virtual_display(tmp_path):
                   "--out", str(tmp_path / "ppc"), "--no-plots"]
     out = subprocess.run(ppc, cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
-    # the keyboard of a window that was closed says so (the run then ends as "window_closed")
-    code = ("from coopenv.sim import World, WorldConfig\nfrom coopenv.teleop import KeyboardDevice\n"
-            "w = World(WorldConfig(gui=True)); d = KeyboardDevice(w); print(d.state(0.0).quit); w.close()\n"
-            "try:\n    d.state(0.0)\nexcept ConnectionError as e:\n    print('closed:', e)\n")
-    out = subprocess.run(xvfb + [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0 and "False" in out.stdout and "closed:" in out.stdout, out.stderr[-2000:]
+    # drawing paused while bodies load, the overlay's text throttled, a closed window's keyboard (gui_checks.py)
+    out = subprocess.run(xvfb + [sys.executable, str(Path(__file__).with_name("gui_checks.py"))], cwd=ROOT,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert [line.split()[1].rstrip(":") for line in out.stdout.splitlines() if line.startswith("ok ")] == [
+        "drawing_paused", "overlay_text", "closed_window"], out.stdout[-2000:]

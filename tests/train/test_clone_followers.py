@@ -17,6 +17,10 @@ TEAM_FINETUNE_SCALED = train_multiagent.CONFIG_DIR / "rllib_reach_team_finetune_
 REFERENCE_TEAM = train_multiagent.ROOT / "train" / "reference" / "rllib_team_cloned"
 
 
+#: the tests sharing :func:`tiny_clone` run on one xdist worker (``--dist loadgroup``): it is built once
+ON_ONE_WORKER = pytest.mark.xdist_group("tiny_clone")
+
+
 @pytest.fixture(scope="module")
 def tiny_clone(tmp_path_factory):
     """A clone of the paper's followers from two short episodes (the pipeline, not a good fit)."""
@@ -99,6 +103,7 @@ def test_the_fit_regresses_the_modules_mean_onto_a_known_function():
     assert abs(mean[:, 1].mean() - 0.015) < 0.002  # the share's scale of bias, kept
 
 
+@ON_ONE_WORKER
 def test_a_run_starts_from_the_clone_its_network_and_its_observation_statistics(tiny_clone, tmp_path, capsys):
     clone = tiny_clone
     meta = json.loads((clone / "clone.json").read_text())
@@ -205,6 +210,7 @@ def _optimizer_lr(checkpoint, role="follower"):
     return state["optimizer"][f"{role}_default_optimizer"]["state"]["param_groups"][0]["lr"]
 
 
+@ON_ONE_WORKER
 def test_critic_warmup_holds_the_clones_actor_while_its_critic_learns_then_releases_it(tiny_clone, tmp_path):
     """rllib_reach_team_finetune.yml: the followers from a clone, the leader from a finished team's
     checkpoint (frozen, its own log std and filter statistics kept). In the held iteration the
@@ -310,6 +316,7 @@ def test_a_released_actor_updates_at_the_schedules_lr_for_the_steps_sampled_befo
     assert train_multiagent.critic_warmup(cfg, ["follower", "leader"]) == {"follower": warmup}
 
 
+@ON_ONE_WORKER
 def test_compare_followers_measures_a_checkpoints_followers_against_the_clone(tiny_clone, tmp_path):
     from train import compare_followers
 
