@@ -27,7 +27,7 @@ from coopenv.teleop import (
 )
 from coopenv.teleop.devices import B3G_LEFT_ARROW, B3G_RIGHT_ARROW, B3G_UP_ARROW, KEY_IS_DOWN, KEY_WAS_RELEASED
 from coopenv.teleop.devices import KEY_WAS_TRIGGERED as TRIGGERED
-from coopenv.teleop.overlay import overlay_lines, target_regions
+from coopenv.teleop.overlay import TaskOverlay, overlay_lines, target_regions
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -182,6 +182,14 @@ def test_overlay_shows_the_task():
     assert len(regions) == 3 and all(r == 0.15 for _, r in regions)
     lines = overlay_lines(task.text, 3.0, 10.0, (-np.inf, 0.05), "keys")
     assert "left   7.0 s" in lines[1] and "[-inf, +0.050]" in lines[2] and lines[-1] == "keys"
+
+
+@pytest.mark.parametrize("period", [-0.1, float("nan"), "fast"])
+def test_a_bad_text_period_is_refused_naming_it(period):
+    from coopenv.sim import World
+
+    with World() as world, pytest.raises(ValueError, match="text_period"):
+        TaskOverlay(world, make_task("reach", seed=0).formula, text_period=period)
 
 
 def _xvfb():
