@@ -101,8 +101,7 @@ class TaskOverlay:
             # obstacles and corridors after the targets: the highlight indexes the targets' bodies
             self.obstacles = [self._sphere(c, r, self.OBSTACLE) for c, r in keep_out_regions(formula)]
             self.corridors = [self._box(lo, hi) for lo, hi in corridor_boxes(formula)]
-        self._text_ids: list[int] = []
-        self._shown: list[tuple[str, tuple[float, ...]]] = []  # each text item's line and position as drawn
+        self._texts: list[tuple[int, str, tuple[float, ...]]] = []  # each text item: id, line and position drawn
         self._active = None
 
     def _sphere(self, centre, radius: float, rgba) -> int:
@@ -146,22 +145,21 @@ class TaskOverlay:
         lines = overlay_lines(task_text, t, deadline, interval, self.help_text)
         for k, line in enumerate(lines):
             position = (round(p[0], 3), round(p[1], 3), round(p[2] + 0.95 - 0.09 * k, 3))  # to the millimetre
-            if k < len(self._shown) and self._shown[k] == (line, position):
+            if k < len(self._texts) and self._texts[k][1:] == (line, position):
                 continue  # a GUI text call waits on the renderer (17-33 ms): an unchanged line is not sent again
-            kwargs = {"replaceItemUniqueId": self._text_ids[k]} if k < len(self._text_ids) else {}
+            kwargs = {"replaceItemUniqueId": self._texts[k][0]} if k < len(self._texts) else {}
             item = pb.addUserDebugText(line, list(position), textColorRGB=[0.05, 0.05, 0.05], textSize=1.2,
                                        physicsClientId=self.cid, **kwargs)
-            if k >= len(self._text_ids):
-                self._text_ids.append(item)
-                self._shown.append((line, position))
+            if k < len(self._texts):
+                self._texts[k] = (self._texts[k][0], line, position)
             else:
-                self._shown[k] = (line, position)
+                self._texts.append((item, line, position))
 
     def remove(self) -> None:
         """Take every marker and text item out of the world, the last made first (the engine
         removes a body by moving the last one into its place: this way no other body moves)."""
         for body in reversed(self.bodies + self.obstacles + self.corridors):
             pb.removeBody(body, physicsClientId=self.cid)
-        for item in self._text_ids:
+        for item, _, _ in self._texts:
             pb.removeUserDebugItem(item, physicsClientId=self.cid)
-        self.bodies, self.obstacles, self.corridors, self._text_ids, self._shown = [], [], [], [], []
+        self.bodies, self.obstacles, self.corridors, self._texts = [], [], [], []
