@@ -7,7 +7,7 @@
 
 Each figure is the best of a few repeats on one core (the minimum is the least disturbed by other
 load). Keys marked optional (the rtamt oracle; training throughput, which needs stable-baselines3
-and the repository's train/ folder) run only when named with ``--only``.
+the [train] extra) run only when named with ``--only``.
 """
 
 from __future__ import annotations
@@ -18,56 +18,16 @@ import platform
 import re
 import sys
 import time
-from collections.abc import Callable
 
 import numpy as np
 
-#: key -> (unit, description, function, runs by default)
-BENCHES: dict[str, tuple[str, str, Callable[[], object], bool]] = {}
-
-
-def bench(key: str, unit: str, description: str, default: bool = True):
-    def register(fn):
-        BENCHES[key] = (unit, description, fn, default)
-        return fn
-
-    return register
-
+from .lab.speed import BENCHES, _hold_scene, _raw_step_once, bench
 
 # ------------------------------------------------------------------------------ simulation
-def _hold_scene():
-    from .actuation import Actuator
-    from .sim import build_scene
-
-    scene = build_scene()
-    acts = [Actuator(r) for r in scene.robots]
-    nf = scene.config.n_followers
-    wrenches = [np.zeros(6) for _ in scene.robots]
-    for i in range(nf):
-        wrenches[i][2] = scene.payload.mass * scene.world.config.gravity / nf
-    return scene, acts, wrenches
 
 
-def _raw_step_once(scene, acts, wrenches, n: int = 500) -> float:
-    """Per-step time of stepSimulation alone, the scene actuated as usual so that it holds still."""
-    spent = 0.0
-    for _ in range(n):
-        scene.update()
-        for a, w in zip(acts, wrenches):
-            a.apply(w)
-        t = time.perf_counter()
-        scene.world.step()
-        spent += time.perf_counter() - t
-    return spent / n * 1e6
 
 
-@bench("raw_step_us", "us", "one stepSimulation of the default grasped scene (2 followers + 1 leader)")
-def raw_step_us() -> float:
-    scene, acts, wrenches = _hold_scene()
-    try:
-        return min(_raw_step_once(scene, acts, wrenches) for _ in range(5))
-    finally:
-        scene.close()
 
 
 @bench("actuation_step_us", "us", "read state + actuate 3 robots one by one (Actuator) + stepSimulation")
@@ -149,21 +109,6 @@ def paper_real_time_factor(duration: float = 350.0) -> dict:
 
 
 # ------------------------------------------------------------------------------ environments
-@bench("leader_env_steps_per_s", "1/s", "CoopManip-v0 env steps/s (20 Hz control, 240 Hz physics, zero actions)")
-def leader_env_steps_per_s(steps: int = 600) -> float:
-    from .envs import CoopManipEnv
-
-    env = CoopManipEnv()
-    env.reset(seed=0)
-    a = np.zeros(6)
-    t = time.perf_counter()
-    for _ in range(steps):
-        _, _, te, tr, _ = env.step(a)
-        if te or tr:
-            env.reset()
-    rate = steps / (time.perf_counter() - t)
-    env.close()
-    return rate
 
 
 @bench("parallel_env_steps_per_s", "1/s", "ParallelEnv env steps/s (20 Hz control, 240 Hz physics, zero actions)")
@@ -184,17 +129,14 @@ def parallel_env_steps_per_s(steps: int = 600) -> float:
 
 
 @bench("sb3_training_efficiency", "x", "PPO env steps/s (reach config, 2 workers) / 2 x single-env steps/s; "
-       "needs train/ and SB3", default=False)
+       "needs the [train] extra", default=False)
 def sb3_training_efficiency() -> dict:
-    """train/throughput.py: both samplers (the worker pool, and SB3's SubprocVecEnv as _subproc)."""
-    from pathlib import Path
+    """:mod:`coopenv.lab.throughput` (``coopenv throughput``): both samplers (the worker pool, and
+    SB3's SubprocVecEnv as _subproc)."""
+    from .extras import require
 
-    root = Path(__file__).resolve().parents[1]
-    if not (root / "train" / "throughput.py").is_file():
-        raise RuntimeError("sb3_training_efficiency needs the repository's train/ folder (a source checkout)")
-    if str(root) not in sys.path:
-        sys.path.insert(0, str(root))
-    from train.throughput import training_efficiency
+    require("stable_baselines3", "yaml", purpose="sb3_training_efficiency")
+    from .lab.throughput import training_efficiency
 
     return training_efficiency()
 

@@ -24,17 +24,16 @@ import sys
 import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT), str(ROOT / "baselines")]
+from coopenv.cli import positive_int
+from coopenv.sim import PHYSICS_RATES
 
-from coopenv.cli import positive_int  # noqa: E402
-from coopenv.sim import PHYSICS_RATES  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 TASKS = {"reach": "CoopManipReach-v0", "sequence": "CoopManipSequence-v0"}
 
 
 def paper_run(physics_hz: int) -> dict:
-    import ppc_leader
+    from coopenv.lab import ppc_leader
 
     with tempfile.TemporaryDirectory() as out:
         args = ppc_leader.parse_args(["--no-plots", "--physics-hz", str(physics_hz), "--out", out])
@@ -50,7 +49,7 @@ def paper_run(physics_hz: int) -> dict:
 
 
 def held_out(task: str, physics_hz: int, episodes: int, jobs: int, model: str | None = None) -> dict:
-    from train.evaluate import model_source, run_episodes, summarise
+    from coopenv.lab.evaluate import model_source, run_episodes, summarise
 
     env_id, kwargs, source = TASKS[task], {"physics_hz": physics_hz}, None
     if model is not None:

@@ -19,10 +19,9 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT)]
+from coopenv.cli import positive_int
 
-from coopenv.cli import positive_int  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 TASKS = {"reach": "CoopManipReach-v0", "sequence": "CoopManipSequence-v0"}
 ITERATIONS = (50, 60, 75, 100, 200)

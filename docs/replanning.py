@@ -19,10 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT)]
+from coopenv.cli import positive_float, positive_int
 
-from coopenv.cli import positive_float, positive_int  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 ENV_IDS = {"avoid": "CoopManipAvoid-v0", "either": "CoopManipEither-v0"}
 

@@ -13,6 +13,8 @@ RANKS = {
     "registration": 0,
     "jit": 0,
     "validation": 0,
+    "resources": 0,
+    "extras": 0,
     "spatial": 1,
     "sim": 2,
     "actuation": 3,
@@ -23,8 +25,10 @@ RANKS = {
     "envs": 7,
     "datasets": 8,
     "multiagent_data": 8,
+    "lab": 8,  # the learning and benchmark layer: training, evaluation, imitation, the scripts' logic
     "bench": 9,
     "soak": 9,
+    "__main__": 10,  # the coopenv command line, over every job
 }
 
 
@@ -67,7 +71,7 @@ def test_lower_layers_never_import_higher_ones(path, name, package):
             assert RANKS[target] <= RANKS[own], f"{name} (layer {own}) imports {mod} (layer {target})"
 
 
-@pytest.mark.parametrize("script", ["baselines/ppc_leader.py", "baselines/hold_demo.py"])
+@pytest.mark.parametrize("script", ["coopenv/lab/ppc_leader.py", "coopenv/lab/hold_demo.py"])
 def test_scripts_use_the_team_loop_not_the_environments(script):
-    mods = list(_imports(ROOT / script, ""))
+    mods = list(_imports(ROOT / script, "coopenv.lab"))
     assert not any(m.startswith("coopenv.envs") for m in mods), mods

@@ -1,5 +1,4 @@
 import gc
-import importlib.util
 import warnings
 from pathlib import Path
 
@@ -61,10 +60,9 @@ def test_agents_spaces_and_state():
 
 
 def _load_script():
-    spec = importlib.util.spec_from_file_location("ppc_leader_script", ROOT / "baselines" / "ppc_leader.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    from coopenv.lab import ppc_leader
+
+    return ppc_leader
 
 
 @pytest.mark.slow

@@ -1,7 +1,6 @@
 """Teleoperation without a display: the keyboard mapping, a scripted person meeting a reach task,
 demonstrations that replay exactly, runs that end early and keep what they recorded."""
 
-import importlib.util
 import json
 import shutil
 import subprocess
@@ -33,14 +32,9 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def _script():
-    spec = importlib.util.spec_from_file_location("teleop_leader_script", ROOT / "baselines" / "teleop_leader.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.path.insert(0, str(ROOT / "baselines"))  # as when run by path: ppc_leader beside it
-    try:
-        spec.loader.exec_module(mod)
-    finally:
-        sys.path.remove(str(ROOT / "baselines"))
-    return mod
+    from coopenv.lab import teleop_leader
+
+    return teleop_leader
 
 
 def test_keys_command_motion_while_held_and_stop_on_release():

@@ -3,18 +3,21 @@ started from the clone (its network on the learner, its statistics in the observ
 
 import json
 import pickle
+from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
+from coopenv.lab import clone_followers, train_multiagent
 from tests.train.test_multiagent import assert_team_targets
-from train import clone_followers, train_multiagent
+
+ROOT = Path(__file__).resolve().parents[2]
 
 WRENCH_TEAM = train_multiagent.CONFIG_DIR / "rllib_reach_team_wrench.yml"
 TEAM_FINETUNE = train_multiagent.CONFIG_DIR / "rllib_reach_team_finetune.yml"
 TEAM_FINETUNE_SCALED = train_multiagent.CONFIG_DIR / "rllib_reach_team_finetune_scaled.yml"
-REFERENCE_TEAM = train_multiagent.ROOT / "train" / "reference" / "rllib_team_cloned"
+REFERENCE_TEAM = ROOT / "train" / "reference" / "rllib_team_cloned"
 
 
 #: the tests sharing :func:`tiny_clone` run on one xdist worker (``--dist loadgroup``): it is built once
@@ -134,7 +137,7 @@ def test_a_run_starts_from_the_clone_its_network_and_its_observation_statistics(
     run_meta = json.loads((out / "run.json").read_text())
     assert run_meta["init_followers"] == str(clone)
     # evaluate_multiagent.py --learned follower: the run's followers beside the paper's leader as an agent
-    from train import evaluate_multiagent
+    from coopenv.lab import evaluate_multiagent
 
     assert evaluate_multiagent.main(["--run", str(out), "--learned", "follower", "--episodes", "1", "--no-baseline",
                                      "--out", str(tmp_path / "eval")]) == 0
@@ -189,7 +192,7 @@ def test_the_reference_team_with_no_analytic_controller_meets_the_targets_on_hel
     without its cost (0.47 of 64 N). Measured: 10 of 10, every follower target, 3.2 N, 0.065 of the
     leader's limit, load share 0.95-0.99, drift at most 2.5 cm."""
 
-    from train import evaluate_multiagent
+    from coopenv.lab import evaluate_multiagent
 
     reference = REFERENCE_TEAM
     meta = json.loads((reference / "run.json").read_text())
@@ -220,7 +223,7 @@ def test_critic_warmup_holds_the_clones_actor_while_its_critic_learns_then_relea
     the next update (:func:`train_multiagent.iteration_lr`)."""
     from ray.rllib.utils.filter import RunningStat
 
-    from train.rllib_learners import CRITIC_PARAMETER_PREFIXES
+    from coopenv.lab.rllib_learners import CRITIC_PARAMETER_PREFIXES
 
     state, _ = clone_followers.load_clone(tiny_clone)
     leader_state, leader_stats = train_multiagent.checkpoint_role(REFERENCE_TEAM, "leader")
@@ -318,7 +321,7 @@ def test_a_released_actor_updates_at_the_schedules_lr_for_the_steps_sampled_befo
 
 @ON_ONE_WORKER
 def test_compare_followers_measures_a_checkpoints_followers_against_the_clone(tiny_clone, tmp_path):
-    from train import compare_followers
+    from coopenv.lab import compare_followers
 
     out = tmp_path / "compare.json"
     assert compare_followers.main(["--clone", str(tiny_clone), "--checkpoints", str(REFERENCE_TEAM),
@@ -330,7 +333,7 @@ def test_compare_followers_measures_a_checkpoints_followers_against_the_clone(ti
     assert np.all(np.isfinite(rms)) and np.all(rms >= np.abs(bias) - 1e-12)
     assert rms.max() > 0  # two different fits of the paper's followers
     assert np.isfinite(row["implied_release_speed_m_s"]) and row["implied_release_speed_m_s"] >= 0
-    leader_only = train_multiagent.ROOT / "train" / "reference" / "rllib_leader"
+    leader_only = ROOT / "train" / "reference" / "rllib_leader"
     with pytest.raises(ValueError, match="has no follower module"):
         compare_followers.main(["--clone", str(tiny_clone), "--checkpoints", str(leader_only), "--seeds", "9000",
                                 "--release-seconds", "2", "--jobs", "1"])

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from train.compare_followers import compare, damping, parse_args, wrench_scale
+from coopenv.lab.compare_followers import compare, damping, parse_args, wrench_scale
 
 
 def test_wrench_scale_reads_the_env_config_limits():

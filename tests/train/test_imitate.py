@@ -21,13 +21,13 @@ def demos(tmp_path, monkeypatch):
 
 
 def _run(tmp_path, *argv):
-    from train import imitate
+    from coopenv.lab import imitate
 
     return imitate.imitate(imitate.parse_args([*argv, "--out", str(tmp_path / "out")]))
 
 
 def test_behaviour_cloning_fits_the_expert_and_saves_a_run_that_acts(tmp_path, demos):
-    from train.common import load_leader
+    from coopenv.lab.common import load_leader
 
     run = _run(tmp_path, "--method", "bc", "--task", "reach", "--dataset", demos, "--epochs", "20")
     assert run["method"] == "bc" and run["demonstration_episodes"] == 2 and run["timesteps"] == 0
@@ -67,7 +67,7 @@ def test_dagger_checkpoints_each_round_for_the_learning_curve(tmp_path, demos):
     as train_leader.py's checkpoints (what train/curves.py reads); --net-arch sizes the policy."""
     import csv
 
-    from train.common import load_leader
+    from coopenv.lab.common import load_leader
 
     run = _run(tmp_path, "--method", "dagger", "--task", "reach", "--dataset", demos, "--epochs", "2",
                "--round-epochs", "1", "--rounds", "2", "--dagger-episodes", "2", "--checkpoints",

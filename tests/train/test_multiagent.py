@@ -10,7 +10,7 @@ import yaml
 from hypothesis import given
 from hypothesis import strategies as st
 
-from train import evaluate_multiagent, train_multiagent
+from coopenv.lab import evaluate_multiagent, train_multiagent
 
 
 def test_rllibs_own_check_passes_on_the_wrapped_parallel_env():
@@ -319,7 +319,7 @@ def test_the_observation_filter_merges_agents_of_different_sizes():
     from gymnasium import spaces
     from ray.rllib.connectors.env_to_module.mean_std_filter import MeanStdFilter
 
-    from train.rllib_connectors import PerAgentMeanStdFilter
+    from coopenv.lab.rllib_connectors import PerAgentMeanStdFilter
 
     space = spaces.Dict({"follower_0": spaces.Box(-np.inf, np.inf, (28,)),
                          "leader_0": spaces.Box(-np.inf, np.inf, (17,))})
@@ -402,7 +402,7 @@ def _curve(run, satisfied):
 
 
 def test_plot_curves_draws_one_line_a_run_and_refuses_what_it_cannot_draw(tmp_path, capsys):
-    from train import plot_curves
+    from coopenv.lab import plot_curves
 
     paths = []
     for name, sat in [("team_s0", [0.0, 0.5, 1.0]), ("team_s1", [0.0, 0.2])]:
@@ -478,7 +478,7 @@ def test_validation_runs_a_checkpoint_in_fresh_processes_and_keeps_the_validatio
 
 
 def test_plot_curves_draws_the_runs_validation_and_refuses_a_run_without_one(tmp_path, capsys):
-    from train import plot_curves
+    from coopenv.lab import plot_curves
 
     points = [{"checkpoint": f"iter_{20 * (i + 1)}", "env_steps": 80_000.0 * (i + 1), "wall_seconds": 240.0 * (i + 1),
                "passed": p, "episodes": 20} for i, p in enumerate([0, 19, 12])]

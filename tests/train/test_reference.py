@@ -19,7 +19,7 @@ LEADERS = [("ppo_reach", "reach", "target_relative"), ("ppo_sequence", "sequence
 @pytest.mark.parametrize(("folder", "task", "wrapper"), LEADERS, ids=[f for f, _, _ in LEADERS])
 def test_reference_meets_most_held_out_tasks(folder, task, wrapper):
     """>= 8 of 10 held-out seeds never used in training, tuning or the README's tables."""
-    from train.evaluate import model_source, run_episodes
+    from coopenv.lab.evaluate import model_source, run_episodes
 
     source = model_source(REFERENCES / folder)
     meta = source[0]

@@ -9,8 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from train.common import make_env_fn
-from train.sampling import NumpyGaussianPolicy, ObsNormalizer, SegmentPPO, WorkerPool
+from coopenv.lab.common import make_env_fn
+from coopenv.lab.sampling import NumpyGaussianPolicy, ObsNormalizer, SegmentPPO, WorkerPool
 
 
 def pendulum():
@@ -217,7 +217,7 @@ def test_a_bad_split_is_a_clear_error(bad):
 def test_the_pool_breakdown_times_both_workers_and_the_learner():
     """train/throughput.py --breakdown: each of the two workers' segments are timed inside the
     measured window (a fraction of it, at most all), and the learner's CPU is counted."""
-    from train.throughput import pool_breakdown
+    from coopenv.lab.throughput import pool_breakdown
 
     out = pool_breakdown(steps=1024)
     assert len(out["worker_busy"]) == 2 and all(0.2 < b <= 1.0 for b in out["worker_busy"]), out
@@ -228,7 +228,7 @@ def test_the_contention_ceiling_runs_two_env_processes_at_once():
     """train/throughput.py --contention: two forked processes each report their rate, and the
     ceiling is their mean over the alone runs' mean (positive; a loaded test machine moves it,
     so only its sign and the shape are asserted)."""
-    from train.throughput import contention
+    from coopenv.lab.throughput import contention
 
     out = contention(steps=40, repeats=1)
     assert len(out["side_by_side_steps_per_s"]) == 2 and min(out["side_by_side_steps_per_s"]) > 0, out

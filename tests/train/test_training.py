@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[2]
     [("ppo", "n_steps: 256\nbatch_size: 64\nn_epochs: 2\n"), ("sac", "learning_starts: 200\nbuffer_size: 5000\n")],
 )
 def test_smoke_training_saves_a_model_that_loads_and_acts(tmp_path, algo, extra):
-    from train.common import CONFIG_DIR, load_leader
+    from coopenv.lab.common import CONFIG_DIR, load_leader
 
     base = (CONFIG_DIR / f"{algo}_reach.yml").read_text()
     cfg = tmp_path / "cfg.yml"
@@ -86,7 +86,7 @@ def test_evaluate_runs_ppc_on_held_out_seeds(tmp_path):
 
 def test_episodes_in_parallel_processes_are_the_serial_ones():
     """--jobs: the same episodes, in the same order, whether run here or in forked workers."""
-    from train.evaluate import model_source, run_episodes
+    from coopenv.lab.evaluate import model_source, run_episodes
 
     source = model_source(ROOT / "train" / "reference" / "ppo_reach")
     meta = source[0]
@@ -101,7 +101,7 @@ def test_episodes_in_parallel_processes_are_the_serial_ones():
 
 
 def test_unknown_config_is_a_clear_error():
-    from train.common import load_config
+    from coopenv.lab.common import load_config
 
     with pytest.raises(ValueError, match="no hyperparameter file"):
         load_config("ppo", "juggling")
@@ -138,7 +138,7 @@ def test_an_interrupted_run_saves_everything_and_resumes(tmp_path, sig):
     assert (out / "model.zip").is_file() and (out / "vecnormalize.pkl").is_file()
     first = run["timesteps"]
     target = first + 512
-    resume = [sys.executable, "-m", "train.train_leader", "--resume", str(out), "--timesteps", str(target),
+    resume = [sys.executable, str(ROOT / "train" / "train_leader.py"), "--resume", str(out), "--timesteps", str(target),
               "--eval-freq", "0", "--no-progress"]
     subprocess.run(resume, check=True, cwd=ROOT, timeout=300)
     run = json.loads((out / "run.json").read_text())
@@ -149,7 +149,7 @@ def test_an_interrupted_run_saves_everything_and_resumes(tmp_path, sig):
 
 def test_a_warmup_stage_trains_on_its_env_first_and_hands_over_its_normalisation(tmp_path):
     """The sequence config's curriculum: reaches first, then the main env, one model throughout."""
-    from train.common import CONFIG_DIR
+    from coopenv.lab.common import CONFIG_DIR
 
     base = (CONFIG_DIR / "ppo_sequence.yml").read_text().replace("timesteps: 360000", "timesteps: 512")
     cfg = tmp_path / "cfg.yml"
@@ -176,7 +176,7 @@ def test_a_warmup_stage_trains_on_its_env_first_and_hands_over_its_normalisation
 
 @pytest.mark.parametrize("after, match", [({"gamma": 0.9}, "only learning_rate"), ({"learning_rate": -1}, "positive")])
 def test_a_bad_warmup_after_is_a_clear_error(tmp_path, after, match):
-    from train import train_leader
+    from coopenv.lab import train_leader
 
     cfg = tmp_path / "cfg.yml"
     cfg.write_text(
@@ -199,7 +199,7 @@ def test_a_bad_warmup_after_is_a_clear_error(tmp_path, after, match):
 def test_a_bad_step_budget_or_sampling_is_a_clear_error(text, match):
     import yaml
 
-    from train.train_leader import Plan
+    from coopenv.lab.train_leader import Plan
 
     cfg = yaml.safe_load("env_id: CoopManipSequence-v0\npolicy: MlpPolicy\n" + text)
     with pytest.raises(ValueError, match=match):
@@ -232,7 +232,7 @@ class _SlowClock:
 def test_the_warm_up_switches_at_its_step_count_whatever_the_wall_clock_says(tmp_path, monkeypatch):
     """Steps are the contract: on a machine where every step takes hours the curriculum is the
     same (warm-up to its 512 steps, then the main env to the config's n_timesteps)."""
-    from train import train_leader
+    from coopenv.lab import train_leader
 
     monkeypatch.setattr(train_leader, "time", _SlowClock())
     out = tmp_path / "run"
@@ -246,7 +246,7 @@ def test_the_warm_up_switches_at_its_step_count_whatever_the_wall_clock_says(tmp
 
 
 def test_the_wall_clock_cap_stops_a_run_and_says_how_many_steps_it_missed(tmp_path, monkeypatch, capsys):
-    from train import train_leader
+    from coopenv.lab import train_leader
 
     monkeypatch.setattr(train_leader, "time", _SlowClock())
     out = tmp_path / "run"
@@ -261,7 +261,7 @@ def test_the_wall_clock_cap_stops_a_run_and_says_how_many_steps_it_missed(tmp_pa
 def test_evaluate_reports_the_obstacle_contrast_and_a_task_with_no_baseline(tmp_path):
     """avoid: PPC on the plan keeps out of the obstacle; PPC on the plan made as if there were
     none goes through it. A formula with no sound plan gets "no baseline", not a row of numbers."""
-    from train.evaluate import PPC_BLIND, run_episode, summarise
+    from coopenv.lab.evaluate import PPC_BLIND, run_episode, summarise
 
     eps = {name: [run_episode("CoopManipAvoid-v0", seed, name) for seed in (10_000, 10_001)]
            for name in ("ppc", PPC_BLIND)}

@@ -6,29 +6,18 @@ import multiprocessing
 from pathlib import Path
 
 import gymnasium as gym
-import yaml
 
 import coopenv  # noqa: F401  (registers the environments)
 from coopenv.envs.learned import ALGOS, algo_class, leader_from_files, load_leader  # noqa: F401  (re-exported)
 from coopenv.registration import FAMILY_ENV_IDS
 
-CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+from .configs import CONFIG_DIR, read_config
+
 TASK_ENV_IDS = FAMILY_ENV_IDS  # task family -> the variant that runs it
 
 
-def read_config(file: Path, required: str, hint: str = "") -> dict:
-    """A YAML hyperparameter file as a mapping that holds ``required`` (ValueError otherwise)."""
-    if not file.is_file():
-        raise ValueError(f"no hyperparameter file {file}{hint}")
-    with open(file) as fh:
-        cfg = yaml.safe_load(fh)
-    if not isinstance(cfg, dict) or required not in cfg:
-        raise ValueError(f"{file} must be a mapping with {required!r}")
-    return cfg
-
-
 def load_config(algo: str, task: str, path: str | None = None) -> dict:
-    """The hyperparameters for (algo, task) from train/configs/{algo}_{task}.yml (or ``path``)."""
+    """The hyperparameters for (algo, task): the packaged {algo}_{task}.yml (train/configs/), or ``path``."""
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {ALGOS}, got {algo!r}")
     file = Path(path) if path else CONFIG_DIR / f"{algo}_{task}.yml"

@@ -1,0 +1,1 @@
+"""The bundled models (youbot.urdf, slab.urdf), installed as coopenv._urdf."""
