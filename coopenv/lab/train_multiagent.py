@@ -68,11 +68,18 @@ from .rllib_common import (
     parallel_env_for,
     policy_for,
 )
-from .rllib_policies import filter_statistics, load_policies, module_predictor, rl_module_dir, standardised
+from .rllib_policies import (
+    filter_statistics,
+    load_policies,
+    module_predictor,
+    observation_filters,
+    rl_module_dir,
+    standardised,
+)
 
 __all__ = ["CONFIG_DIR", "ENV_NAME", "env_config_for", "load_config", "make_env", "observation_filter_clip",
            "parallel_env_for", "policy_for", "filter_statistics", "load_policies", "module_predictor",
-           "rl_module_dir", "standardised", "build_config", "main", "parse_args"]
+           "observation_filters", "rl_module_dir", "standardised", "build_config", "main", "parse_args"]
 
 
 def mean_std_filter(clip: float):

@@ -281,7 +281,7 @@ def test_the_reference_rllib_leader_meets_most_held_out_tasks():
     never used in training, tuning or the docs' tables."""
     from pathlib import Path
 
-    reference = Path(train_multiagent.__file__).resolve().parent / "reference" / "rllib_leader"
+    reference = Path(__file__).resolve().parents[2] / "train" / "reference" / "rllib_leader"
     meta = json.loads((reference / "run.json").read_text())
     assert meta["roles"] == ["leader"] and meta["env_config"]["baseline_roles"] == ["follower"]
     assert set(train_multiagent.observation_filters(reference)) == {"leader"}
@@ -298,7 +298,7 @@ def test_the_reference_rllib_followers_keep_the_followers_promises():
     twice the paper's followers' on the same seeds, and >= 9 of 10 tasks met."""
     from pathlib import Path
 
-    reference = Path(train_multiagent.__file__).resolve().parent / "reference" / "rllib_followers"
+    reference = Path(__file__).resolve().parents[2] / "train" / "reference" / "rllib_followers"
     meta = json.loads((reference / "run.json").read_text())
     assert meta["roles"] == ["follower"] and meta["env_config"]["follower_action"] == "damping"
     seeds = range(30_000, 30_010)
@@ -353,7 +353,7 @@ def test_the_two_reference_teams_leaders_act_as_their_configs_say():
 
     from coopenv.envs.wrappers import TargetRelativeObservation
 
-    root = Path(train_multiagent.__file__).resolve().parent / "reference"
+    root = Path(__file__).resolve().parents[2] / "train" / "reference"
     for name, size in (("rllib_team", 3), ("rllib_team_wrench", 6)):
         meta = json.loads((root / name / "run.json").read_text())
         assert meta["env_config"].get("leader_action", "wrench") == ("force" if size == 3 else "wrench")
@@ -372,7 +372,7 @@ def test_the_reference_rllib_team_meets_the_targets_on_held_out_tasks_with_no_pp
     the cost (0.47 of 64 N there). Measured: 10 of 10, 3.5 N, 0.069, drift at most 8 mm."""
     from pathlib import Path
 
-    reference = Path(train_multiagent.__file__).resolve().parent / "reference" / "rllib_team"
+    reference = Path(__file__).resolve().parents[2] / "train" / "reference" / "rllib_team"
     meta = json.loads((reference / "run.json").read_text())
     assert meta["roles"] == ["follower", "leader"] and meta["env_config"]["baseline_roles"] == []
     assert meta["env_config"]["leader_role"]["weight"] > 0 and meta["env_config"]["leader_action"] == "force"
@@ -460,7 +460,7 @@ def test_validation_runs_a_checkpoint_in_fresh_processes_and_keeps_the_validatio
 
     import torch
 
-    reference = Path(train_multiagent.__file__).resolve().parent / "reference" / "rllib_leader"
+    reference = Path(__file__).resolve().parents[2] / "train" / "reference" / "rllib_leader"
     meta = json.loads((reference / "run.json").read_text())
     threads = torch.get_num_threads()
     score = train_multiagent.validate(reference, meta["env_config"], meta["roles"], [9000, 9001])
