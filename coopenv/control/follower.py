@@ -157,6 +157,41 @@ _T, _P, _V, _OFFSET = FOLLOWER_LAYOUT.slice("t").start, FOLLOWER_LAYOUT.slice("p
 
 
 @kernel
+def weight_estimate_update(obs, gains, state, t, dt):
+    """Eq. (13) over one step of ``dt`` for one follower, its band and learning window (see
+    :func:`follower_law`): advances the estimate, the settled value and the window in ``state``
+    and returns the new m_hat."""
+    g = gains[FollowerGain.GRAVITY]
+    step = -gains[FollowerGain.GAMMA] * g * obs[_V + 2] * dt  # (13) over dt
+    m_hat = state[FollowerState.M_HAT]
+    delta = gains[FollowerGain.BAND_FRACTION]
+    if delta > 0.0:
+        c = state[FollowerState.SETTLED]
+        if state[FollowerState.LEARNING] != 0.0:  # does the window close now?
+            speed2 = obs[_V] * obs[_V] + obs[_V + 1] * obs[_V + 1] + obs[_V + 2] * obs[_V + 2]
+            if speed2 >= gains[FollowerGain.QUIET_SPEED] * gains[FollowerGain.QUIET_SPEED]:
+                state[FollowerState.LAST_MOTION] = t
+            elapsed = t - state[FollowerState.T_START]
+            if (elapsed >= gains[FollowerGain.LEARNING_TIME]
+                    and t - state[FollowerState.LAST_MOTION] >= gains[FollowerGain.QUIET_TIME]) \
+                    or elapsed >= gains[FollowerGain.MAX_LEARNING_TIME]:
+                state[FollowerState.LEARNING] = 0.0
+        if state[FollowerState.LEARNING] != 0.0:
+            m_hat = max(m_hat + step, 0.0)
+            c = m_hat
+        else:
+            half = delta * abs(c) + gains[FollowerGain.BAND_FLOOR]
+            m_hat = min(max(m_hat + step, max(c - half, 0.0)), c + half)
+            c += (1.0 - math.exp(-dt / gains[FollowerGain.SETTLE_TIME])) * (m_hat - c)
+        state[FollowerState.SETTLED] = c
+    else:
+        m_hat += step
+    m_hat = min(max(m_hat, gains[FollowerGain.M_LOW]), gains[FollowerGain.M_HIGH])
+    state[FollowerState.M_HAT] = m_hat
+    return m_hat
+
+
+@kernel
 def follower_law(obs, gains, state, out):
     """Eq. (12)-(14) for one follower: fills ``out`` with u_fi and advances ``state`` (see
     :class:`FollowerState`). Returns False at the Euler singularity (|cos pitch| < 1e-9,
@@ -186,32 +221,7 @@ def follower_law(obs, gains, state, out):
         dt = t - state[FollowerState.T_PREV]
     state[FollowerState.T_PREV] = t
     g = gains[FollowerGain.GRAVITY]
-    step = -gains[FollowerGain.GAMMA] * g * obs[_V + 2] * dt  # (13) over dt
-    m_hat = state[FollowerState.M_HAT]
-    delta = gains[FollowerGain.BAND_FRACTION]
-    if delta > 0.0:
-        c = state[FollowerState.SETTLED]
-        if state[FollowerState.LEARNING] != 0.0:  # does the window close now?
-            speed2 = obs[_V] * obs[_V] + obs[_V + 1] * obs[_V + 1] + obs[_V + 2] * obs[_V + 2]
-            if speed2 >= gains[FollowerGain.QUIET_SPEED] * gains[FollowerGain.QUIET_SPEED]:
-                state[FollowerState.LAST_MOTION] = t
-            elapsed = t - state[FollowerState.T_START]
-            if (elapsed >= gains[FollowerGain.LEARNING_TIME]
-                    and t - state[FollowerState.LAST_MOTION] >= gains[FollowerGain.QUIET_TIME]) \
-                    or elapsed >= gains[FollowerGain.MAX_LEARNING_TIME]:
-                state[FollowerState.LEARNING] = 0.0
-        if state[FollowerState.LEARNING] != 0.0:
-            m_hat = max(m_hat + step, 0.0)
-            c = m_hat
-        else:
-            half = delta * abs(c) + gains[FollowerGain.BAND_FLOOR]
-            m_hat = min(max(m_hat + step, max(c - half, 0.0)), c + half)
-            c += (1.0 - math.exp(-dt / gains[FollowerGain.SETTLE_TIME])) * (m_hat - c)
-        state[FollowerState.SETTLED] = c
-    else:
-        m_hat += step
-    m_hat = min(max(m_hat, gains[FollowerGain.M_LOW]), gains[FollowerGain.M_HIGH])
-    state[FollowerState.M_HAT] = m_hat
+    m_hat = weight_estimate_update(obs, gains, state, t, dt)
     alpha = 1.0 - math.exp(-dt / gains[FollowerGain.TAU])
     k = out  # K_x dx, kept in the output until the wrench overwrites it
     for i in range(6):

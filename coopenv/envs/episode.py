@@ -60,21 +60,7 @@ class Episode:
         if self.task.name == "formula":  # the named families lie inside the workspace by construction
             for line in targets_outside_workspace(self.task.formula, self.sim.config.scene):
                 warnings.warn(f"task: {line}", stacklevel=3)
-        self.schedule: FunnelSchedule | None
-        #: the extended compiler's plan (branch, via-points; None for the paper's own funnels or
-        #: where no sound plan exists, then ``schedule_error`` says why)
-        self.plan: Plan | None = None
-        self.schedule_error: str | None = None
-        self.uses_paper_funnels = self.task.name == "paper" and config.paper_funnels
-        if self.uses_paper_funnels:
-            self.schedule = paper_funnel_schedule()
-        else:
-            try:
-                self.plan = self.task.plan(PlanConfig(margin=config.margin))
-                self.schedule = self.plan.schedule
-            except FragmentError as err:
-                self.schedule = None  # no sound funnels to offer: no PPC baseline
-                self.schedule_error = str(err)
+        self._compile_funnels(config)
         self.reward = RobustnessReward(self.task.formula, config.control_dt, config.reward_mode)
         self.reward.reset(self.sample())
         self.potential: TargetPotential | None = None
@@ -110,6 +96,26 @@ class Episode:
         self.mass = mass
         self.leader_limits = np.array(config.leader_limits)
         self.follower_limits = np.array(config.follower_limits)
+
+    def _compile_funnels(self, config: EnvConfig) -> None:
+        """The leader's funnels: the paper's own for its task (``paper_funnels``), else the extended
+        compiler's plan (:meth:`Task.plan`); where no sound plan exists, none, and
+        ``schedule_error`` says why."""
+        self.schedule: FunnelSchedule | None
+        #: the extended compiler's plan (branch, via-points; None for the paper's own funnels or
+        #: where no sound plan exists, then ``schedule_error`` says why)
+        self.plan: Plan | None = None
+        self.schedule_error: str | None = None
+        self.uses_paper_funnels = self.task.name == "paper" and config.paper_funnels
+        if self.uses_paper_funnels:
+            self.schedule = paper_funnel_schedule()
+        else:
+            try:
+                self.plan = self.task.plan(PlanConfig(margin=config.margin))
+                self.schedule = self.plan.schedule
+            except FragmentError as err:
+                self.schedule = None  # no sound funnels to offer: no PPC baseline
+                self.schedule_error = str(err)
 
     # ------------------------------------------------------------------------- signals
     def sample(self) -> dict:

@@ -98,6 +98,108 @@ def parse_args(argv=None):
     return args
 
 
+def _learned_policies(learned: dict, leader_wrapper, episode, leader_quiet, leader_forces_only) -> dict:
+    """``learned`` with the learned leader's policy wrapped as :func:`run_episode` asks: fed the
+    features it was trained on (``leader_wrapper``), its moments zeroed (``leader_forces_only``), its
+    actions ramped to zero before the horizon (``leader_quiet``)."""
+    learned = dict(learned)
+    if "leader" not in learned:
+        return learned
+    sim = episode.sim
+    if leader_wrapper is not None:
+        from coopenv.envs.wrappers import LeaderFeatures
+
+        features, predict = LeaderFeatures.CHOICES[leader_wrapper].features, learned["leader"]
+        learned["leader"] = lambda o: predict(features(o))
+    if leader_forces_only:
+        act_full = learned["leader"]
+
+        def forces_only(o):  # the moment entries zeroed; a force-only leader's 3 are left as they are
+            action = np.asarray(act_full(o))
+            return np.concatenate([action[:3], np.zeros(action.size - 3)])
+
+        learned["leader"] = forces_only
+    if leader_quiet is not None:
+        quiet_from, act = episode.task.horizon - leader_quiet, learned["leader"]
+        learned["leader"] = lambda o: np.asarray(act(o)) * min(max(quiet_from - sim.time, 0.0), 1.0)
+    return learned
+
+
+class _EpisodeTally:
+    """What :func:`run_episode` measures along one episode: efforts and the leader's force while
+    the task runs, funnel ratios, squeeze and the load share, and the team's state when the leader
+    lets go (the release's start)."""
+
+    LAST_SECONDS = 5.0  # the load share is averaged over the task's last seconds
+
+    def __init__(self, penv):
+        self.penv, self.ep = penv, penv.episode
+        self.sim = self.ep.sim
+        self.leaders = [a for a in penv.possible_agents if a.startswith("leader")]
+        self.ratios, self.shares, self.efforts, self.squeeze, self.leader_force, self.handover = [], [], [], [], [], []
+        self.task_info, self.p_release, self.info = None, None, {}
+        self.yaw_start = float(self.sim.scene.payload.state.eta[2])
+
+    def before_step(self, actions: dict, idle: bool) -> None:
+        sim, ep = self.sim, self.ep
+        if idle and self.p_release is None:
+            state = sim.scene.payload.state
+            self.p_release = state.p.copy()
+            self.tilt_release = math.degrees(math.hypot(*state.eta[:2]))
+            self.spin_release = math.degrees(self.info.get("object_spin", math.nan))  # the last task step's
+            self.turn = float(wrap_angle(state.eta[2] - self.yaw_start))
+            self.base_speed_release = max(float(np.linalg.norm(a.robot.state.qd[:2])) for a in sim.actuators)
+        if idle:
+            return
+        force = {a: np.linalg.norm(np.clip(actions[a], -1, 1)[:3]) for a in self.penv.agents}
+        self.efforts.append(np.mean(list(force.values())))
+        if self.leaders and sim.time >= ep.config.leader_start_delay:  # a leader agent's force over its limit
+            self.leader_force.append(np.mean([force[a] for a in self.leaders]))
+            if ep.in_final_seconds(ep.config.leader_role.handover_seconds):
+                self.handover.append(np.mean([force[a] for a in self.leaders]) * ep.config.leader_force_limit)
+
+    def after_step(self, info: dict, idle: bool) -> None:
+        self.info = info
+        if idle:
+            return
+        self.task_info = info
+        sim, ep, t = self.sim, self.ep, self.sim.time
+        if ep.schedule is not None:
+            err = np.abs(sim.scene.payload.state.p - ep.schedule.target(t))
+            gamma = ep.schedule.gamma(t)
+            self.ratios.append(float(err.max() / gamma) if gamma > 0 else 0.0)
+        if sim.n_followers and "internal_force_N" in info:
+            self.squeeze.append(info["internal_force_N"])
+            if t > ep.task.horizon - self.LAST_SECONDS:
+                self.shares.append(info["load_share"])
+
+    def row(self, seed: int, wall: float) -> dict:
+        nf, task_info = self.sim.n_followers, self.task_info
+        failed = task_info["termination_reason"] is not None
+        rho = min(float(task_info["robustness"]), 0.0) if failed else float(task_info["robustness"])
+        share = np.mean(self.shares, axis=0) if self.shares else np.full(nf, math.nan)
+        row = {
+            "seed": seed, "robustness": rho,
+            "satisfied": bool(task_info["robustness_final"] and not failed and rho > 0),
+            "termination": task_info["termination_reason"],
+            "violation_rate": float(np.mean(np.array(self.ratios) >= 1.0)),
+            "effort": float(np.mean(self.efforts)), "wall_seconds": wall,
+            "leader_force": float(np.mean(self.leader_force)) if self.leader_force else math.nan,
+            "handover_force_N": float(np.mean(self.handover)) if self.handover else math.nan,
+            "load_share": float(np.sum(share) / nf) if nf else math.nan,
+            "load_share_per_follower": share.tolist(),
+            "internal_force_N": float(np.mean(self.squeeze)) if self.squeeze else math.nan,
+        }
+        if nf and not failed and self.p_release is not None:
+            ps = self.sim.scene.payload.state
+            row.update(release_speed=float(np.linalg.norm(ps.v[:3])), release_tilt_deg=self.tilt_release,
+                       release_turn_deg=abs(math.degrees(self.turn)), release_spin_deg_s=self.spin_release,
+                       release_base_speed=self.base_speed_release,
+                       release_drift_m=float(np.linalg.norm(ps.p - self.p_release)),
+                       release_failure=self.info["termination_reason"])
+        return row
+
+
 def run_episode(env_config: dict, seed: int, learned: dict | None, leader_quiet: float | None = None,
                 leader_forces_only: bool = False) -> dict:
     """One held-out episode; ``learned`` maps roles to policies (None: the paper's controllers).
@@ -118,84 +220,18 @@ def run_episode(env_config: dict, seed: int, learned: dict | None, leader_quiet:
     leader_wrapper = config.pop("leader_wrapper", None)  # the features a learned leader was trained on
     penv = coopenv.parallel_env(task_seed=seed, **config)
     obs, _ = penv.reset(seed=seed)
-    ep = penv.episode
-    sim = ep.sim
     base = baseline_policies(penv)
-    if leader_wrapper is not None and "leader" in learned:
-        from coopenv.envs.wrappers import LeaderFeatures
-
-        features, predict = LeaderFeatures.CHOICES[leader_wrapper].features, learned["leader"]
-        learned["leader"] = lambda o: predict(features(o))
-    if leader_forces_only and "leader" in learned:
-        act_full = learned["leader"]
-
-        def forces_only(o):  # the moment entries zeroed; a force-only leader's 3 are left as they are
-            action = np.asarray(act_full(o))
-            return np.concatenate([action[:3], np.zeros(action.size - 3)])
-
-        learned["leader"] = forces_only
-    if leader_quiet is not None and "leader" in learned:
-        quiet_from, act = ep.task.horizon - leader_quiet, learned["leader"]
-        learned["leader"] = lambda o: np.asarray(act(o)) * min(max(quiet_from - sim.time, 0.0), 1.0)
+    learned = _learned_policies(learned, leader_wrapper, penv.episode, leader_quiet, leader_forces_only)
     policy = {a: (learned[a.split("_")[0]] if a.split("_")[0] in learned else base[a]) for a in penv.possible_agents}
-    nf = sim.n_followers
+    tally = _EpisodeTally(penv)
     t0 = time.perf_counter()
-    ratios, shares, efforts, squeeze, leader_force, handover = [], [], [], [], [], []
-    leaders = [a for a in penv.possible_agents if a.startswith("leader")]
-    last_seconds = 5.0
-    task_info, p_release, info = None, None, {}
-    yaw_start = float(sim.scene.payload.state.eta[2])
     while penv.agents:
-        idle = ep.leader_idle
-        if idle and p_release is None:
-            p_release = sim.scene.payload.state.p.copy()
-            tilt_release = math.degrees(math.hypot(*sim.scene.payload.state.eta[:2]))
-            spin_release = math.degrees(info.get("object_spin", math.nan))  # the last task step's, the state since
-            turn = float(wrap_angle(sim.scene.payload.state.eta[2] - yaw_start))
-            base_speed_release = max(float(np.linalg.norm(a.robot.state.qd[:2])) for a in sim.actuators)
+        idle = penv.episode.leader_idle
         actions = {a: policy[a](obs[a]) for a in penv.agents}
-        if not idle:
-            force = {a: np.linalg.norm(np.clip(actions[a], -1, 1)[:3]) for a in penv.agents}
-            efforts.append(np.mean(list(force.values())))
-            if leaders and sim.time >= ep.config.leader_start_delay:  # a leader agent's force over its limit
-                leader_force.append(np.mean([force[a] for a in leaders]))
-                if ep.in_final_seconds(ep.config.leader_role.handover_seconds):
-                    handover.append(np.mean([force[a] for a in leaders]) * ep.config.leader_force_limit)
+        tally.before_step(actions, idle)
         obs, _, _, _, infos = penv.step(actions)
-        info = infos[penv.possible_agents[0]]
-        if idle:
-            continue
-        task_info = info
-        t = sim.time
-        if ep.schedule is not None:
-            err = np.abs(sim.scene.payload.state.p - ep.schedule.target(t))
-            gamma = ep.schedule.gamma(t)
-            ratios.append(float(err.max() / gamma) if gamma > 0 else 0.0)
-        if nf and "internal_force_N" in info:
-            squeeze.append(info["internal_force_N"])
-            if t > ep.task.horizon - last_seconds:
-                shares.append(info["load_share"])
-    wall = time.perf_counter() - t0
-    failed = task_info["termination_reason"] is not None
-    rho = min(float(task_info["robustness"]), 0.0) if failed else float(task_info["robustness"])
-    share = np.mean(shares, axis=0) if shares else np.full(nf, math.nan)
-    row = {
-        "seed": seed, "robustness": rho,
-        "satisfied": bool(task_info["robustness_final"] and not failed and rho > 0),
-        "termination": task_info["termination_reason"], "violation_rate": float(np.mean(np.array(ratios) >= 1.0)),
-        "effort": float(np.mean(efforts)), "wall_seconds": wall,
-        "leader_force": float(np.mean(leader_force)) if leader_force else math.nan,
-        "handover_force_N": float(np.mean(handover)) if handover else math.nan,
-        "load_share": float(np.sum(share) / nf) if nf else math.nan,
-        "load_share_per_follower": share.tolist(),
-        "internal_force_N": float(np.mean(squeeze)) if squeeze else math.nan,
-    }
-    if nf and not failed and p_release is not None:
-        ps = sim.scene.payload.state
-        row.update(release_speed=float(np.linalg.norm(ps.v[:3])), release_tilt_deg=tilt_release,
-                   release_turn_deg=abs(math.degrees(turn)), release_spin_deg_s=spin_release,
-                   release_base_speed=base_speed_release,
-                   release_drift_m=float(np.linalg.norm(ps.p - p_release)), release_failure=info["termination_reason"])
+        tally.after_step(infos[penv.possible_agents[0]], idle)
+    row = tally.row(seed, time.perf_counter() - t0)
     penv.close()
     return row
 

@@ -104,6 +104,55 @@ def setup(args):
     return task, use_paper, schedule, config, followers, sim
 
 
+def record_buffers(m: int, nf: int) -> dict:
+    """The trace's arrays at the record rate, ``m`` rows, for ``nf`` followers."""
+    return {
+        "t": np.empty(m),
+        "x_od": np.empty((m, 6)),
+        "e": np.zeros((m, 3)),
+        "gamma": np.zeros(m),
+        "target": np.zeros((m, 3)),
+        "u_leader": np.zeros((m, 6)),
+        "m_hat": np.zeros((m, nf)),
+        "grasp_error": np.zeros(m),  # the largest grasp position error over the robots (m)
+    }
+
+
+def summarise(args, task, use_paper: bool, leader, rec: dict, trace: np.ndarray, reason, wall: float,
+              time_step: float) -> dict:
+    """summary.json of a run: the STL robustness on the physics-rate trace (None where the run
+    did not cover the task's horizon), funnel violations, the followers' estimates, timing."""
+    nf = rec["m_hat"].shape[1]
+    times = trace[:, 0]
+    signals = {"p": trace[:, 1:4], "eta": trace[:, 4:7], "v": trace[:, 7:10], "w": trace[:, 10:13]}
+    covered = times[-1] - times[0] >= task.horizon - 1e-9
+    robustness = task.formula.robustness(times, signals) if covered else None
+    sim_seconds = float(times[-1])
+    summary = {
+        "task": task.name,
+        "formula": task.text,
+        "funnels": "paper" if use_paper else "compiled",
+        "stl_robustness": robustness,
+        "stl_satisfied": bool(robustness is not None and robustness > 0),
+        "funnel_violations": leader.violations,
+        "max_funnel_ratio": leader.max_ratio,
+        "mass_estimates": [float(v) for v in rec["m_hat"][-1]],
+        "object_mass": args.mass,
+        "mass_share": args.mass / nf,
+        "n_followers": nf,
+        "n_leaders": 1,
+        "max_height_error": float(np.max(np.abs(trace[:, 2] - task.start[2]))),
+        "max_grasp_error": float(np.max(rec["grasp_error"])),
+        "terminated": reason,
+        "sim_seconds": sim_seconds,
+        "wall_seconds": wall,
+        "real_time_factor": sim_seconds / wall if wall > 0 else math.inf,
+        "physics_hz": 1.0 / time_step,
+        "seed": args.seed,
+    }
+    return summary
+
+
 def run(args) -> dict:
     task, use_paper, schedule, config, followers, sim = getattr(args, "setup", None) or setup(args)
     args.setup = None  # a built team runs once
@@ -116,17 +165,7 @@ def run(args) -> dict:
     # the object's trace at the physics rate (the STL robustness is computed on it), written by
     # the team kernel itself; the rest at the record rate
     trace = np.empty((n + 1, TRACE_SIZE))
-    m = n // stride + 1
-    rec = {
-        "t": np.empty(m),
-        "x_od": np.empty((m, 6)),
-        "e": np.zeros((m, 3)),
-        "gamma": np.zeros(m),
-        "target": np.zeros((m, 3)),
-        "u_leader": np.zeros((m, 6)),
-        "m_hat": np.zeros((m, nf)),
-        "grasp_error": np.zeros(m),  # the largest grasp position error over the robots (m)
-    }
+    rec = record_buffers(n // stride + 1, nf)
     bar = tqdm(total=n, desc="ppc_leader", unit="step", unit_scale=True, mininterval=1.0, disable=None)
 
     def record(s):
@@ -169,33 +208,7 @@ def run(args) -> dict:
     for key in rec:
         rec[key] = rec[key][:rows]
     rec["p_o"], rec["eta_o"], rec["v_o"] = trace[::stride, 1:4], trace[::stride, 4:7], trace[::stride, 7:13]
-    times = trace[:, 0]
-    signals = {"p": trace[:, 1:4], "eta": trace[:, 4:7], "v": trace[:, 7:10], "w": trace[:, 10:13]}
-    covered = times[-1] - times[0] >= task.horizon - 1e-9
-    robustness = task.formula.robustness(times, signals) if covered else None
-    sim_seconds = float(times[-1])
-    summary = {
-        "task": task.name,
-        "formula": task.text,
-        "funnels": "paper" if use_paper else "compiled",
-        "stl_robustness": robustness,
-        "stl_satisfied": bool(robustness is not None and robustness > 0),
-        "funnel_violations": leader.violations,
-        "max_funnel_ratio": leader.max_ratio,
-        "mass_estimates": [float(v) for v in rec["m_hat"][-1]],
-        "object_mass": args.mass,
-        "mass_share": args.mass / nf,
-        "n_followers": nf,
-        "n_leaders": 1,
-        "max_height_error": float(np.max(np.abs(trace[:, 2] - task.start[2]))),
-        "max_grasp_error": float(np.max(rec["grasp_error"])),
-        "terminated": reason,
-        "sim_seconds": sim_seconds,
-        "wall_seconds": wall,
-        "real_time_factor": sim_seconds / wall if wall > 0 else math.inf,
-        "physics_hz": 1.0 / config.world.time_step,
-        "seed": args.seed,
-    }
+    summary = summarise(args, task, use_paper, leader, rec, trace, reason, wall, config.world.time_step)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     np.savez_compressed(out / "trace.npz", **rec)

@@ -31,7 +31,7 @@ from .sampling import SegmentPPO, WorkerPool
 DEFAULT_TIMESTEPS = 300_000  # when neither the config (n_timesteps) nor --timesteps gives a budget
 
 
-def parse_args(argv=None):
+def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--algo", choices=("ppo", "sac"), default="ppo")
     ap.add_argument(
@@ -58,21 +58,28 @@ def parse_args(argv=None):
         default=None,
         help="continue the run saved in DIR (its settings; the step count carries on up to --timesteps)",
     )
-    args = ap.parse_args(argv)
+    return ap
+
+
+def parse_args(argv=None) -> argparse.Namespace:
+    """The command line's arguments, parsed and nothing else (:meth:`Run.from_args` builds the run)."""
+    return build_parser().parse_args(argv)
+
+
+def resolve(args: argparse.Namespace) -> argparse.Namespace:
+    """``args`` completed for a run: a resumed run's own settings (its run.json) in place of the
+    command line's, and the hyperparameter file checked; a ValueError names what is wrong."""
     if args.resume is not None:
         run_file = Path(args.resume) / "run.json"
         if not run_file.is_file():
-            ap.error(f"--resume: no run.json in {args.resume!r}")
+            raise ValueError(f"--resume: no run.json in {args.resume!r}")
         saved = json.loads(run_file.read_text())
         for key in ("algo", "task", "seed", "n_envs"):
             setattr(args, key, saved[key])
         args.physics_hz = (saved.get("env_kwargs") or {}).get("physics_hz")
         args.config = saved.get("config_file")
         args.out = args.resume
-    try:
-        load_config(args.algo, args.task, args.config)
-    except ValueError as exc:
-        ap.error(str(exc))
+    load_config(args.algo, args.task, args.config)
     return args
 
 
@@ -188,8 +195,18 @@ class Plan:
 
 
 class Run:
-    """One training run in its stages: :meth:`build` (envs, model, callbacks), :meth:`warm_up`
-    (the curriculum's first stage, when the config has one), :meth:`train_main` and :meth:`save`."""
+    """One training run, the experiment object of the SB3 leaders: :meth:`from_args` (the run's
+    settings resolved and its config validated), :meth:`build` (envs, model, callbacks),
+    :meth:`warm_up` (the curriculum's first stage, when the config has one), :meth:`train_main`,
+    :meth:`save` (model, normalisation, run.json; checkpoints are saved on the way) and
+    :meth:`train` (all of them in order). ``--resume`` continues a saved run from its latest save."""
+
+    @classmethod
+    def from_args(cls, args) -> Run:
+        """The run of parsed arguments (:func:`parse_args`): resolved (:func:`resolve`), its plan
+        read from the hyperparameter file; a ValueError names a bad setting."""
+        args = resolve(args)
+        return cls(args, Plan.from_config(load_config(args.algo, args.task, args.config)))
 
     def __init__(self, args, plan: Plan):
         self.args, self.plan = args, plan
@@ -376,6 +393,31 @@ class Run:
             "command": " ".join(["python", "train/train_leader.py", *sys.argv[1:]]),
         }
 
+    def train(self) -> dict:
+        """Every stage in order, with this machine's raw physics step recorded; SIGINT or SIGTERM
+        ends training at the next step and the run is saved as it stands."""
+        import torch
+
+        torch.set_num_threads(1)
+        from .speed import raw_step_us
+
+        self.raw_step_us = raw_step_us()
+        self.build()
+        self.t0 = time.perf_counter()  # the run's clock starts with its training
+
+        def on_signal(signum, _frame):
+            self.flag["signal"] = signal.Signals(signum).name
+
+        handlers = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            if self.plan.warmup is not None:
+                self.warm_up()
+            self.train_main()
+        finally:
+            for sig, old in handlers.items():
+                signal.signal(sig, old)
+        return self.save()
+
     def save(self) -> dict:
         wall = time.perf_counter() - self.t0
         self.model.save(self.out / "model.zip")
@@ -392,33 +434,18 @@ class Run:
 
 
 def train(args) -> dict:
-    """Build, warm up (if the config has a warm-up stage), train on the main env, save."""
-    import torch
-
-    torch.set_num_threads(1)
-    from .speed import raw_step_us
-
-    run = Run(args, Plan.from_config(load_config(args.algo, args.task, args.config)))
-    run.raw_step_us = raw_step_us()
-    run.build()
-    run.t0 = time.perf_counter()  # the run's clock starts with its training
-
-    def on_signal(signum, _frame):
-        run.flag["signal"] = signal.Signals(signum).name
-
-    handlers = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        if run.plan.warmup is not None:
-            run.warm_up()
-        run.train_main()
-    finally:
-        for sig, old in handlers.items():
-            signal.signal(sig, old)
-    return run.save()
+    """Build, warm up (if the config has a warm-up stage), train on the main env, save:
+    :meth:`Run.train` of :meth:`Run.from_args`."""
+    return Run.from_args(args).train()
 
 
 def main(argv=None) -> int:
-    run = train(parse_args(argv))
+    parser = build_parser()
+    try:
+        experiment = Run.from_args(parser.parse_args(argv))
+    except ValueError as exc:
+        parser.error(str(exc))
+    run = experiment.train()
     print(json.dumps({k: run[k] for k in ("algo", "env_id", "timesteps", "wall_seconds", "steps_per_second",
                                           "raw_step_us")}, indent=2))
     if run["stopped_by_max_minutes"]:

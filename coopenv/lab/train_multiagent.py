@@ -311,14 +311,15 @@ def build_config(args, cfg: dict):
     )
 
 
-def fresh_roles(args) -> list[str]:
+def fresh_roles(roles, init_leader, previous) -> list[str]:
     """The learning roles whose log std ``log_std_init`` starts: all but a leader that
     ``--init-leader`` (or the run resumed) started from a checkpoint, which keeps that one's."""
-    from_checkpoint = args.init_leader is not None or bool((args.previous or {}).get("init_leader"))
-    return [r for r in dict.fromkeys(args.roles) if not (r == "leader" and from_checkpoint)]
+    from_checkpoint = init_leader is not None or bool((previous or {}).get("init_leader"))
+    return [r for r in dict.fromkeys(roles) if not (r == "leader" and from_checkpoint)]
 
 
-def parse_args(argv=None):
+def build_parser() -> argparse.ArgumentParser:
+    """The command line's parser (:func:`parse_args`)."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--task", default="reach", help="task family of the ParallelEnv (default reach)")
     ap.add_argument("--n-followers", type=positive_int, default=2)
@@ -351,66 +352,109 @@ def parse_args(argv=None):
     ap.add_argument("--resume", metavar="DIR", default=None,
                     help="continue the run saved in DIR from its final checkpoint (its task, team, roles, seed and "
                          "hyperparameters; --iterations and --max-minutes count the whole run)")
+    return ap
+
+
+def parse_args(argv=None) -> argparse.Namespace:
+    """The command line's arguments, parsed, with the flags that exclude each other refused (exit
+    status 2); nothing is read or built (:meth:`TeamExperiment.from_args` does that)."""
+    ap = build_parser()
     args = ap.parse_args(argv)
     if args.validate_seed_start + args.validate_episodes > EVAL_SEED_START:
         ap.error(f"--validate-seed-start {args.validate_seed_start} with --validate-episodes {args.validate_episodes} "
                  f"reaches the held-out seeds (from {EVAL_SEED_START})")
-    args.previous = None
-    if args.init_followers is not None:
+    for flag, value, role, learns in (("--init-followers", args.init_followers, "follower", "the followers must "
+                                       "learn (--roles follower ...)"),
+                                      ("--init-leader", args.init_leader, "leader", "the leader must learn "
+                                       "(--roles ... leader)")):
+        if value is None:
+            continue
         if args.resume is not None or args.validate_run is not None:
-            ap.error("--init-followers starts a new run: not with --resume or --validate-run")
-        if "follower" not in args.roles:
-            ap.error("--init-followers: the followers must learn (--roles follower ...)")
-    if args.init_leader is not None:
-        if args.resume is not None or args.validate_run is not None:
-            ap.error("--init-leader starts a new run: not with --resume or --validate-run")
-        if "leader" not in args.roles:
-            ap.error("--init-leader: the leader must learn (--roles ... leader)")
+            ap.error(f"{flag} starts a new run: not with --resume or --validate-run")
+        if role not in args.roles:
+            ap.error(f"{flag}: {learns}")
     if args.validate_run is not None:
         if args.resume is not None:
             ap.error("--validate-run and --resume: give one")
         if not args.validate_episodes:
             ap.error("--validate-run: give --validate-episodes (how many validation tasks a checkpoint)")
-        if not (Path(args.validate_run) / "run.json").is_file():
-            ap.error(f"--validate-run: no run.json in {args.validate_run!r}")
-        return args
-    if args.resume is not None:
-        run_file = Path(args.resume) / "run.json"
-        if not run_file.is_file() or not (Path(args.resume) / "checkpoints" / "final").is_dir():
-            ap.error(f"--resume: no run.json and checkpoints/final in {args.resume!r}")
-        args.previous = json.loads(run_file.read_text())
-        for key in ("task", "n_followers", "roles", "seed"):
-            setattr(args, key, args.previous[key])
-        args.out = args.resume
-    try:
-        args.cfg = (args.previous["hyperparameters"] if args.previous
-                    else load_config(args.task, args.config, args.roles))
-        observation_filter_clip(args.cfg)
+    return args
+
+
+class TeamExperiment:
+    """One RLlib run of the ParallelEnv, the experiment object of :mod:`coopenv.lab.train_multiagent`.
+
+    :meth:`from_args` resolves it before Ray starts (a resumed run's own settings, the
+    hyperparameters read and checked, the env it trains on built once to check the starting
+    policies against, the clone and the leader checkpoint loaded; a ValueError names what is
+    wrong); :meth:`build` starts Ray and the algorithm (restored from the final checkpoint when it
+    resumes, else new with its starting policies); :meth:`train` runs the iterations, saving and
+    validating checkpoints on the way (:meth:`save`) and a final one at the end, after SIGINT or
+    SIGTERM too; :meth:`close` stops the algorithm and Ray.
+    """
+
+    def __init__(self, args, cfg: dict, previous: dict | None = None, clone=None, leader_start=None):
+        self.args, self.cfg, self.previous = args, cfg, previous
+        self.clone, self.leader_start = clone, leader_start  # (module state, statistics) of each start
+        self.out = Path(args.out or f"runs/rllib_{args.task}_{'_'.join(sorted(set(args.roles)))}")
+        self.algo = None
+        self.meta: dict = {}
+
+    @classmethod
+    def from_args(cls, args) -> TeamExperiment:
+        """The experiment of parsed arguments (:func:`parse_args`), checked before any Ray call."""
+        if args.validate_run is not None:
+            if not (Path(args.validate_run) / "run.json").is_file():
+                raise ValueError(f"--validate-run: no run.json in {args.validate_run!r}")
+            return cls(args, {})
+        previous = None
+        if args.resume is not None:
+            run_file = Path(args.resume) / "run.json"
+            if not run_file.is_file() or not (Path(args.resume) / "checkpoints" / "final").is_dir():
+                raise ValueError(f"--resume: no run.json and checkpoints/final in {args.resume!r}")
+            previous = json.loads(run_file.read_text())
+            for key in ("task", "n_followers", "roles", "seed"):
+                setattr(args, key, previous[key])
+            args.out = args.resume
+        cfg = previous["hyperparameters"] if previous else load_config(args.task, args.config, args.roles)
+        cls.check_config(args, cfg, previous)
+        clone, leader_start = cls.starting_policies(args, cfg)
+        return cls(args, cfg, previous, clone, leader_start)
+
+    @staticmethod
+    def check_config(args, cfg: dict, previous: dict | None) -> None:
+        """Every section of the hyperparameters that names roles or values, checked for this role set."""
+        observation_filter_clip(cfg)
         started = {"follower": args.init_followers, "leader": args.init_leader}
-        unstarted = [r for r in frozen_roles(args.cfg, args.roles) if started[r] is None]
+        unstarted = [r for r in frozen_roles(cfg, args.roles) if started[r] is None]
         if unstarted and args.resume is None:
-            raise ValueError(f"frozen_roles {args.cfg['frozen_roles']}: a frozen role starts from "
+            raise ValueError(f"frozen_roles {cfg['frozen_roles']}: a frozen role starts from "
                              f"{' or '.join(INIT_FLAGS[r] for r in unstarted)} (none for {unstarted})")
-        initial_log_stds(args.cfg, fresh_roles(args))
-        role_training(args.cfg, args.roles)
-        critic_warmup(args.cfg, args.roles)
-        extra = args.cfg.get("env_kwargs")
-        penv = parallel_env_for(env_config_for(args.task, args.n_followers, args.roles, extra))
+        initial_log_stds(cfg, fresh_roles(args.roles, args.init_leader, previous))
+        role_training(cfg, args.roles)
+        critic_warmup(cfg, args.roles)
+
+    @staticmethod
+    def starting_policies(args, cfg: dict):
+        """``(clone, leader_start)``: the policies ``--init-followers`` and ``--init-leader`` name,
+        loaded and checked against the observation and action sizes of the env the run trains on."""
+        penv = parallel_env_for(env_config_for(args.task, args.n_followers, args.roles, cfg.get("env_kwargs")))
         penv.close()
+        clone = leader_start = None
         if args.init_followers is not None:
             from .clone_followers import load_clone
 
             if penv.follower_laws_inside:
                 raise ValueError("--init-followers: the clone acts with raw wrenches; the config's followers run the "
                                  f"paper's law inside (follower_action {penv.config.follower_action!r})")
-            args.clone = load_clone(args.init_followers)
+            clone = load_clone(args.init_followers)
             size = penv.observation_space("follower_0").shape[0]
-            if args.clone[1]["mean"].shape != (size,):
-                raise ValueError(f"--init-followers: the clone observes {args.clone[1]['mean'].shape[0]} entries, "
+            if clone[1]["mean"].shape != (size,):
+                raise ValueError(f"--init-followers: the clone observes {clone[1]['mean'].shape[0]} entries, "
                                  f"the followers {size}")
         if args.init_leader is not None:
-            args.leader_start = checkpoint_role(Path(args.init_leader).resolve(), "leader")
-            state, stats = args.leader_start
+            leader_start = checkpoint_role(Path(args.init_leader).resolve(), "leader")
+            state, stats = leader_start
             size, actions = penv.observation_space("leader_0").shape[0], penv.action_space("leader_0").shape[0]
             if stats["mean"].shape != (size,):
                 raise ValueError(f"--init-leader: the checkpoint's leader observes {stats['mean'].shape[0]} entries, "
@@ -418,10 +462,129 @@ def parse_args(argv=None):
             if "pi.log_std" in state and tuple(state["pi.log_std"].shape) != (actions,):
                 raise ValueError(f"--init-leader: the checkpoint's leader acts with {state['pi.log_std'].shape[0]} "
                                  f"entries, this config's {actions} (its leader_action must match)")
-    except ValueError as exc:
-        ap.error(str(exc))
-    return args
+        return clone, leader_start
 
+    # ------------------------------------------------------------------ build
+    def build(self, command: str) -> dict:
+        """Start Ray and the algorithm: restored from the final checkpoint when the run resumes (its
+        iterations, wall time and env steps carry over), else new with its starting policies and
+        initial log stds. Returns the last logged iteration (zeros for a new run)."""
+        import ray
+
+        args = self.args
+        (self.out / "checkpoints").mkdir(parents=True, exist_ok=True)
+        if args.address:
+            ray.init(address=args.address)
+        else:
+            ray.init(num_cpus=args.num_cpus, include_dashboard=False, log_to_driver=False)
+        config = build_config(args, self.cfg)
+        fresh = {"iteration": 0, "wall_seconds": 0.0, "env_steps": 0}
+        if self.previous is not None:
+            from ray.rllib.algorithms.algorithm import Algorithm
+
+            self.meta = self.previous
+            self.meta.setdefault("resumed_by", []).append(command)
+            self.algo = Algorithm.from_checkpoint(str((self.out / "checkpoints" / "final").resolve()))
+            return self.meta["iterations"][-1] if self.meta["iterations"] else fresh
+        self.meta = {
+            "command": command,
+            "task": args.task, "n_followers": args.n_followers, "roles": sorted(set(args.roles)),
+            "env_config": config.env_config, "hyperparameters": self.cfg, "seed": args.seed,
+            "num_env_runners": args.num_env_runners, "address": args.address, "iterations": [],
+        }
+        self.algo = config.build_algo()
+        if self.clone is not None:
+            init_role(self.algo, "follower", *self.clone)
+            self.meta["init_followers"] = str(args.init_followers)
+        if self.leader_start is not None:
+            init_role(self.algo, "leader", *self.leader_start)
+            self.meta["init_leader"] = str(args.init_leader)
+        log_stds = initial_log_stds(self.cfg, fresh_roles(args.roles, args.init_leader, None))
+        if log_stds is not None:
+            set_log_std(self.algo, log_stds)
+        return fresh
+
+    # ------------------------------------------------------------------ run
+    def train(self, done: dict) -> None:
+        """The training iterations after ``done`` up to ``--iterations`` (or ``--max-minutes``, or a
+        signal), each logged in run.json, every ``--checkpoint-every``-th saved (and validated),
+        then the final checkpoint."""
+        args, meta = self.args, self.meta
+        start = time.perf_counter() - done["wall_seconds"]
+        steps_offset = None
+        stop: dict = {}
+        previous = {sig: signal.signal(sig, lambda signum, _f: stop.setdefault("signal", signal.Signals(signum).name))
+                    for sig in (signal.SIGINT, signal.SIGTERM)}
+        warmup = critic_warmup(self.cfg, meta["roles"])
+        held = None
+        try:
+            for it in range(done["iteration"] + 1, args.iterations + 1):
+                if warmup and actors_held(warmup, it) != held:
+                    held = actors_held(warmup, it)
+                    self.algo.learner_group.foreach_learner(lambda learner, ids=tuple(held): learner.hold_actors(ids))
+                result = self.algo.train()
+                steps = _metric(result, "env_runners/num_env_steps_sampled_lifetime", "num_env_steps_sampled_lifetime")
+                if steps_offset is None:  # a restored algorithm may count its env steps from zero again
+                    steps_offset = done["env_steps"] if steps < done["env_steps"] else 0
+                row = self.log_iteration(it, result, time.perf_counter() - start, steps + steps_offset,
+                                         held if warmup else None)
+                if it % args.checkpoint_every == 0:
+                    self.save(f"iter_{it}", row)
+                self.write_record()
+                if args.max_minutes is not None and time.perf_counter() - start > 60.0 * args.max_minutes:
+                    break
+                if stop:  # SIGINT / SIGTERM: finish with a final checkpoint
+                    meta["interrupted_by"] = stop["signal"]
+                    break
+            last = meta["iterations"][-1] if meta["iterations"] else None
+            # the final checkpoint is validated where iterations ran since the last saved one
+            unvalidated = last is not None and last["iteration"] % args.checkpoint_every
+            final = self.save("final", last if unvalidated else None)
+            cwd = Path.cwd().resolve()
+            meta["final_checkpoint"] = str(final.relative_to(cwd) if final.is_relative_to(cwd) else final)
+            meta["wall_seconds"] = time.perf_counter() - start
+            self.write_record()
+            print(f"checkpoint: {final}")
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+
+    def log_iteration(self, it: int, result: dict, wall: float, env_steps, held) -> dict:
+        """One iteration's row of run.json, appended and printed."""
+        row = {
+            "iteration": it,
+            "wall_seconds": wall,
+            "env_steps": env_steps,
+            "episode_return_mean": _metric(result, "env_runners/episode_return_mean"),
+            "episode_len_mean": _metric(result, "env_runners/episode_len_mean"),
+        }
+        if held is not None:
+            row["actors_held"] = held
+        self.meta["iterations"].append(row)
+        print(f"iter {it:4d}  {row['wall_seconds']:7.1f} s  env steps {row['env_steps']}  "
+              f"return {row['episode_return_mean']:.3f}  length {row['episode_len_mean']:.1f}", flush=True)
+        return row
+
+    def save(self, name: str, validate_row: dict | None) -> Path:
+        """Save checkpoints/NAME; with ``--validate-episodes``, validate it as saved at
+        ``validate_row``'s iteration (None: not validated) and keep it in checkpoints/best if best."""
+        saved = (self.out / "checkpoints" / name).resolve()
+        self.algo.save_to_path(str(saved))
+        if self.args.validate_episodes and validate_row is not None:
+            keep_if_best(self.meta, self.out, saved, validate_row, self.args)
+        return saved
+
+    def write_record(self) -> None:
+        """run.json as it stands."""
+        (self.out / "run.json").write_text(json.dumps(self.meta, indent=2, default=str))
+
+    def close(self) -> None:
+        """Stop the algorithm and Ray."""
+        import ray
+
+        if self.algo is not None:
+            self.algo.stop()
+        ray.shutdown()
 
 def _metric(result: dict, *keys, default=float("nan")):
     for key in keys:
@@ -502,99 +665,26 @@ def validate_saved(args) -> int:
     return 0
 
 
-def main(argv=None) -> int:
+def experiment_from_argv(argv=None) -> TeamExperiment:
+    """The experiment of a command line: parsed (:func:`parse_args`) and resolved
+    (:meth:`TeamExperiment.from_args`); a bad value is refused in one argparse line (exit status 2)."""
     args = parse_args(argv)
-    if args.validate_run is not None:
-        return validate_saved(args)
-    import ray
-
-    out = Path(args.out or f"runs/rllib_{args.task}_{'_'.join(sorted(set(args.roles)))}")
-    (out / "checkpoints").mkdir(parents=True, exist_ok=True)
-    if args.address:
-        ray.init(address=args.address)
-    else:
-        ray.init(num_cpus=args.num_cpus, include_dashboard=False, log_to_driver=False)
-    config = build_config(args, args.cfg)
-    command = "python " + " ".join([sys.argv[0], *(argv if argv is not None else sys.argv[1:])])
-    if args.previous is not None:  # the saved run goes on: its iterations, wall time and env steps carry over
-        from ray.rllib.algorithms.algorithm import Algorithm
-
-        meta = args.previous
-        meta.setdefault("resumed_by", []).append(command)
-        algo = Algorithm.from_checkpoint(str((out / "checkpoints" / "final").resolve()))
-        done = meta["iterations"][-1] if meta["iterations"] else {"iteration": 0, "wall_seconds": 0.0, "env_steps": 0}
-    else:
-        meta = {
-            "command": command,
-            "task": args.task, "n_followers": args.n_followers, "roles": sorted(set(args.roles)),
-            "env_config": config.env_config, "hyperparameters": args.cfg, "seed": args.seed,
-            "num_env_runners": args.num_env_runners, "address": args.address, "iterations": [],
-        }
-        algo = config.build_algo()
-        if args.init_followers is not None:
-            init_role(algo, "follower", *args.clone)
-            meta["init_followers"] = str(args.init_followers)
-        if args.init_leader is not None:
-            init_role(algo, "leader", *args.leader_start)
-            meta["init_leader"] = str(args.init_leader)
-        log_stds = initial_log_stds(args.cfg, fresh_roles(args))
-        if log_stds is not None:
-            set_log_std(algo, log_stds)
-        done = {"iteration": 0, "wall_seconds": 0.0, "env_steps": 0}
-    start = time.perf_counter() - done["wall_seconds"]
-    steps_offset = None
-    stop = {}
-    previous = {sig: signal.signal(sig, lambda signum, _f: stop.setdefault("signal", signal.Signals(signum).name))
-                for sig in (signal.SIGINT, signal.SIGTERM)}
-    warmup = critic_warmup(args.cfg, meta["roles"])
-    held = None
     try:
-        for it in range(done["iteration"] + 1, args.iterations + 1):
-            if warmup and actors_held(warmup, it) != held:
-                held = actors_held(warmup, it)
-                algo.learner_group.foreach_learner(lambda learner, ids=tuple(held): learner.hold_actors(ids))
-            result = algo.train()
-            steps = _metric(result, "env_runners/num_env_steps_sampled_lifetime", "num_env_steps_sampled_lifetime")
-            if steps_offset is None:  # a restored algorithm may count its env steps from zero again
-                steps_offset = done["env_steps"] if steps < done["env_steps"] else 0
-            row = {
-                "iteration": it,
-                "wall_seconds": time.perf_counter() - start,
-                "env_steps": steps + steps_offset,
-                "episode_return_mean": _metric(result, "env_runners/episode_return_mean"),
-                "episode_len_mean": _metric(result, "env_runners/episode_len_mean"),
-            }
-            if warmup:
-                row["actors_held"] = held
-            meta["iterations"].append(row)
-            print(f"iter {it:4d}  {row['wall_seconds']:7.1f} s  env steps {row['env_steps']}  "
-                  f"return {row['episode_return_mean']:.3f}  length {row['episode_len_mean']:.1f}", flush=True)
-            if it % args.checkpoint_every == 0:
-                saved = out / "checkpoints" / f"iter_{it}"
-                algo.save_to_path(str(saved.resolve()))
-                if args.validate_episodes:
-                    keep_if_best(meta, out, saved, row, args)
-            (out / "run.json").write_text(json.dumps(meta, indent=2, default=str))
-            if args.max_minutes is not None and time.perf_counter() - start > 60.0 * args.max_minutes:
-                break
-            if stop:  # SIGINT / SIGTERM: finish with a final checkpoint
-                meta["interrupted_by"] = stop["signal"]
-                break
-        final = (out / "checkpoints" / "final").resolve()
-        algo.save_to_path(str(final))
-        last = meta["iterations"][-1] if meta["iterations"] else None
-        if args.validate_episodes and last is not None and last["iteration"] % args.checkpoint_every:
-            keep_if_best(meta, out, final, last, args)  # the iterations since the last saved checkpoint
-        cwd = Path.cwd().resolve()
-        meta["final_checkpoint"] = str(final.relative_to(cwd) if final.is_relative_to(cwd) else final)
-        meta["wall_seconds"] = time.perf_counter() - start
-        (out / "run.json").write_text(json.dumps(meta, indent=2, default=str))
-        print(f"checkpoint: {final}")
+        return TeamExperiment.from_args(args)
+    except ValueError as exc:
+        build_parser().error(str(exc))
+
+
+def main(argv=None) -> int:
+    experiment = experiment_from_argv(argv)
+    if experiment.args.validate_run is not None:
+        return validate_saved(experiment.args)
+    command = "python " + " ".join([sys.argv[0], *(argv if argv is not None else sys.argv[1:])])
+    try:
+        done = experiment.build(command)
+        experiment.train(done)
     finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-        algo.stop()
-        ray.shutdown()
+        experiment.close()
     return 0
 
 

@@ -162,7 +162,6 @@ def chain_kinematics(origins, kinds, q_index, table, gravity, q, qd, ee_pos, ee_
     of m_k g (a_j x (c_k - o_j)) . z (revolute) or m_k g a_j . z (prismatic).
     """
     K = kinds.shape[0]
-    n = q.shape[0]
     # the running frame (rotation R, origin p), in scalars: no allocation per call
     R00, R01, R02, R10, R11, R12, R20, R21, R22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
     p0 = p1 = p2 = 0.0
@@ -219,7 +218,16 @@ def chain_kinematics(origins, kinds, q_index, table, gravity, q, qd, ee_pos, ee_
     ee_rot[0, 0], ee_rot[0, 1], ee_rot[0, 2] = R00, R01, R02
     ee_rot[1, 0], ee_rot[1, 1], ee_rot[1, 2] = R10, R11, R12
     ee_rot[2, 0], ee_rot[2, 1], ee_rot[2, 2] = R20, R21, R22
-    # Jacobian columns and gravity torques (links beyond joint k accumulated from the tip)
+    jacobian_gravity_twist(kinds, q_index, table, gravity, p0, p1, p2, qd, jac, grav, twist, work)
+
+
+@kernel
+def jacobian_gravity_twist(kinds, q_index, table, gravity, p0, p1, p2, qd, jac, grav, twist, work):
+    """The second half of :func:`chain_kinematics`: from the joints' world axes, origins and link
+    centres of mass in ``work`` and the end effector at (p0, p1, p2), the geometric Jacobian's
+    columns, the gravity torques (links beyond joint k accumulated from the tip) and the twist."""
+    K = kinds.shape[0]
+    n = qd.shape[0]
     m_sum = 0.0
     mx = my = 0.0  # sum m_k c_k (x and y: the z-component of a x (C - M o) needs only these)
     for k in range(K - 1, -1, -1):

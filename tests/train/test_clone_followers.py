@@ -75,8 +75,9 @@ def test_the_scaled_followers_units_hold_what_the_papers_followers_do_beside_a_n
     stay inside, none at the clip: in these units the clone is fitted on what the law does."""
     cfg, env_config = clone_followers.run_config(str(TEAM_FINETUNE_SCALED), "reach", 2, 2.0)
     assert (env_config["follower_force_limit"], env_config["follower_moment_limit"]) == (1.0, 0.25)
-    assert train_multiagent.parse_args(["--roles", "follower", "leader", "--config", str(TEAM_FINETUNE_SCALED),
-                                        "--init-leader", str(REFERENCE_TEAM)]).cfg == cfg
+    assert train_multiagent.experiment_from_argv(["--roles", "follower", "leader", "--config",
+                                                  str(TEAM_FINETUNE_SCALED), "--init-leader",
+                                                  str(REFERENCE_TEAM)]).cfg == cfg
     _, y = clone_followers.collect_episode((clone_followers.collection_config(env_config, 2.0), 8001, 0.3))
     assert 0.2 < np.abs(y).max() < 1.0  # the largest entry: the unit used, and nothing at the clip (1)
 
@@ -152,10 +153,10 @@ def test_a_run_starts_from_the_clone_its_network_and_its_observation_statistics(
                           (["--roles", "follower", "leader", "--config", str(damping)], "follower_action"),
                           (["--roles", "follower", "leader", "--resume", str(out)], "new run")):
         with pytest.raises(SystemExit):
-            train_multiagent.parse_args([*argv, "--init-followers", str(clone)])
+            train_multiagent.experiment_from_argv([*argv, "--init-followers", str(clone)])
         assert message in capsys.readouterr().err
     with pytest.raises(SystemExit):
-        train_multiagent.parse_args(["--roles", "follower", "leader", "--config", str(WRENCH_TEAM),
+        train_multiagent.experiment_from_argv(["--roles", "follower", "leader", "--config", str(WRENCH_TEAM),
                                      "--init-followers", str(tmp_path)])
     assert "module_state.pkl" in capsys.readouterr().err
 
@@ -169,7 +170,7 @@ def test_frozen_roles_are_learned_roles_started_from_a_clone_and_leave_one_to_tr
         train_multiagent.frozen_roles({"frozen_roles": ["follower"]}, ["leader"])
     cloned = train_multiagent.CONFIG_DIR / "rllib_reach_team_cloned.yml"
     with pytest.raises(SystemExit):  # a frozen role with nothing to start it from
-        train_multiagent.parse_args(["--roles", "follower", "leader", "--config", str(cloned)])
+        train_multiagent.experiment_from_argv(["--roles", "follower", "leader", "--config", str(cloned)])
     assert "starts from --init-followers" in capsys.readouterr().err
 
 
@@ -265,17 +266,17 @@ def test_init_leader_needs_a_learning_leader_a_checkpoint_with_one_and_matching_
                           (["--roles", "follower", "leader", "--resume", str(tmp_path)], "new run")):
         argv = argv if "--init-leader" in argv else [*argv, "--init-leader", str(REFERENCE_TEAM)]
         with pytest.raises(SystemExit):
-            train_multiagent.parse_args([*argv, "--config", str(TEAM_FINETUNE)])
+            train_multiagent.experiment_from_argv([*argv, "--config", str(TEAM_FINETUNE)])
         assert message in capsys.readouterr().err
     cfg = yaml.safe_load(open(TEAM_FINETUNE))
     del cfg["env_kwargs"]["leader_wrapper"]  # the leader's raw observation, not the features it learned on
     (tmp_path / "raw.yml").write_text(yaml.safe_dump(cfg))
     with pytest.raises(SystemExit):
-        train_multiagent.parse_args(["--roles", "follower", "leader", "--config", str(tmp_path / "raw.yml"),
+        train_multiagent.experiment_from_argv(["--roles", "follower", "leader", "--config", str(tmp_path / "raw.yml"),
                                      "--init-leader", str(REFERENCE_TEAM)])
     assert "leader_wrapper must match" in capsys.readouterr().err
     with pytest.raises(SystemExit):  # a frozen leader with nothing to start it from
-        train_multiagent.parse_args(["--roles", "follower", "leader", "--config", str(TEAM_FINETUNE)])
+        train_multiagent.experiment_from_argv(["--roles", "follower", "leader", "--config", str(TEAM_FINETUNE)])
     assert "none for ['leader']" in capsys.readouterr().err
 
 

@@ -142,17 +142,18 @@ def test_a_force_only_leader_is_kept_where_the_leader_learns_and_the_papers_lead
 
 
 def test_the_command_line_takes_the_leader_roles_and_refuses_a_bad_leader_wrapper(tmp_path):
-    """parse_args builds the env it will train on (the leader's wrapper included) before Ray starts."""
+    """The experiment (TeamExperiment.from_args) builds the env it will train on (the leader's
+    wrapper included) before Ray starts."""
     import pytest
 
     for roles in (["leader"], ["follower", "leader"]):
-        args = train_multiagent.parse_args(["--roles", *roles, "--out", str(tmp_path / "run")])
-        assert args.cfg["env_kwargs"]["leader_wrapper"] == "target_relative"
+        experiment = train_multiagent.experiment_from_argv(["--roles", *roles, "--out", str(tmp_path / "run")])
+        assert experiment.cfg["env_kwargs"]["leader_wrapper"] == "target_relative"
     cfg = yaml.safe_load(open(train_multiagent.CONFIG_DIR / "rllib_reach.yml"))
     cfg["env_kwargs"]["leader_wrapper"] = "predicates"
     (tmp_path / "bad.yml").write_text(yaml.safe_dump(cfg))
     with pytest.raises(SystemExit):
-        train_multiagent.parse_args(["--roles", "leader", "--config", str(tmp_path / "bad.yml")])
+        train_multiagent.experiment_from_argv(["--roles", "leader", "--config", str(tmp_path / "bad.yml")])
 
 
 def test_rllibs_wrapper_renders_the_parallel_env():
@@ -234,7 +235,7 @@ def test_bad_filter_and_log_std_settings_are_refused_naming_the_field(tmp_path, 
         bad = {**cfg, key: value}
         (tmp_path / "bad.yml").write_text(yaml.safe_dump(bad))
         with pytest.raises(SystemExit):
-            train_multiagent.parse_args(["--roles", "leader", "--config", str(tmp_path / "bad.yml")])
+            train_multiagent.experiment_from_argv(["--roles", "leader", "--config", str(tmp_path / "bad.yml")])
         assert name in capsys.readouterr().err
 
 
@@ -249,9 +250,9 @@ def test_every_committed_rllib_config_is_accepted_for_its_role_set():
             continue
         roles = (["follower", "leader"] if "team" in path.stem else ["leader"] if "leader" in path.stem
                  else ["follower"])
-        args = train_multiagent.parse_args(["--roles", *roles, "--config", str(path)])
-        assert train_multiagent.initial_log_stds(args.cfg, roles) is None or set(
-            train_multiagent.initial_log_stds(args.cfg, roles)) == set(roles)
+        experiment = train_multiagent.experiment_from_argv(["--roles", *roles, "--config", str(path)])
+        assert train_multiagent.initial_log_stds(experiment.cfg, roles) is None or set(
+            train_multiagent.initial_log_stds(experiment.cfg, roles)) == set(roles)
     wrench = yaml.safe_load(open(train_multiagent.CONFIG_DIR / "rllib_reach_team_wrench.yml"))
     penv = train_multiagent.parallel_env_for(train_multiagent.env_config_for(
         "reach", 2, ["follower", "leader"], wrench["env_kwargs"]))
@@ -467,10 +468,11 @@ def test_validation_runs_a_checkpoint_in_fresh_processes_and_keeps_the_validatio
     assert torch.get_num_threads() == threads
     assert score["episodes"] == 2 and 0 <= score["passed"] == score["satisfied"] <= 2 and score["seconds"] > 0
     with pytest.raises(SystemExit):
-        train_multiagent.parse_args(["--roles", "leader", "--validate-episodes", "10", "--validate-seed-start", "9995"])
+        train_multiagent.experiment_from_argv(["--roles", "leader", "--validate-episodes", "10",
+                                               "--validate-seed-start", "9995"])
     assert "--validate-seed-start 9995" in capsys.readouterr().err
     with pytest.raises(SystemExit):
-        train_multiagent.parse_args(["--validate-run", str(reference)])
+        train_multiagent.experiment_from_argv(["--validate-run", str(reference)])
     assert "give --validate-episodes" in capsys.readouterr().err
     with pytest.raises(SystemExit):  # a run trained without validation has no best to evaluate
         evaluate_multiagent.parse_args(["--run", str(reference), "--best"])
