@@ -4,11 +4,13 @@ The files live in the repository's ``train/configs/`` and are installed as the p
 ``coopenv._configs``, so that an installed coopenv trains with them from any folder. A file may
 name a ``base:`` (another file, looked up beside it, then among the packaged ones): the base is
 read first (its own base before it) and the file's keys laid over it, mappings merged key by key
-and every other value replaced. A file therefore states only how it differs from its base.
+and every other value replaced; ``unset:`` lists the base's keys (dotted paths, ``env_kwargs.damping_range``)
+that the file removes. A file therefore states only how it differs from its base.
 """
 
 from __future__ import annotations
 
+import copy
 from importlib.resources import files
 from pathlib import Path
 
@@ -30,13 +32,30 @@ def config_file(name: str) -> Path:
 
 
 def compose(base: dict, over: dict) -> dict:
-    """``over`` laid on ``base``: mappings merged key by key (recursively), other values replaced."""
-    out = dict(base)
+    """``over`` laid on ``base``: mappings merged key by key (recursively), other values replaced;
+    a new mapping, sharing nothing with either."""
+    out = copy.deepcopy(base)
     for key, value in over.items():
         if isinstance(value, dict) and isinstance(out.get(key), dict):
             out[key] = compose(out[key], value)
         else:
-            out[key] = value
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def _unset(cfg: dict, paths, file: Path) -> dict:
+    """``cfg`` without the dotted ``paths``; a path that names no key of the base is refused."""
+    if not isinstance(paths, list) or not all(isinstance(p, str) and p for p in paths):
+        raise ValueError(f"{file}: unset must list dotted key paths, got {paths!r}")
+    out = copy.deepcopy(cfg)
+    for path in paths:
+        node, *parents = out, *path.split(".")[:-1]
+        for part in parents:
+            node = node.get(part) if isinstance(node, dict) else None
+        leaf = path.split(".")[-1]
+        if not isinstance(node, dict) or leaf not in node:
+            raise ValueError(f"{file}: unset {path!r}: its base has no such key")
+        del node[leaf]
     return out
 
 
@@ -60,19 +79,23 @@ def _load(file: Path, depth: int = 0) -> dict:
     if not isinstance(cfg, dict):
         raise ValueError(f"{file} must be a mapping, got {type(cfg).__name__}")
     if "base" not in cfg:
+        if "unset" in cfg:
+            raise ValueError(f"{file}: unset needs a base")
         return cfg
     cfg = dict(cfg)
     base = _load(_base_file(file, cfg.pop("base")), depth + 1)
+    if "unset" in cfg:
+        base = _unset(base, cfg.pop("unset"), file)
     return compose(base, cfg)
 
 
-def read_config(file: Path | str, required: str, hint: str = "") -> dict:
+def read_config(file: Path | str, required: str | None = None, hint: str = "") -> dict:
     """A YAML hyperparameter file, its bases composed (module docstring), as a mapping that holds
-    ``required`` (ValueError otherwise)."""
+    ``required`` when one is named (ValueError otherwise)."""
     file = Path(file)
     if not file.is_file():
         raise ValueError(f"no hyperparameter file {file}{hint}")
     cfg = _load(file)
-    if required not in cfg:
+    if required is not None and required not in cfg:
         raise ValueError(f"{file} must be a mapping with {required!r}")
     return cfg

@@ -1,19 +1,4 @@
-# PPO on CoopManip-v0 (Stable-Baselines3 keyword arguments, as in rl-zoo).
+# PPO on CoopManip-v0 (the paper's 350 s task): the PPO block of base_sb3_ppo.yml, longer rollouts.
+base: base_sb3_ppo.yml
 env_id: CoopManip-v0
-policy: MlpPolicy
 n_steps: 1024          # per environment; rollout = n_steps x n_envs
-batch_size: 256
-n_epochs: 10
-gamma: 0.99
-gae_lambda: 0.95
-learning_rate: 3.0e-4
-clip_range: 0.2
-ent_coef: 0.0
-max_grad_norm: 0.5
-policy_kwargs:
-  net_arch: [128, 128]
-  log_std_init: -1.0   # start with modest exploration: actions are wrench fractions
-normalize:             # VecNormalize, saved with the model
-  norm_obs: true
-  norm_reward: true
-  clip_obs: 10.0

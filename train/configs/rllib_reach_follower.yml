@@ -1,36 +1,11 @@
-# RLlib PPO (new API stack) for learned followers beside the PPC leader on coopenv.parallel_env(task="reach").
-# rllib_reach.yml's sections, with the followers acting on the law's damping (a variable impedance, passive
-# whatever the policy does) instead of a residual wrench, the observation filter and initial noise of
-# rllib_reach_leader.yml, and the rest term's unit tied to the release target (5 cm in 20 s is 2.5 mm/s).
-training:                      # PPOConfig.training
-  lr: 3.0e-4
-  gamma: 0.99
-  lambda_: 0.95
-  clip_param: 0.2
-  entropy_coeff: 0.0
-  vf_loss_coeff: 0.5
-  grad_clip: 0.5
-  train_batch_size_per_learner: 4000   # env steps per iteration (every agent's sample of each; run.json counts them)
-  minibatch_size: 256
-  num_epochs: 10
-env_runners:                   # PPOConfig.env_runners (besides num_env_runners)
-  num_envs_per_env_runner: 1
-  rollout_fragment_length: auto
-model:                         # DefaultModelConfig
-  fcnet_hiddens: [128, 128]
-  fcnet_activation: tanh
-  vf_share_layers: false
-env_kwargs:                    # extra coopenv.parallel_env keywords (EnvConfig fields), and
-  leader_wrapper: target_relative  # a learned leader's features (coopenv.envs.wrappers.LeaderFeatures),
-                                   # as CoopManip-v0's PPO leaders; kept only where the leader learns
-  follower_role:               # the followers' role term (coopenv.envs.FollowerRoleConfig): load share,
-    weight: 0.2                # internal wrench, rest while the leader is idle; leaders never get it
+# Learned followers beside the PPC leader (--roles follower's default): rllib_reach.yml with the followers
+# acting on the law's damping (a variable impedance, passive whatever the policy does) instead of a residual
+# wrench, the leader's observation filter and initial noise, and the rest term's unit tied to the release
+# target (5 cm in 20 s is 2.5 mm/s).
+base: rllib_reach_leader.yml
+unset: [env_kwargs.residual_force_limit, env_kwargs.residual_moment_limit]  # no residual wrench
+env_kwargs:
+  follower_role:
     rest_speed: 0.005          # the object's speed (m/s) that costs one unit while the leader is idle
-  release:                     # release phases after the horizon, the leader idle (ReleaseConfig);
-    probability: 0.5           # train_multiagent.py keeps them only where followers learn
-    seconds: [5.0, 20.0]
   follower_action: damping     # a follower's action scales the law's K_v by damping_range ** a
   damping_range: 4.0           # (EnvConfig.follower_action): K_v / 4 .. 4 K_v, the zero action the paper's
-observation_filter:            # RLlib's MeanStdFilter connector: each agent's observation standardised by
-  clip: 10.0                   # running statistics (saved in the checkpoint, applied by load_policies)
-log_std_init: -1.0             # a free log std started here: std 0.37 of an action unit (RLlib's default 1.0)

@@ -1,50 +1,9 @@
-# RLlib PPO (new API stack) for the whole team learned on coopenv.parallel_env(task="reach"):
-# --roles follower leader. rllib_reach_follower.yml's followers (damping actions, role term, release phases)
-# and rllib_reach_leader.yml's leader (target-relative features), the observation filter and initial noise
-# for both, the leader agent held still for the first 0.6 s as the PPC leader holds itself, acting
-# with a force alone, and a cost on the leader's effort, squeeze and the motion it leaves for the
-# release (leader_role).
-training:                      # PPOConfig.training
-  lr: 3.0e-4
-  gamma: 0.99
-  lambda_: 0.95
-  clip_param: 0.2
-  entropy_coeff: 0.0
-  vf_loss_coeff: 0.5
-  grad_clip: 0.5
-  train_batch_size_per_learner: 4000   # env steps per iteration (every agent's sample of each; run.json counts them)
-  minibatch_size: 256
-  num_epochs: 10
-env_runners:                   # PPOConfig.env_runners (besides num_env_runners)
-  num_envs_per_env_runner: 1
-  rollout_fragment_length: auto
-model:                         # DefaultModelConfig
-  fcnet_hiddens: [128, 128]
-  fcnet_activation: tanh
-  vf_share_layers: false
-env_kwargs:                    # extra coopenv.parallel_env keywords (EnvConfig fields), and
-  leader_wrapper: target_relative  # a learned leader's features (coopenv.envs.wrappers.LeaderFeatures),
-                                   # as CoopManip-v0's PPO leaders; kept only where the leader learns
-  follower_role:               # the followers' role term (coopenv.envs.FollowerRoleConfig): load share,
-    weight: 0.2                # internal wrench, rest while the leader is idle; leaders never get it
-    rest_speed: 0.005          # the object's speed (m/s) that costs one unit while the leader is idle
-  release:                     # release phases after the horizon, the leader idle (ReleaseConfig);
-    probability: 0.5           # train_multiagent.py keeps them only where followers learn
-    seconds: [5.0, 20.0]
-  follower_action: damping     # a follower's action scales the law's K_v by damping_range ** a
-  damping_range: 4.0           # (EnvConfig.follower_action): K_v / 4 .. 4 K_v, the zero action the paper's
+# The whole team learned (--roles follower leader's default): rllib_reach_follower.yml's followers and
+# rllib_reach_leader.yml's leader, the leader agent held still for the first 0.6 s as the PPC leader holds
+# itself, pushing with a force alone, and a cost on its effort, squeeze and the motion it leaves for the release.
+base: rllib_reach_follower.yml
+env_kwargs:
   leader_start_delay: 0.6      # leader agents held at zero meanwhile: the followers learn the weight at rest
-  leader_action: force         # the leader agent pushes with a force alone, no moment (EnvConfig.leader_action):
-                               # with its wrench the learned leader turned the slab 43 deg on average and
-                               # handed it over turning, the bases circling, and the team coasted 6.2 cm
+  leader_action: force         # the leader agent pushes with a force alone, no moment (EnvConfig.leader_action)
   leader_role:                 # the learned leader's cost (coopenv.envs.LeaderRoleConfig): effort over 64 N,
-    weight: 0.03               # the team's internal force over 10 N, object speed over 5 mm/s while idle;
-                               # the PPC leader would pay ~0.24 of a ~0.9 return (20 s released), the
-                               # leader learned without it ~1.5 (it pushed through the followers' damping);
-                               # 0.01 left 6.8 N of squeeze and 7.2 cm of drift (docs/multi-agent.md)
-                               # (a handover part, the force held in the last 4 s over 1 N at weight 2, was
-                               # tried: 50/50 met, 3.3 N, but 10.3 cm of drift; and spin 1 with level 0.5,
-                               # tried: 2/50 met in 800k steps; docs/multi-agent.md)
-observation_filter:            # RLlib's MeanStdFilter connector: each agent's observation standardised by
-  clip: 10.0                   # running statistics (saved in the checkpoint, applied by load_policies)
-log_std_init: -1.0             # a free log std started here: std 0.37 of an action unit (RLlib's default 1.0)
+    weight: 0.03               # the team's internal force over 10 N, object speed over 5 mm/s while idle

@@ -10,7 +10,8 @@ import pytest
 import yaml
 
 from coopenv.lab import clone_followers, train_multiagent
-from tests.train.test_multiagent import assert_team_targets
+from coopenv.lab.configs import read_config
+from tests.lab.test_multiagent import assert_team_targets
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -42,7 +43,7 @@ def _tiny(cfg: dict, path):
 
 
 def _env_config():
-    cfg = yaml.safe_load(open(WRENCH_TEAM))
+    cfg = read_config(WRENCH_TEAM, "training")
     env_config = train_multiagent.env_config_for("reach", 2, ["follower", "leader"], cfg["env_kwargs"])
     return clone_followers.collection_config(env_config, 2.0)
 
@@ -114,7 +115,7 @@ def test_a_run_starts_from_the_clone_its_network_and_its_observation_statistics(
     assert meta["collection"]["seeds"] == [8000, 8001] and set(meta["validation"]) == {
         "clone + PPC leader", "paper's followers + PPC leader"}
     state, stats = clone_followers.load_clone(clone)
-    cfg = yaml.safe_load(open(WRENCH_TEAM))
+    cfg = read_config(WRENCH_TEAM, "training")
     cfg["training"]["lr"] = 1e-6
     cfg["frozen_roles"] = ["follower"]  # the clone acts, never trained: its weights stay exactly
     tiny = _tiny(cfg, tmp_path / "tiny.yml")
@@ -228,7 +229,7 @@ def test_critic_warmup_holds_the_clones_actor_while_its_critic_learns_then_relea
 
     state, _ = clone_followers.load_clone(tiny_clone)
     leader_state, leader_stats = train_multiagent.checkpoint_role(REFERENCE_TEAM, "leader")
-    cfg = yaml.safe_load(open(TEAM_FINETUNE))
+    cfg = read_config(TEAM_FINETUNE, "training")
     cfg["training"]["lr"] = [[0, 1e-3], [256, 5e-4], [1024, 1e-4]]  # 256 env steps an iteration (_tiny)
     cfg["critic_warmup"] = {"follower": 1}
     out = tmp_path / "run"
@@ -268,7 +269,7 @@ def test_init_leader_needs_a_learning_leader_a_checkpoint_with_one_and_matching_
         with pytest.raises(SystemExit):
             train_multiagent.experiment_from_argv([*argv, "--config", str(TEAM_FINETUNE)])
         assert message in capsys.readouterr().err
-    cfg = yaml.safe_load(open(TEAM_FINETUNE))
+    cfg = read_config(TEAM_FINETUNE, "training")
     del cfg["env_kwargs"]["leader_wrapper"]  # the leader's raw observation, not the features it learned on
     (tmp_path / "raw.yml").write_text(yaml.safe_dump(cfg))
     with pytest.raises(SystemExit):
@@ -308,7 +309,7 @@ def test_a_released_actor_updates_at_the_schedules_lr_for_the_steps_sampled_befo
     assert [iteration_lr(schedule, k, 4000) for k in (1, 3, 4, 5)] == pytest.approx([1e-3, 1e-3, 1e-4, 1e-4])
     assert iteration_lr(schedule, 4, 2000) == pytest.approx(1e-3)  # 6000 env steps: not yet dropping
     assert iteration_lr(2e-4, 7, 4000) == 2e-4
-    cfg = yaml.safe_load(open(TEAM_FINETUNE))
+    cfg = read_config(TEAM_FINETUNE, "training")
     warmup, batch = cfg["critic_warmup"]["follower"], cfg["training"]["train_batch_size_per_learner"]
     assert train_multiagent.critic_warmup(cfg, ["follower", "leader"]) == {"follower": warmup}
     assert iteration_lr(cfg["training"]["lr"], warmup, batch) == pytest.approx(3e-4)  # the last held iteration

@@ -11,6 +11,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from coopenv.lab import evaluate_multiagent, train_multiagent
+from coopenv.lab.configs import read_config
 
 
 def test_rllibs_own_check_passes_on_the_wrapped_parallel_env():
@@ -25,7 +26,7 @@ def test_rllibs_own_check_passes_on_the_wrapped_parallel_env():
 
 
 def test_one_iteration_checkpoint_restore_and_act(tmp_path):
-    cfg = yaml.safe_load(open(train_multiagent.CONFIG_DIR / "rllib_reach.yml"))
+    cfg = read_config(train_multiagent.CONFIG_DIR / "rllib_reach.yml", "training")
     cfg["training"].update(train_batch_size_per_learner=256, minibatch_size=128, num_epochs=1)
     cfg["env_runners"]["rollout_fragment_length"] = 256
     (tmp_path / "tiny.yml").write_text(yaml.safe_dump(cfg))
@@ -78,7 +79,7 @@ def test_a_learned_leader_observes_the_target_relative_features():
 
     from coopenv.envs.wrappers import TargetRelativeObservation
 
-    cfg = yaml.safe_load(open(train_multiagent.CONFIG_DIR / "rllib_reach.yml"))
+    cfg = read_config(train_multiagent.CONFIG_DIR / "rllib_reach.yml", "training")
     env_config = train_multiagent.env_config_for("reach", 2, ["leader"], cfg["env_kwargs"])
     env = train_multiagent.make_env(env_config)
     check_multiagent_environments(env)
@@ -110,7 +111,7 @@ def test_a_learned_leader_observes_the_target_relative_features():
 def test_leader_forces_only_zeroes_a_learned_leaders_moments():
     """--leader-forces-only: a leader that only twists the slab about z turns it 34 degrees by the
     handover; with its moments zeroed the slab is not turned at all."""
-    cfg = yaml.safe_load(open(train_multiagent.CONFIG_DIR / "rllib_reach.yml"))
+    cfg = read_config(train_multiagent.CONFIG_DIR / "rllib_reach.yml", "training")
     env_config = train_multiagent.env_config_for("reach", 2, ["leader"], cfg["env_kwargs"])
     env_config.pop("leader_wrapper", None)
     twist = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.05])
@@ -149,7 +150,7 @@ def test_the_command_line_takes_the_leader_roles_and_refuses_a_bad_leader_wrappe
     for roles in (["leader"], ["follower", "leader"]):
         experiment = train_multiagent.experiment_from_argv(["--roles", *roles, "--out", str(tmp_path / "run")])
         assert experiment.cfg["env_kwargs"]["leader_wrapper"] == "target_relative"
-    cfg = yaml.safe_load(open(train_multiagent.CONFIG_DIR / "rllib_reach.yml"))
+    cfg = read_config(train_multiagent.CONFIG_DIR / "rllib_reach.yml", "training")
     cfg["env_kwargs"]["leader_wrapper"] = "predicates"
     (tmp_path / "bad.yml").write_text(yaml.safe_dump(cfg))
     with pytest.raises(SystemExit):
@@ -180,7 +181,7 @@ def test_observation_filter_and_initial_log_std_travel_in_the_checkpoint(tmp_pat
 
     from ray.rllib.utils.filter import MeanStdFilter, RunningStat
 
-    cfg = yaml.safe_load(open(train_multiagent.CONFIG_DIR / "rllib_reach.yml"))
+    cfg = read_config(train_multiagent.CONFIG_DIR / "rllib_reach.yml", "training")
     cfg["training"].update(train_batch_size_per_learner=256, minibatch_size=128, num_epochs=1, lr=1e-6)
     cfg["env_runners"]["rollout_fragment_length"] = 256
     cfg["observation_filter"] = {"clip": 5.0}
@@ -227,7 +228,7 @@ def test_observation_filter_and_initial_log_std_travel_in_the_checkpoint(tmp_pat
 def test_bad_filter_and_log_std_settings_are_refused_naming_the_field(tmp_path, capsys):
     import pytest
 
-    cfg = yaml.safe_load(open(train_multiagent.CONFIG_DIR / "rllib_reach.yml"))
+    cfg = read_config(train_multiagent.CONFIG_DIR / "rllib_reach.yml", "training")
     for key, value, name in (("observation_filter", {"clip": -1.0}, "observation_filter.clip"),
                              ("log_std_init", "small", "log_std_init"),
                              ("log_std_init", {"follower": -2.0}, "['leader']"),
@@ -242,18 +243,18 @@ def test_bad_filter_and_log_std_settings_are_refused_naming_the_field(tmp_path, 
 def test_every_committed_rllib_config_is_accepted_for_its_role_set():
     """Each train/configs/rllib_*.yml parses and builds its ParallelEnv for the roles its name
     says (team: both; leader; followers otherwise), its log_std_init naming those roles (one
-    whose roles start frozen from a clone needs --init-followers: tests/train/test_clone_followers.py)."""
+    whose roles start frozen from a clone needs --init-followers: tests/lab/test_clone_followers.py)."""
     files = sorted(train_multiagent.CONFIG_DIR.glob("rllib_*.yml"))
     assert any("team_wrench" in f.name for f in files)
     for path in files:
-        if yaml.safe_load(open(path)).get("frozen_roles"):
+        if read_config(path, "training").get("frozen_roles"):
             continue
         roles = (["follower", "leader"] if "team" in path.stem else ["leader"] if "leader" in path.stem
                  else ["follower"])
         experiment = train_multiagent.experiment_from_argv(["--roles", *roles, "--config", str(path)])
         assert train_multiagent.initial_log_stds(experiment.cfg, roles) is None or set(
             train_multiagent.initial_log_stds(experiment.cfg, roles)) == set(roles)
-    wrench = yaml.safe_load(open(train_multiagent.CONFIG_DIR / "rllib_reach_team_wrench.yml"))
+    wrench = read_config(train_multiagent.CONFIG_DIR / "rllib_reach_team_wrench.yml", "training")
     penv = train_multiagent.parallel_env_for(train_multiagent.env_config_for(
         "reach", 2, ["follower", "leader"], wrench["env_kwargs"]))
     assert not penv.follower_laws_inside and penv.possible_agents == ["follower_0", "follower_1", "leader_0"]
