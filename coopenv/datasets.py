@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .extras import MissingExtra, require
 from .registration import FAMILY_ENV_IDS
 from .teleop.demonstrations import INFO_KEYS as DEMONSTRATION_INFO_KEYS
 
@@ -68,6 +69,7 @@ def _infos(info: dict) -> dict:
 def demonstration_buffer(demo, episode_id: int | None = None):
     """A recorded :class:`coopenv.teleop.Demonstration` (with its infos) as a Minari
     ``EpisodeBuffer``; a run cut short (neither terminated nor truncated) is marked truncated."""
+    require("minari", purpose="a Minari episode buffer")
     from minari.data_collector import EpisodeBuffer
 
     if demo.infos is None:
@@ -88,6 +90,7 @@ def demonstration_buffer(demo, episode_id: int | None = None):
 def episode_buffer(env, policy_for, seed: int, episode_id: int = 0):
     """One episode from ``reset(seed=seed)`` as a Minari ``EpisodeBuffer`` (see the module's
     docstring for what it holds)."""
+    require("minari", purpose="a Minari episode buffer")
     from minari.data_collector import EpisodeBuffer
 
     obs, info = env.reset(seed=seed)
@@ -191,6 +194,8 @@ def write_episodes(dataset_id: str, env_id: str, env_kwargs: dict, buffers: list
     """``buffers`` into the Minari dataset ``dataset_id`` of ``env_id`` with ``env_kwargs``: a new
     dataset, or (``append``) episodes added to an existing one of the same env. Returns it."""
     import gymnasium as gym
+
+    require("minari", "h5py", purpose="a Minari dataset")
     import minari
 
     import coopenv  # noqa: F401  (registers the environments)
@@ -304,6 +309,10 @@ def main(argv=None) -> int:
     r.add_argument("--episodes", type=positive_int, default=None, help="only the first N episodes")
     sub.add_parser("list", help="the local datasets")
     args = ap.parse_args(argv)
+    try:
+        require("minari", "h5py", purpose=f"python -m coopenv.datasets {args.command}")
+    except MissingExtra as exc:
+        ap.error(str(exc))
     if args.command == "collect":
         try:
             kwargs = json.loads(args.env_kwargs)

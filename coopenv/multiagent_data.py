@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .extras import require
+
 __all__ = ["FORMAT", "record_parallel", "load_parallel", "replay_parallel", "main"]
 
 FORMAT = "coopenv-parallel-episodes-v1"
@@ -63,6 +65,7 @@ def record_parallel(path: str | Path, env_kwargs: dict, episodes: int, seed_star
     """Records ``episodes`` episodes of ``coopenv.parallel_env(**env_kwargs)`` (reset seeds from
     ``seed_start``) into ``path``; ``policies_for(env) -> {agent: policy}`` (after each reset;
     default the paper's controllers, :func:`coopenv.envs.baseline_policies`)."""
+    require("h5py", purpose="the multi-agent HDF5 layout")
     import h5py
 
     import coopenv
@@ -98,6 +101,7 @@ def record_parallel(path: str | Path, env_kwargs: dict, episodes: int, seed_star
 def load_parallel(path: str | Path) -> tuple[dict, list[dict]]:
     """(the file's attributes, its episodes: each a dict of ``seed``, ``state``, ``robustness`` and
     ``agents`` -> name -> arrays), from a file :func:`record_parallel` wrote."""
+    require("h5py", purpose="the multi-agent HDF5 layout")
     import h5py
 
     with h5py.File(path, "r") as fh:

@@ -20,9 +20,12 @@ from collections import Counter
 import numpy as np
 
 from .cli import nonnegative_int, positive_int
+from .team.capacity import PAYLOAD_CAPACITY_KG
 
-#: every randomisation the environments have, on
-RANDOMIZATION = {"mass_range": (0.02, 0.4), "position_noise": 0.3, "yaw_noise": 0.5, "grasp_radius_noise": 0.03}
+#: every randomisation the environments have, on: payloads from 0.02 kg up to what the default team
+#: (two followers and a leader) holds at rated efforts (:data:`coopenv.team.PAYLOAD_CAPACITY_KG`)
+RANDOMIZATION = {"mass_range": (0.02, PAYLOAD_CAPACITY_KG[2]), "position_noise": 0.3, "yaw_noise": 0.5,
+                 "grasp_radius_noise": 0.03}
 MAX_RSS_GROWTH_MB = 50.0
 
 

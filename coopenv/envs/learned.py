@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..extras import require
+
 __all__ = ["ALGOS", "algo_class", "leader_from_files", "load_leader"]
 
 #: the algorithms a run can be trained with
@@ -21,6 +23,7 @@ def algo_class(algo: str):
     """The SB3 class of ``algo`` (one of :data:`ALGOS`)."""
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {ALGOS}, got {algo!r}")
+    require("stable_baselines3", purpose="a Stable-Baselines3 leader")
     from stable_baselines3 import PPO, SAC
 
     return {"ppo": PPO, "sac": SAC}[algo]

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from coopenv.cli import nonnegative_int, positive_int
+from coopenv.extras import require
 
 from .evaluate import run_episodes, wilson
 
@@ -68,6 +69,7 @@ def main(argv=None) -> int:
     numbers = {"seeds": seeds, "ppc_rate": args.ppc_rate, "runs": curves}
     out.with_suffix(".json").write_text(json.dumps(numbers, indent=2))
 
+    require("matplotlib", purpose="the figures (--no-plots skips them)")
     import matplotlib
 
     matplotlib.use("Agg")

@@ -24,6 +24,7 @@ import numpy as np
 from coopenv.cli import nonnegative_int, positive_int
 from coopenv.control.observation import LEADER_LAYOUT
 from coopenv.envs import baseline_leader
+from coopenv.extras import require
 from coopenv.sim import PHYSICS_RATES
 from coopenv.stl import fragment_tasks
 from coopenv.stl.funnels import FragmentError
@@ -270,6 +271,7 @@ def main(argv=None) -> int:
 
 
 def plot(episodes: dict, out: Path, seed: int) -> None:
+    require("matplotlib", purpose="the figures (--no-plots skips them)")
     import matplotlib
 
     matplotlib.use("Agg")

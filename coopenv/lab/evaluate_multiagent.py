@@ -44,6 +44,7 @@ import numpy as np
 
 from coopenv.cli import nonnegative_float, nonnegative_int, positive_int
 from coopenv.envs.config import ROLES
+from coopenv.extras import require
 from coopenv.spatial import wrap_angle
 
 from .common import map_episodes, report_table
@@ -378,6 +379,7 @@ def plot_curve(curves, path: Path, labels=None) -> list[str]:
     against env steps, for one curve (:func:`learning_curve`'s dict) or a list of them drawn
     over each other (one line a run, named by ``labels`` or the run folders). The suptitle gives
     the wall minutes at each run's last point. Returns the labels drawn."""
+    require("matplotlib", purpose="the figures (--no-plots skips them)")
     import matplotlib
 
     matplotlib.use("Agg")
@@ -422,6 +424,7 @@ def plot_validation(runs, path: Path, labels) -> list[str]:
     ``--validate-episodes``), one label each: the fraction of validation episodes meeting the
     role set's targets at each validated checkpoint, against env steps and wall minutes, the
     checkpoint kept (``best``) ringed. Returns the labels drawn."""
+    require("matplotlib", purpose="the figures (--no-plots skips them)")
     import matplotlib
 
     matplotlib.use("Agg")

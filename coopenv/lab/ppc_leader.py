@@ -29,6 +29,7 @@ from coopenv.control import (
     PrescribedPerformanceLeader,
     default_leader_config,
 )
+from coopenv.extras import require
 from coopenv.sim import PHYSICS_RATES, SceneConfig, WorldConfig
 from coopenv.stl import OnlineMonitor, make_task, paper_funnel_schedule
 from coopenv.stl.planning import PlanConfig
@@ -219,6 +220,7 @@ def run(args) -> dict:
 
 
 def plot(rec, summary, out: Path) -> None:
+    require("matplotlib", purpose="the figures (--no-plots skips them)")
     import matplotlib
 
     matplotlib.use("Agg")

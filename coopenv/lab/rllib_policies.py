@@ -8,6 +8,7 @@ from pathlib import Path
 
 from coopenv.envs.config import ROLES
 
+from ..extras import require
 from .rllib_common import policy_for
 
 __all__ = ["rl_module_dir", "filter_statistics", "observation_filters", "standardised", "module_predictor",
@@ -89,6 +90,7 @@ def load_policies(checkpoint: str | Path) -> dict:
     """``{role: predict(obs) -> action}`` from an RLlib checkpoint's RLModules, without Ray: the
     deterministic action (the Gaussian's mean, clipped to [-1, 1]) of the observation standardised
     as the env runners did (:func:`observation_filters`), where the run filtered observations."""
+    require("ray", "torch", purpose="an RLlib checkpoint's policies")
     from ray.rllib.core.rl_module.rl_module import RLModule
 
     # absolute: RLlib reads it through pyarrow's filesystem, which wants a URI or an absolute path

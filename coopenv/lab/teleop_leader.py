@@ -37,6 +37,7 @@ import numpy as np
 from coopenv.cli import nonnegative_int, positive_float
 from coopenv.control.observation import LEADER_LAYOUT
 from coopenv.envs import CoopManipEnv
+from coopenv.extras import MissingExtra, require
 from coopenv.registration import FAMILY_ENV_IDS, VARIANTS
 from coopenv.stl import make_task
 from coopenv.teleop import KEY_HELP, DemonstrationRecorder, KeyboardDevice, ScriptedDevice, TeleopConfig, TeleopLeader
@@ -59,9 +60,9 @@ def parse_args(argv=None):
                     help="the Minari dataset the episode goes into (default coopenv/teleop-{task}-s{seed}-v0)")
     args = ap.parse_args(argv)
     try:
-        import minari  # noqa: F401
-    except ImportError:
-        ap.error("the run is recorded into a Minari dataset: pip install -e \".[datasets]\"")
+        require("minari", "h5py", purpose="the teleoperated run's Minari dataset")
+    except MissingExtra as exc:
+        ap.error(str(exc))
     if args.dataset is None:
         family = args.task if args.task in TASK_VARIANTS else "formula"
         args.dataset = f"coopenv/teleop-{family}-s{args.seed}-v0"
