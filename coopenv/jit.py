@@ -23,6 +23,7 @@ from __future__ import annotations
 import hashlib
 import os
 from pathlib import Path
+from typing import Any
 
 import numba
 
@@ -55,8 +56,10 @@ def _install_package_locator(folder: Path, package: Path = _PACKAGE) -> None:
     ``folder`` (the file's folder relative to the package below it) and serves no other code."""
     from numba.core import caching
 
-    base = getattr(caching, "UserProvidedCacheLocator", None) or caching._UserProvidedCacheLocator
-    impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+    # the names numba gives them (with a leading underscore before numba 0.61)
+    names = vars(caching)
+    base: Any = names.get("UserProvidedCacheLocator") or names["_UserProvidedCacheLocator"]
+    impl: Any = names.get("CacheImpl") or names["_CacheImpl"]
 
     class PackageCacheLocator(base):
         def __init__(self, py_func, py_file):

@@ -14,7 +14,8 @@ import importlib.abc
 import importlib.util
 import sys
 
-__all__ = ["ENTRY_POINT", "VARIANTS", "FAMILY_ENV_IDS", "register_envs", "register_when_gymnasium_loads"]
+__all__ = ["ENTRY_POINT", "VARIANTS", "FAMILY_ENV_IDS", "VERSION_HISTORY", "register_envs",
+           "register_when_gymnasium_loads"]
 
 ENTRY_POINT = "coopenv.envs.leader_env:CoopManipEnv"
 
@@ -44,6 +45,27 @@ VARIANTS = {
 FAMILY_ENV_IDS = {"paper": "CoopManip-v0", "reach": "CoopManipReach-v0", "sequence": "CoopManipSequence-v0",
                   "lift": "CoopManipLift-v0", "avoid": "CoopManipAvoid-v0", "either": "CoopManipEither-v0",
                   "until": "CoopManipUntil-v0", "mix": "CoopManipMix-v0"}
+
+
+_BAND = ("2026-12-16: the followers' default law became the settling band (FollowerConfig(); the estimate "
+         "converges to m_o / N_f and the leader can lift), under the same id; follower_law='projected' gives the "
+         "earlier followers")
+#: each id's version history, oldest first: the date and what changed. From 0.2.0 on an id's suffix goes
+#: up whenever its dynamics, rewards or defaults change (Gymnasium's rule), the old id kept or refused with
+#: a pointer; tests/envs/test_versions.py fingerprints every id's defaults and fails when they change
+#: under the same id. The two entries dated 2026-12-13 and 2026-12-16 predate that rule.
+VERSION_HISTORY = {
+    "CoopManip-v0": ["2026-12-12: first registered, the paper's follower law (13) as written",
+                     "2026-12-13: the default law became (13) projected onto [0, 0.1] kg, under the same id", _BAND],
+    "CoopManipReach-v0": ["2026-12-12: first registered (the paper's follower law)"],
+    "CoopManipSequence-v0": ["2026-12-12: first registered (the paper's follower law)"],
+    "CoopManipReachSparse-v0": ["2026-12-12: first registered (the paper's follower law)"],
+    "CoopManipLift-v0": ["2026-12-13: first registered, (13) projected onto [0, 0.1] kg", _BAND],
+    "CoopManipAvoid-v0": ["2026-12-16: first registered (the paper's follower law)"],
+    "CoopManipEither-v0": ["2026-12-16: first registered (the paper's follower law)"],
+    "CoopManipUntil-v0": ["2026-12-16: first registered (the paper's follower law)"],
+    "CoopManipMix-v0": ["2026-12-16: first registered (the paper's follower law)"],
+}
 
 
 def register_envs() -> None:

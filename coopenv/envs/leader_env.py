@@ -97,7 +97,13 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
 
     ## Version history
 
-    * v0: the first version.
+    Each id's entries are :data:`coopenv.registration.VERSION_HISTORY` (docs/environments.md,
+    "Versions"); an id's suffix goes up whenever its dynamics, rewards or defaults change.
+
+    * v0 (all ids): the first versions. ``CoopManip-v0`` changed its followers' default law twice
+      under the same id, before the rule above: the paper's law (2026-12-12), the fixed projection
+      (2026-12-13), the settling band (2026-12-16); ``CoopManipLift-v0`` the last of these.
+      ``follower_law`` selects any of them.
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 20}

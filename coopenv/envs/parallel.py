@@ -105,7 +105,9 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
 
     ## Version history
 
-    * v0: the first version.
+    * v0: the first version (the settling band the followers' default law since 2026-12-16, as
+      ``CoopManip-v0``'s); from 0.2.0 on a change of the defaults, dynamics or rewards comes with a
+      new version of this env, recorded here.
     """
 
     metadata = {

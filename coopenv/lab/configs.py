@@ -49,10 +49,10 @@ def _unset(cfg: dict, paths, file: Path) -> dict:
         raise ValueError(f"{file}: unset must list dotted key paths, got {paths!r}")
     out = copy.deepcopy(cfg)
     for path in paths:
-        node, *parents = out, *path.split(".")[:-1]
+        *parents, leaf = path.split(".")
+        node: object = out
         for part in parents:
             node = node.get(part) if isinstance(node, dict) else None
-        leaf = path.split(".")[-1]
         if not isinstance(node, dict) or leaf not in node:
             raise ValueError(f"{file}: unset {path!r}: its base has no such key")
         del node[leaf]
