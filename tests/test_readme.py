@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
 
 
 def _blocks(text, language):
@@ -34,9 +34,11 @@ def test_readme_has_python_quick_starts_and_stays_a_front_door():
     text = (ROOT / "README.md").read_text()
     assert len(_blocks(text, "python")) >= 2
     assert len(text.splitlines()) <= 220
+    assert len(text.splitlines()) <= 150
+    assert max(len(line) for line in text.splitlines()) <= 160
 
 
-@pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))
 def test_relative_links_resolve(page):
     text = _outside_code(page.read_text())
     links = re.findall(r"\]\(([^)\s]+)\)", text)

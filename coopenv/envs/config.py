@@ -139,7 +139,7 @@ class LeaderRoleConfig(_RoleTerm):
     the task the leader's first goal. The handover part charges, in the steps it is spent, the force
     the leader still holds when it lets go (a learned leader held ~1 N at the horizon where PPC
     holds a few hundredths sideways); the leader sees the time to its segment's end, so it can plan
-    for it. Measured on the whole team (docs/multi-agent.md): zeroing that force cut the slab's
+    for it. Measured on the whole team (the multi-agent record, docs/experiments): zeroing that force cut the slab's
     drift after the release only in part, and a team trained with the part on (2 over the last 4 s)
     still held ~1 N and drifted further, so the committed configs leave it off. The level part
     charges the object's roll and pitch at every step, the release's included: the reach formula
@@ -153,7 +153,7 @@ class LeaderRoleConfig(_RoleTerm):
     coasted centimetres on that momentum (PPC lets go with the bases at 0.2-8 mm/s, the slab turned
     under 0.2 degrees). Measured: a team trained with it (and ``level``) on did not learn the task
     in 800k env steps and still turned the slab on its way, since only the release is charged
-    (docs/multi-agent.md), so the committed configs leave it off.
+    (the multi-agent record, docs/experiments), so the committed configs leave it off.
 
     Attributes:
         weight: the term's weight (0: off, the default).

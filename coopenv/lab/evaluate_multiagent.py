@@ -261,7 +261,7 @@ def run_episodes(env_config: dict, seeds, checkpoint, jobs: int = 1, leader_quie
                                        for s in seeds], jobs, start_method)
 
 
-# The follower targets of docs/multi-agent.md (beside the PPC leader and in the learned team): each
+# The follower targets of the multi-agent record, docs/experiments (beside the PPC leader and in the learned team): each
 # follower's load share within this range, and 20 s after the leader let go the object slower than
 # RELEASE_SPEED_MAX (m/s) and within RELEASE_DRIFT_MAX (m) of where it was let go (Theorem 1).
 LOAD_SHARE_RANGE = (0.8, 1.2)

@@ -278,7 +278,7 @@ def test_initial_log_stds_serve_every_learning_role_from_a_number_or_name_each_i
 
 
 def test_the_reference_rllib_leader_meets_most_held_out_tasks():
-    """train/reference/rllib_leader (the RLlib leader of docs/multi-agent.md, policies only: its
+    """train/reference/rllib_leader (the RLlib leader of the multi-agent record, docs/experiments, policies only: its
     RLModule and observation filter) beside the paper's followers: >= 8 of 10 held-out seeds
     never used in training, tuning or the docs' tables."""
     from pathlib import Path
@@ -293,7 +293,7 @@ def test_the_reference_rllib_leader_meets_most_held_out_tasks():
 
 
 def test_the_reference_rllib_followers_keep_the_followers_promises():
-    """train/reference/rllib_followers (the damping-action followers of docs/multi-agent.md,
+    """train/reference/rllib_followers (the damping-action followers of the multi-agent record, docs/experiments,
     policies only) beside the PPC leader on held-out seeds 30000-30009, each episode followed by
     a 20 s release: the issue's follower targets on every episode (load share 0.8-1.2 for each
     follower, at rest after the release: < 0.01 m/s, drift < 5 cm), the internal force at most
@@ -350,7 +350,7 @@ def test_the_observation_filter_merges_agents_of_different_sizes():
 
 def test_the_two_reference_teams_leaders_act_as_their_configs_say():
     """rllib_team's leader sends a force (3 entries), rllib_team_wrench's (the drift diagnostics
-    of docs/multi-agent.md) a wrench (6), each on its own features; both within the space."""
+    of the multi-agent record, docs/experiments) a wrench (6), each on its own features; both within the space."""
     from pathlib import Path
 
     from coopenv.envs.wrappers import TargetRelativeObservation
