@@ -10,6 +10,7 @@ obstacles red, corridor boxes as yellow plates, the object's path so far as smal
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -47,7 +48,10 @@ def frame(family: str, seed: int = 3, fraction: float = 0.6) -> np.ndarray:
     return image
 
 
-def main() -> int:
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", default=str(ROOT / "docs" / "task_families.png"), help="the figure (PNG)")
+    args = ap.parse_args(argv)
     import matplotlib
 
     matplotlib.use("Agg")
@@ -59,7 +63,7 @@ def main() -> int:
         ax.set_title(family, fontsize=11)
         ax.axis("off")
     fig.tight_layout()
-    out = ROOT / "docs" / "task_families.png"
+    out = Path(args.out)
     fig.savefig(out, dpi=80)
     print(out)
     return 0

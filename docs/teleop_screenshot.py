@@ -7,6 +7,7 @@ a few seconds on a reach task, grabs the window from the (virtual) display and w
 docs/teleop_overlay.png.
 """
 
+import argparse
 import json
 import subprocess
 import sys
@@ -20,8 +21,10 @@ from PIL import ImageGrab
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def main() -> int:
-    out = ROOT / "docs" / "teleop_overlay.png"
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", default=str(ROOT / "docs" / "teleop_overlay.png"), help="the picture (PNG)")
+    out = Path(ap.parse_args(argv).out)
     with tempfile.TemporaryDirectory() as tmp:
         moves = Path(tmp) / "moves.json"
         moves.write_text(json.dumps([[20.0, [1.0, 0.1, 0, 0, 0, 0]]]))

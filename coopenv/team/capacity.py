@@ -115,11 +115,16 @@ def check_payload(mass: float, n_followers: int, field: str = "object_mass") -> 
 
 
 def main(argv=None) -> int:
+    from ..cli import positive_float, positive_int
+
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--followers", type=int, nargs="+", default=[2, 3, 4])
-    ap.add_argument("--duration", type=float, default=60.0)
-    ap.add_argument("--resolution", type=float, default=0.005)
+    ap.add_argument("--followers", type=positive_int, nargs="+", default=[2, 3, 4], help="team sizes (default 2 3 4)")
+    ap.add_argument("--duration", type=positive_float, default=60.0,
+                    help="seconds each payload is held, after the first second's settling (default 60)")
+    ap.add_argument("--resolution", type=positive_float, default=0.005, help="the search's step in kg (default 0.005)")
     args = ap.parse_args(argv)
+    if args.duration <= 1.0:
+        ap.error(f"--duration must be longer than the first second's settling, got {args.duration:g}")
     table = {}
     for nf in args.followers:
         cap = payload_capacity(nf, resolution=args.resolution, duration=args.duration)
