@@ -7,7 +7,6 @@ import importlib
 import json
 import re
 import shlex
-import subprocess
 import sys
 from pathlib import Path
 from unittest import mock
@@ -109,31 +108,32 @@ def test_every_subcommand_answers_help(name, capsys):
 
 
 @pytest.mark.parametrize("script", sorted((ROOT / "docs").glob("*.py")), ids=lambda p: p.name)
-def test_every_docs_script_answers_help(script):
-    out = subprocess.run([sys.executable, str(script), "--help"], capture_output=True, text=True, timeout=300)
-    assert out.returncode == 0 and "usage" in out.stdout.lower(), out.stderr[-2000:]
+def test_every_docs_script_answers_help(script, monkeypatch, capsys):
+    import runpy
+
+    monkeypatch.setattr(sys, "argv", [str(script), "--help"])
+    with pytest.raises(SystemExit) as stop:
+        runpy.run_path(str(script), run_name="__main__")
+    assert stop.value.code == 0 and "usage" in capsys.readouterr().out.lower()
 
 
-def _run(*argv: str, cwd: Path, env: dict | None = None) -> subprocess.CompletedProcess:
-    out = subprocess.run([sys.executable, "-m", "coopenv", *argv], cwd=cwd, capture_output=True, text=True,
-                         timeout=600, env=env)
-    assert out.returncode == 0, out.stderr[-3000:]
-    return out
+def _run(*argv: str, capsys) -> str:
+    """``coopenv ARGV`` in this process (its kernels compiled once for the whole suite); its output."""
+    assert main(list(argv)) == 0
+    return capsys.readouterr().out
 
 
 @pytest.mark.slow
-def test_the_subcommands_no_other_test_runs_run_on_a_short_budget(tmp_path):
-    import os
-
-    env = {**os.environ, "MINARI_DATASETS_PATH": str(tmp_path / "minari")}
-    bench = _run("bench", "--json", "--only", "raw_step_us", cwd=tmp_path)
-    assert json.loads(bench.stdout.strip().splitlines()[-1])["raw_step_us"] > 0
-    capacity = _run("capacity", "--followers", "2", "--duration", "1.5", "--resolution", "0.1", cwd=tmp_path)
-    assert json.loads(capacity.stdout.strip().splitlines()[-1])["PAYLOAD_CAPACITY_KG"]["2"] > 0
-    soak = _run("soak", "--steps", "30", "--json", cwd=tmp_path)
-    assert json.loads(soak.stdout.strip().splitlines()[-1])["ok"]
-    hold = _run("hold-demo", "--seconds", "0.5", cwd=tmp_path)
-    assert "max_grasp_error_m" in hold.stdout
-    _run("team-datasets", "--episodes", "1", "--out", str(tmp_path / "team.h5"), cwd=tmp_path)
+def test_the_subcommands_no_other_test_runs_run_on_a_short_budget(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
+    monkeypatch.chdir(tmp_path)
+    bench = _run("bench", "--json", "--only", "raw_step_us", capsys=capsys)
+    assert json.loads(bench.strip().splitlines()[-1])["raw_step_us"] > 0
+    capacity = _run("capacity", "--followers", "2", "--duration", "1.5", "--resolution", "0.1", capsys=capsys)
+    assert json.loads(capacity.strip().splitlines()[-1])["PAYLOAD_CAPACITY_KG"]["2"] > 0
+    soak = _run("soak", "--steps", "30", "--json", capsys=capsys)
+    assert json.loads(soak.strip().splitlines()[-1])["ok"]
+    assert "max_grasp_error_m" in _run("hold-demo", "--seconds", "0.5", capsys=capsys)
+    _run("team-datasets", "--episodes", "1", "--out", str(tmp_path / "team.h5"), capsys=capsys)
     assert (tmp_path / "team.h5").is_file()
-    _run("datasets", "list", cwd=tmp_path, env=env)
+    _run("datasets", "list", capsys=capsys)
