@@ -9,6 +9,7 @@ import warnings
 import numpy as np
 import pybullet as pb
 
+from ..control.leader import default_leader_config
 from ..control.observation import FOLLOWER_LAYOUT, LEADER_LAYOUT, ROBUSTNESS_CLIP
 from ..sim import Scene, SceneConfig
 from ..stl import EVAL_SEED_START, RobustnessReward, Task, make_task, paper_funnel_schedule
@@ -17,6 +18,7 @@ from ..stl.funnels import FragmentError, FunnelSchedule
 from ..stl.planning import Plan, PlanConfig
 from ..stl.shaping import ConjunctPotential, TargetPotential
 from ..team import CoopSimulation, SimulationConfig, targets_outside_workspace
+from ..team.limits import team_limits
 from ..team.roles import FollowerSignals, follower_signals
 from ..teleop.overlay import TaskOverlay
 from .config import EnvConfig
@@ -97,6 +99,16 @@ class Episode:
         self.leader_limits = np.array(config.leader_limits)
         self.follower_limits = np.array(config.follower_limits)
 
+    def plan_config(self, **overrides) -> PlanConfig:
+        """The planner's settings for this episode: the env's margin and what this team can do
+        (:func:`coopenv.team.team_limits`: its masses, the PPC leader's force under the env's
+        ``leader_force_limit``, the followers' damping); ``overrides`` are PlanConfig fields."""
+        config = self.config
+        leader = default_leader_config(False, force_limit=config.leader_force_limit)
+        damping = float(np.ravel(config.follower_config().damping)[0])
+        team = team_limits(self.sim.config.scene, leader.max_force, damping)
+        return PlanConfig(**{"margin": config.margin, "team": team, **overrides})
+
     def _compile_funnels(self, config: EnvConfig) -> None:
         """The leader's funnels: the paper's own for its task (``paper_funnels``), else the extended
         compiler's plan (:meth:`Task.plan`); where no sound plan exists, none, and
@@ -111,7 +123,7 @@ class Episode:
             self.schedule = paper_funnel_schedule()
         else:
             try:
-                self.plan = self.task.plan(PlanConfig(margin=config.margin))
+                self.plan = self.task.plan(self.plan_config())
                 self.schedule = self.plan.schedule
             except FragmentError as err:
                 self.schedule = None  # no sound funnels to offer: no PPC baseline

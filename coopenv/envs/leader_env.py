@@ -20,7 +20,7 @@ from ..control import FollowerConfig
 from ..control.observation import LEADER_LAYOUT
 from ..stl.features import PREDICATE_SIZE
 from ..stl.funnels import FragmentError
-from ..stl.planning import PlanConfig, compile_plan
+from ..stl.planning import compile_plan
 from ..validation import check_number
 from .common import BaselineAgent, action_to_wrench, make_follower, make_leader
 from .config import EnvConfig
@@ -254,7 +254,7 @@ class ReplanningLeader:
 
     def _replan(self, ep: Episode, p: np.ndarray, t: float) -> None:
         try:
-            plan = compile_plan(ep.task.formula, p, PlanConfig(margin=ep.config.margin), start_time=t)
+            plan = compile_plan(ep.task.formula, p, ep.plan_config(), start_time=t)
         except FragmentError:
             return
         held = self.agent.policy.state[:4].copy()

@@ -28,7 +28,7 @@ from coopenv.extras import require
 from coopenv.sim import PHYSICS_RATES
 from coopenv.stl import fragment_tasks
 from coopenv.stl.funnels import FragmentError
-from coopenv.stl.planning import PlanConfig, constraint_margins
+from coopenv.stl.planning import constraint_margins
 
 from .common import TASK_ENV_IDS, leader_from_files, map_episodes, report_table
 
@@ -68,7 +68,7 @@ def _policy(env, leader: str, predict):
     if leader == "ppc":
         return baseline_leader(env)
     if leader == PPC_BLIND:
-        blind = episode.task.plan(PlanConfig(margin=episode.config.margin, ignore_keep_outs=True))
+        blind = episode.task.plan(episode.plan_config(ignore_keep_outs=True))
         return baseline_leader(env, plan=blind)
     return predict
 

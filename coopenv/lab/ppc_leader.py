@@ -33,7 +33,14 @@ from coopenv.extras import require
 from coopenv.sim import PHYSICS_RATES, SceneConfig, WorldConfig
 from coopenv.stl import OnlineMonitor, make_task, paper_funnel_schedule
 from coopenv.stl.planning import PlanConfig
-from coopenv.team import TRACE_SIZE, CoopSimulation, SimulationConfig, check_payload, targets_outside_workspace
+from coopenv.team import (
+    TRACE_SIZE,
+    CoopSimulation,
+    SimulationConfig,
+    check_payload,
+    targets_outside_workspace,
+    team_limits,
+)
 from coopenv.teleop.overlay import TaskOverlay
 
 
@@ -84,11 +91,17 @@ def parse_args(argv=None):
     return args
 
 
+def plan_config(args, scene: SceneConfig) -> PlanConfig:
+    """The planner's settings for this run: ``--margin`` and what the team can do (its masses, the
+    compiled-funnel PPC leader's force, the followers' damping; :func:`coopenv.team.team_limits`)."""
+    leader = default_leader_config(False)
+    return PlanConfig(margin=args.margin, team=team_limits(scene, leader.max_force, FollowerConfig().damping[0]))
+
+
 def setup(args):
     """Task, funnels, configuration and the built team for these arguments (ValueError if refused)."""
     task = make_task(args.task, seed=args.seed)
     use_paper = args.funnels == "paper" or (args.funnels == "auto" and task.name == "paper")
-    schedule = paper_funnel_schedule() if use_paper else task.schedule(margin=args.margin)
     config = SimulationConfig(
         scene=SceneConfig(
             n_followers=args.followers, n_leaders=1, object_mass=args.mass, object_pose=(*task.start, 0.0, 0.0, 0.0)
@@ -96,6 +109,8 @@ def setup(args):
         world=WorldConfig.for_rate(args.physics_hz, gui=args.gui),
         actuation=ActuationConfig(effort_scale=args.effort_scale),
     )
+    plan = None if use_paper else task.plan(plan_config(args, config.scene))
+    schedule = paper_funnel_schedule() if use_paper else plan.schedule
     check_payload(args.mass, args.followers, "--mass")
     outside = targets_outside_workspace(task.formula, config.scene)
     if outside:
@@ -158,7 +173,7 @@ def run(args) -> dict:
     task, use_paper, schedule, config, followers, sim = getattr(args, "setup", None) or setup(args)
     args.setup = None  # a built team runs once
     duration = float(args.duration) if args.duration is not None else task.horizon
-    tracking = not use_paper and task.plan(PlanConfig(margin=args.margin)).via_points > 0  # via-point funnels
+    tracking = not use_paper and task.plan(plan_config(args, config.scene)).via_points > 0  # via-point funnels
     leader = PrescribedPerformanceLeader(schedule, default_leader_config(use_paper, tracking=tracking))
     nf = sim.n_followers
     n = int(round(duration / sim.dt))

@@ -4,8 +4,9 @@
 over balls the object must be inside. :func:`compile_plan` keeps PPC's guarantee on more:
 
 * **a disjunction** at the top (``A | B``): every branch is compiled and the leader commits at
-  the start to the one whose funnels ask the least peak acceleration (:attr:`Plan.demand`, the
-  largest achievable margin against the force limit); the others are not needed;
+  the start to the one that asks the least of the team (:attr:`Plan.demand`: the largest fraction
+  of a usable limit any of its legs asks, below), so the most margin against those limits; the
+  others are not needed;
 * **keep-out balls** ``G[a,b](norm(p - c) >= r)`` (obstacles): the leg that would cross one is
   re-planned around it (tangent lines and an arc, in the horizontal plane) and cut into
   via-points, each a short funnel whose whole tube clears the ball by the margin;
@@ -27,6 +28,16 @@ infeasible window), :class:`NoSoundPlanError` says which conjunct and why: nothi
 silently. ``ignore_keep_outs=True`` plans as if there were no obstacle: the contrast that shows
 why the avoid family exists, never a baseline.
 
+Feasibility. A plan is returned only when the team can follow it (:class:`TeamLimits`, on every
+path, the fragment's too): no goal is due before the leader's ``start_delay``; every leg, from rest
+at the last goal (or at the start delay) to rest inside the next goal by its funnels' settle time,
+asks at most ``usable`` of the leader's force for the whole team's mass (at the least 4 L / S^2 of
+acceleration, the bang-bang profile, plus the followers' damping at its peak speed 2 L / S), of the
+bases' speed, and of the vertical force for the arms' and object's mass; and no funnel lasts less
+than a control period. These are necessary conditions, checked against the least any trajectory
+needs: a plan they pass can still ask PPC for more than the limits when the object strays to a
+funnel's edge.
+
 Via-point funnels use the planned (cosine) shape of :class:`FunnelSegment` with
 gamma_0 = worst initial error + ``slack`` (rather than compile_funnels' 1.25 x + 5 cm), so that a
 tube stays narrow: spacing + via bound + slack = ``tube``, the widest a constrained tube gets.
@@ -43,12 +54,73 @@ from ..validation import check_number, check_positive
 from .formula import Always, And, Component, Eventually, Formula, NormBall, Or, Until
 from .funnels import FragmentError, FunnelSchedule, FunnelSegment, compile_funnels, group_by_centre
 
-__all__ = ["NoSoundPlanError", "PlanConfig", "KeepOut", "StayIn", "Plan", "compile_plan", "branch_constraints",
-           "constraint_margins", "box_distance", "box_of"]
+__all__ = ["NoSoundPlanError", "TeamLimits", "PlanConfig", "KeepOut", "StayIn", "Plan", "compile_plan",
+           "branch_constraints", "constraint_margins", "box_distance", "box_of"]
 
 
 class NoSoundPlanError(FragmentError):
     """No funnel plan that implies the formula exists (or none this compiler can find)."""
+
+
+@dataclass(frozen=True)
+class TeamLimits:
+    """What the team can do: the numbers :func:`compile_plan` checks every leg of a plan against.
+
+    The leader's wrench moves the whole team (eq. (8): the object and every robot, the bases
+    following it in the null space), so a leg of horizontal length L from rest to rest in S seconds
+    needs at least a peak acceleration 4 L / S^2 and a peak speed 2 L / S (the bang-bang profile, the
+    least any trajectory can ask); against it stand the leader's force, less the followers' damping
+    at that speed, and the bases' speed. The vertical part moves only the object and the arms. A
+    plan may ask ``usable`` of each limit at most: the rest is PPC's to correct with.
+
+    Attributes:
+        mass: kg the leader moves horizontally (default 84.2: three youBots of 28.07 kg and the 0.05 kg
+            slab; :func:`coopenv.team.team_limits` reads a scene's).
+        vertical_mass: kg it moves vertically (default 18.2: the slab and the three arms).
+        force: the leader's horizontal force (N; default 16, the short-task variants' limit).
+        lift_force, press_force: its upward and downward force (N; defaults 1.2 and 6.0, what the
+            compiled-funnel leader clips them to: an arm adds at most 1.54 N up, 7.66 N down).
+        damping: the followers' summed damping on the object's velocity (N s/m; default 2.0: two
+            followers with K_v = 1).
+        max_speed: the bases' speed (m/s; default 0.8, the URDF's limit).
+        usable: the fraction of every limit a plan may ask (default 0.5).
+        control_period: the shortest a funnel segment may last (s; default 0.05, the envs' 20 Hz).
+    """
+
+    mass: float = 84.2
+    vertical_mass: float = 18.2
+    force: float = 16.0
+    lift_force: float = 1.2
+    press_force: float = 6.0
+    damping: float = 2.0
+    max_speed: float = 0.8
+    usable: float = 0.5
+    control_period: float = 0.05
+
+    def __post_init__(self) -> None:
+        for name in ("mass", "vertical_mass", "force", "lift_force", "press_force", "max_speed", "control_period"):
+            check_positive(name, getattr(self, name))
+        check_number("damping", self.damping, low=0.0)
+        check_number("usable", self.usable, low=0.0, high=1.0, low_open=True)
+
+    def leg_demand(self, length: float, rise: float, seconds: float) -> tuple[float, str]:
+        """``(fraction, what)``: the largest fraction of a usable limit that moving ``length`` m
+        horizontally and ``rise`` m vertically (negative: down) from rest to rest in ``seconds``
+        asks at the least, and which limit that is (above 1: infeasible)."""
+        if seconds <= 0.0:
+            return math.inf, "no time"
+        accel, speed = 4.0 * length / seconds**2, 2.0 * length / seconds
+        vertical = self.vertical_mass * 4.0 * abs(rise) / seconds**2
+        asks = {
+            f"{self.mass * accel + self.damping * speed:.3g} N of the leader's {self.force:g} N": (
+                self.mass * accel + self.damping * speed) / (self.usable * self.force),
+            f"{speed:.3g} m/s of the bases' {self.max_speed:g} m/s": speed / (self.usable * self.max_speed),
+            f"{vertical:.3g} N {'up' if rise > 0 else 'down'} of the leader's "
+            f"{self.lift_force if rise > 0 else self.press_force:g} N": vertical / (
+                self.usable * (self.lift_force if rise > 0 else self.press_force)),
+        }
+        what = max(asks, key=asks.get)
+        return asks[what], what
 
 
 @dataclass(frozen=True)
@@ -72,6 +144,8 @@ class PlanConfig:
             rises from a quarter of its top over the first ``ramp`` metres and falls again over
             the last (m; default 0.2), so that the team is not asked to start or stop at once
             (a plan made mid-episode, ``start_time`` > 0, starts at the top: the object is moving).
+        team: what the team can do (:class:`TeamLimits`; default the default team with the
+            short-task variants' 16 N leader): every leg is checked against it.
     """
 
     margin: float = 0.02
@@ -82,8 +156,11 @@ class PlanConfig:
     ignore_keep_outs: bool = False
     start_delay: float = 0.6
     ramp: float = 0.2
+    team: TeamLimits = field(default_factory=TeamLimits)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.team, TeamLimits):
+            raise TypeError(f"team must be a TeamLimits, got {type(self.team).__name__}")
         for name in ("margin", "tube", "via_bound", "slack"):
             check_positive(name, getattr(self, name))
         check_number("start_delay", self.start_delay, low=0.0)
@@ -133,7 +210,7 @@ class Plan:
     keep_outs: tuple[KeepOut, ...] = ()
     stay_ins: tuple[StayIn, ...] = ()
     via_points: int = 0
-    demand: float = 0.0  # the funnels' peak acceleration (m/s^2): the branch choice's criterion
+    demand: float = 0.0  # the largest fraction of a usable team limit a leg asks (TeamLimits.leg_demand)
     others: tuple[str, ...] = field(default=())  # why each other branch was not taken
 
 
@@ -358,12 +435,22 @@ def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: 
         goals_only = [c for c in conjuncts if isinstance(c, (Eventually, Always)) and _inside_ball(c.operand)]
         fragment = branch if len(goals_only) == len(conjuncts) else (
             goals_only[0] if len(goals_only) == 1 else And(*goals_only))
+        demand, here, t_free = 0.0, np.asarray(start, dtype=float), 0.0
+        for need, end, center, radius, texts in group_by_centre(goals):
+            text = " & ".join(texts)
+            t_from = max(t_free, config.start_delay)
+            if need <= config.start_delay and t_free == 0.0:
+                raise NoSoundPlanError(f"compile_plan: {text} is needed at t={need}, before the leader starts "
+                                       f"(start_delay {config.start_delay} s)")
+            demand = max(demand, _leg_demand([here, np.asarray(center)], radius, need, t_from, config, text))
+            here, t_free = np.asarray(center, dtype=float), end
         sched = compile_funnels(fragment, start, margin=config.margin, settle_fraction=config.settle_fraction)
-        return Plan(sched, index, str(branch), tuple(goals), demand=_demand(sched))
+        _verify(sched, goals, [], [], config.margin, branch, config.team.control_period)
+        return Plan(sched, index, str(branch), tuple(goals), demand=demand)
     margin = config.margin
     segments: list[FunnelSegment] = []
     t_switch, here = float(start_time), np.asarray(start, dtype=float)
-    vias = 0
+    vias, demand = 0, 0.0
     for need, end, center, radius, texts in group_by_centre(goals):
         text = " & ".join(texts)
         bound = (radius - margin) / math.sqrt(3.0)
@@ -386,6 +473,7 @@ def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: 
                                        f"(start_delay {config.start_delay} s)")
             segments.append(FunnelSegment(t_switch, tuple(here), config.slack, config.slack, 0.0, settle=1.0))
             t_switch, span = config.start_delay, need - config.start_delay
+        demand = max(demand, _leg_demand(route, radius, need, t_switch, config, text))
         points = _resample(route, config.spacing)
         # time shared out along the route's length; each funnel's gamma_0 is the worst error it can
         # start with (the step from the last target plus the last funnel's width at the switch)
@@ -396,9 +484,10 @@ def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: 
         speed = np.clip(np.minimum(rise, along[-1] + 0.5 * steps[-1] - along) / config.ramp, 0.25, 1.0)
         cost = steps / speed
         durations = span * cost / cost.sum() if cost.sum() > 0 else np.full(len(points), span / len(points))
-        if np.any(durations <= 1e-9):
+        if np.any(durations < config.team.control_period - 1e-9):
             raise NoSoundPlanError(f"compile_plan: {span:.3g} s to reach {text} from t={t_switch:.3f} is too short for "
-                                   f"its {len(points)} via-points")
+                                   f"its {len(points)} via-points: a funnel of {float(durations.min()):.3g} s, shorter "
+                                   f"than a control period ({config.team.control_period:g} s)")
         previous = here if not segments else np.asarray(segments[-1].target)
         t = t_switch
         for k, (p, tau) in enumerate(zip(points, durations)):
@@ -415,20 +504,28 @@ def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: 
         here, t_switch = np.asarray(center, dtype=float), end
     horizon = max(branch.horizon, segments[-1].t_start)
     sched = FunnelSchedule(tuple(segments), horizon)
-    _verify(sched, goals, keep_outs, stay_ins, margin, branch)
-    return Plan(sched, index, str(branch), tuple(goals), tuple(keep_outs), tuple(stay_ins), vias, _demand(sched))
+    _verify(sched, goals, keep_outs, stay_ins, margin, branch, config.team.control_period)
+    return Plan(sched, index, str(branch), tuple(goals), tuple(keep_outs), tuple(stay_ins), vias, demand)
 
 
-def _demand(sched: FunnelSchedule) -> float:
-    """The funnels' peak acceleration, max (gamma_0 - gamma_inf) pi^2 / (2 T^2) over the
-    planned segments (the exponential ones: (gamma_0 - gamma_inf) decay^2)."""
-    out = 0.0
-    for s in sched.segments:
-        if s.settle is not None:
-            out = max(out, (s.gamma_0 - s.gamma_inf) * math.pi**2 / (2.0 * s.settle**2))
-        else:
-            out = max(out, (s.gamma_0 - s.gamma_inf) * s.decay**2)
-    return out
+def _leg_demand(route, radius: float, need: float, t_from: float, config: PlanConfig, text: str) -> float:
+    """What a leg asks of the team (:meth:`TeamLimits.leg_demand`): the route's horizontal length
+    and its rise, each less the goal's reach (radius - margin: the object need only enter the ball),
+    from rest at ``t_from`` to rest inside the goal by the funnels' settle time, settle_fraction x
+    (need - t_from). NoSoundPlanError names the limit a leg asks more than ``usable`` of."""
+    pts = np.asarray(route, dtype=float)
+    reach = radius - config.margin
+    length = float(np.sum(np.hypot(*np.diff(pts[:, :2], axis=0).T))) if len(pts) > 1 else 0.0
+    rise = float(pts[-1, 2] - pts[0, 2])
+    seconds = config.settle_fraction * (need - t_from)
+    fraction, what = config.team.leg_demand(max(length - reach, 0.0), math.copysign(max(abs(rise) - reach, 0.0),
+                                                                                     rise), seconds)
+    if fraction > 1.0:
+        raise NoSoundPlanError(
+            f"compile_plan: {text} is infeasible for the team: {length:.3g} m (and {rise:+.3g} m up) from "
+            f"t={t_from:.3g} to t={need:g} asks at the least {what}, more than the {config.team.usable:.0%} a plan "
+            "may use")
+    return fraction
 
 
 def _windows(sched: FunnelSchedule):
@@ -438,9 +535,12 @@ def _windows(sched: FunnelSchedule):
         yield s, s.t_start, segs[i + 1].t_start if i + 1 < len(segs) else sched.horizon
 
 
-def _verify(sched, goals, keep_outs, stay_ins, margin, branch) -> None:
+def _verify(sched, goals, keep_outs, stay_ins, margin, branch, control_period: float) -> None:
     """Every check of the module's soundness argument; NoSoundPlanError at the first that fails."""
     for seg, t0, t1 in _windows(sched):
+        if t1 - t0 < control_period - 1e-9:
+            raise NoSoundPlanError(f"compile_plan: the funnel from t={t0:.3g} lasts {t1 - t0:.3g} s, shorter than a "
+                                   f"control period ({control_period:g} s)")
         c = np.asarray(seg.target)
         lo, hi = c - seg.gamma_0, c + seg.gamma_0
         for ko in keep_outs:
@@ -465,8 +565,9 @@ def compile_plan(formula: Formula, start_position, config: PlanConfig | None = N
                  start_time: float = 0.0) -> Plan:
     """Funnels that imply ``formula`` with robustness >= ``config.margin`` (see the module).
 
-    A top-level disjunction commits to the branch with the least :attr:`Plan.demand` among those
-    that compile; NoSoundPlanError (a FragmentError) when none does, with each branch's reason.
+    A top-level disjunction commits to the branch with the least :attr:`Plan.demand` (the most
+    margin against the team's limits, ``config.team``) among those that compile; NoSoundPlanError
+    (a FragmentError) when none does, with each branch's reason (an infeasible one's included).
     A formula of the paper's fragment gets :func:`compile_funnels`' schedule unchanged.
 
     ``start_time`` > 0 plans again from ``start_position`` at that time (the object's position

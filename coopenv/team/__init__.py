@@ -12,6 +12,7 @@ closed-loop rollout that the paper's script, the benchmarks, the tests and the e
 from .capacity import PAYLOAD_CAPACITY_KG, check_payload
 from .config import TERMINATION_REASONS, SimulationConfig, TerminationConfig
 from .kernel import TRACE_SIZE, team_actuate, team_sense
+from .limits import robot_masses, team_limits
 from .loop import CoopSimulation, RolloutResult
 from .reach import targets_outside_workspace
 
@@ -27,4 +28,6 @@ __all__ = [
     "targets_outside_workspace",
     "PAYLOAD_CAPACITY_KG",
     "check_payload",
+    "robot_masses",
+    "team_limits",
 ]

@@ -196,3 +196,90 @@ def test_a_plan_from_just_before_a_deadline_is_refused_not_broken(family):
             for t in (need - 1e-15, need - 1e-12):
                 with pytest.raises(NoSoundPlanError):
                     compile_plan(task.formula, np.asarray(center) + 0.3, start_time=float(t))
+
+
+# ------------------------------------------------------------------------------ feasibility
+INFEASIBLE = {
+    "a goal due before the leader starts": (
+        "F[0,0.5](norm(p - [0.3,0,0.4]) <= 0.05) & G[0.5,3](norm(p - [0.3,0,0.4]) <= 0.05)",
+        "before the leader starts"),
+    "5 m in 5 s": ("F[0,5](norm(p - [5,0,0.4]) <= 0.1) & G[5,8](norm(p - [5,0,0.4]) <= 0.1)",
+                   "N of the leader's 16 N"),
+    "a 3 m detour round an obstacle in 0.4 s": (
+        "F[0,8](norm(p - [0.5,0,0.4]) <= 0.1) & F[8.2,8.6](norm(p - [-2.5,0,0.4]) <= 0.1) & "
+        "G[8,9](norm(p - [-1,0,0.4]) >= 0.3)", "infeasible for the team"),
+    "a lift the arms cannot push": ("F[0,2](norm(p - [0,0,0.5]) <= 0.02) & G[2,4](norm(p - [0,0,0.5]) <= 0.02)",
+                                    "N up of the leader's 1.2 N"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(INFEASIBLE))
+def test_an_infeasible_plan_is_refused_with_its_reason(name):
+    text, match = INFEASIBLE[name]
+    with pytest.raises(NoSoundPlanError, match=match):
+        compile_plan(parse(text), (0.0, 0.0, 0.4))
+
+
+@given(distance=st.floats(0.3, 4.0), angle=st.floats(-np.pi, np.pi), deadline=st.floats(0.7, 12.0),
+       force=st.sampled_from([16.0, 64.0]))
+@settings(max_examples=60, deadline=None)
+def test_generated_deadlines_are_refused_exactly_when_the_team_cannot_make_them(distance, angle, deadline, force):
+    """A reach of ``distance`` m by ``deadline``: refused when moving the team's mass there from rest, the
+    least any trajectory needs (4 L / S^2 over the settle time), asks more than half the leader's force."""
+    from coopenv.stl.planning import TeamLimits
+
+    goal = [distance * np.cos(angle), distance * np.sin(angle), 0.4]
+    text = f"F[0,{deadline:.3f}](norm(p - [{goal[0]:.4f},{goal[1]:.4f},0.4]) <= 0.1)"
+    team = TeamLimits(force=force)
+    config = PlanConfig(team=team)
+    length = max(float(np.hypot(goal[0], goal[1])) - (0.1 - config.margin), 0.0)
+    seconds = config.settle_fraction * (round(deadline, 3) - config.start_delay)
+    asked = team.mass * 4 * length / seconds**2 + team.damping * 2 * length / seconds
+    feasible = asked <= team.usable * team.force and 2 * length / seconds <= team.usable * team.max_speed
+    if feasible:
+        assert compile_plan(parse(text), (0.0, 0.0, 0.4), config).demand <= 1.0
+    else:
+        with pytest.raises(NoSoundPlanError, match="infeasible for the team"):
+            compile_plan(parse(text), (0.0, 0.0, 0.4), config)
+
+
+@pytest.mark.parametrize("family", ["reach", "sequence", "lift", "avoid", "either", "until", "mix"])
+def test_every_family_task_is_feasible_with_room_on_the_training_seeds(family):
+    demands = [make_task(family, seed=s).plan(PlanConfig()).demand for s in range(60)]
+    assert max(demands) < 1.0 and min(demands) > 0.0
+
+
+def test_a_funnel_shorter_than_a_control_period_is_refused():
+    from coopenv.stl.planning import TeamLimits
+
+    text = "F[0,14](norm(p - [1.2,0,0.4]) <= 0.1) & G[0,15](norm(p - [0.6,0,0.4]) >= 0.1)"
+    plan = compile_plan(parse(text), (0.0, 0.0, 0.4))
+    shortest = min(b.t_start - a.t_start for a, b in zip(plan.schedule.segments, plan.schedule.segments[1:]))
+    with pytest.raises(NoSoundPlanError, match="control period"):
+        compile_plan(parse(text), (0.0, 0.0, 0.4), PlanConfig(team=TeamLimits(control_period=shortest * 1.5)))
+
+
+def test_the_branch_choice_takes_the_most_margin_against_the_team_limits():
+    near = "(F[0,10](norm(p - [0.4,0,0.4]) <= 0.1) & G[10,12](norm(p - [0.4,0,0.4]) <= 0.1))"
+    far = "(F[0,10](norm(p - [1.2,0,0.4]) <= 0.1) & G[10,12](norm(p - [1.2,0,0.4]) <= 0.1))"
+    for text in (f"{near} | {far}", f"{far} | {near}"):
+        plan = compile_plan(parse(text), (0.0, 0.0, 0.4))
+        assert "0.4, 0, 0.4" in plan.branch_text and 0.0 < plan.demand < 1.0 and "demand" in plan.others[0]
+
+
+def test_team_limits_refuse_bad_values_by_name():
+    from coopenv.stl.planning import TeamLimits
+
+    for field, value in (("mass", 0.0), ("force", -1.0), ("usable", 1.5), ("damping", -0.1), ("control_period", 0.0)):
+        with pytest.raises(ValueError, match=field):
+            TeamLimits(**{field: value})
+    with pytest.raises(TypeError, match="team"):
+        PlanConfig(team=16.0)
+
+
+def test_a_fragment_plan_with_a_funnel_shorter_than_a_control_period_is_refused():
+    """The fragment's path (compile_funnels' schedule) passes the same checks as the via-point path."""
+    text = ("F[0,5](norm(p - [0.3,0,0.4]) <= 0.1) & G[5,10](norm(p - [0.3,0,0.4]) <= 0.1) & "
+            "F[10,10.03](norm(p - [0.31,0,0.4]) <= 0.1)")
+    with pytest.raises(NoSoundPlanError, match="shorter than a control period"):
+        compile_plan(parse(text), (0.0, 0.0, 0.4))
