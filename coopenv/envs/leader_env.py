@@ -226,7 +226,10 @@ class ReplanningLeader:
     obstacle and to one branch at t = 0, and its action elsewhere points back to its own plan,
     through the obstacle if need be; planned again, it goes round the side the object is on.
     Where no plan can start (inside a goal's window, too near an obstacle, too little time left)
-    the last plan is kept; the held orientation (eq. (16)'s eta_d) carries over.
+    the last plan is kept; the held orientation (eq. (16)'s eta_d) carries over. Every re-plan is
+    given the trajectory so far (the object's position at each call, at the control rate the
+    robustness is sampled at), so it keeps the formula's past: a branch whose earlier goal was
+    never visited, or whose obstacle was entered, is not taken again.
 
     ``policy(obs)`` gives a normalised action, as :func:`baseline_leader`'s. Make one after each
     reset; :attr:`replans` counts the plans adopted."""
@@ -242,6 +245,9 @@ class ReplanningLeader:
         self.goals = ep.plan.goals if ep.plan is not None else ()  # the current plan's (its branch's)
         self.agent = baseline_leader(env, leader_config)
         self.replans = 0
+        #: the object's positions at each call, from the first: the past a re-plan must keep
+        self._times: list[float] = []
+        self._positions: list[np.ndarray] = []
 
     def _may_replan(self, t: float, target: np.ndarray) -> bool:
         goals = self.goals
@@ -254,7 +260,8 @@ class ReplanningLeader:
 
     def _replan(self, ep: Episode, p: np.ndarray, t: float) -> None:
         try:
-            plan = compile_plan(ep.task.formula, p, ep.plan_config(), start_time=t)
+            history = (np.asarray(self._times), np.asarray(self._positions))
+            plan = compile_plan(ep.task.formula, p, ep.plan_config(), start_time=t, history=history)
         except FragmentError:
             return
         held = self.agent.policy.state[:4].copy()
@@ -266,6 +273,8 @@ class ReplanningLeader:
     def act(self, obs) -> np.ndarray:
         ep = self.env.unwrapped.episode
         t, p = ep.sim.time, ep.sim.scene.payload.state.p
+        self._times.append(t)
+        self._positions.append(p.copy())
         target = self.schedule.target(t)
         off = np.max(np.abs(p - target)) > self.off_plan * self.schedule.gamma(t)
         if t > 0.0 and off and self._may_replan(t, target):

@@ -55,7 +55,7 @@ from .formula import Always, And, Component, Eventually, Formula, NormBall, Or, 
 from .funnels import FragmentError, FunnelSchedule, FunnelSegment, compile_funnels, group_by_centre
 
 __all__ = ["NoSoundPlanError", "TeamLimits", "PlanConfig", "KeepOut", "StayIn", "Plan", "compile_plan",
-           "branch_constraints", "constraint_margins", "box_distance", "box_of"]
+           "branch_constraints", "past_violations", "constraint_margins", "box_distance", "box_of"]
 
 
 class NoSoundPlanError(FragmentError):
@@ -268,6 +268,33 @@ def branch_constraints(branch: Formula):
     return sorted(goals, key=lambda g: (g[0], g[1])), keep_outs, stay_ins
 
 
+def past_violations(branch: Formula, history, start_time: float) -> list[str]:
+    """The conjuncts of ``branch`` that the trajectory so far, ``history`` = (times, positions)
+    sampled uniformly from t = 0 (as the robustness is) up to ``start_time``, has already broken:
+    a goal whose window is over and was not met, or the part before ``start_time`` of a keep-out or
+    of an until's corridor (left side) that the trajectory did not keep. A re-plan (compile_plan
+    with ``start_time``) cannot mend these, so a branch with any of them is violated."""
+    times, positions = (np.asarray(x, dtype=float) for x in history)
+    if times.ndim != 1 or positions.shape != (times.size, 3) or times.size < 2:
+        raise ValueError(f"history must be (times (T,), positions (T, 3)) with T >= 2, got {times.shape}, "
+                         f"{positions.shape}")
+    signals, broken = {"p": positions}, []
+    for c in branch.operands if isinstance(branch, And) else (branch,):
+        if isinstance(c, (Eventually, Always)) and _inside_ball(c.operand) and c.b < start_time:
+            part = c  # the whole window is over: it was met or it is lost
+        elif isinstance(c, Always) and c.a < start_time:  # a keep-out in force: its past part
+            part = Always(c.a, min(c.b, float(times[-1])), c.operand)
+        elif isinstance(c, Until) and c.b < start_time:
+            part = c
+        elif isinstance(c, Until):  # the corridor so far
+            part = Always(0.0, min(start_time, float(times[-1])), c.left)
+        else:
+            continue
+        if part.horizon > times[-1] - times[0] + 1e-9 or part.robustness(times, signals) < 0.0:
+            broken.append(str(c))
+    return broken
+
+
 # ------------------------------------------------------------------------------ geometry
 
 def box_distance(center, box_lo, box_hi) -> float:
@@ -418,18 +445,27 @@ def _leg_route(a, b, keep_outs, stay, config: PlanConfig) -> list[np.ndarray]:
 
 
 def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: int,
-                 start_time: float = 0.0) -> Plan:
+                 start_time: float = 0.0, history=None) -> Plan:
     goals, keep_outs, stay_ins = branch_constraints(branch)
     if config.ignore_keep_outs:
         keep_outs = []
     if start_time > 0.0:
-        goals = [g for g in goals if g[1] >= start_time]  # windows already over cannot be changed
+        over = [g[4] for g in goals if g[1] < start_time]
+        goals = [g for g in goals if g[1] >= start_time]  # the others' windows are over: no funnel of theirs
         if not goals:
             raise NoSoundPlanError(f"compile_plan: at t={start_time} every goal's window of {branch} is over")
         held = [g[4] for g in goals if g[0] <= start_time + 1e-9]  # (the clock's rounding: 13.2999... is 13.3)
         if held:
             raise NoSoundPlanError(f"compile_plan: at t={start_time} {held[0]} is being held: a plan starts on the "
                                    "way to a goal, not inside its window")
+        if history is not None:
+            broken = past_violations(branch, history, start_time)
+            if broken:
+                raise NoSoundPlanError(f"compile_plan: at t={start_time} the trajectory so far has broken {broken[0]}: "
+                                       "the branch is violated")
+        elif over:
+            raise NoSoundPlanError(f"compile_plan: at t={start_time} the window of {over[0]} is over: give the "
+                                   "trajectory so far (history) to know whether it was met")
     if not keep_outs and not stay_ins and start_time == 0.0:  # the fragment: compile_funnels' schedule
         conjuncts = branch.operands if isinstance(branch, And) else (branch,)
         goals_only = [c for c in conjuncts if isinstance(c, (Eventually, Always)) and _inside_ball(c.operand)]
@@ -515,6 +551,8 @@ def _leg_demand(route, radius: float, need: float, t_from: float, config: PlanCo
     (need - t_from). NoSoundPlanError names the limit a leg asks more than ``usable`` of."""
     pts = np.asarray(route, dtype=float)
     reach = radius - config.margin
+    if reach <= 0:
+        raise NoSoundPlanError(f"compile_plan: margin {config.margin} is not below the radius {radius} of {text}")
     length = float(np.sum(np.hypot(*np.diff(pts[:, :2], axis=0).T))) if len(pts) > 1 else 0.0
     rise = float(pts[-1, 2] - pts[0, 2])
     seconds = config.settle_fraction * (need - t_from)
@@ -562,7 +600,7 @@ def _verify(sched, goals, keep_outs, stay_ins, margin, branch, control_period: f
 
 
 def compile_plan(formula: Formula, start_position, config: PlanConfig | None = None,
-                 start_time: float = 0.0) -> Plan:
+                 start_time: float = 0.0, history=None, branch: int | None = None) -> Plan:
     """Funnels that imply ``formula`` with robustness >= ``config.margin`` (see the module).
 
     A top-level disjunction commits to the branch with the least :attr:`Plan.demand` (the most
@@ -576,19 +614,33 @@ def compile_plan(formula: Formula, start_position, config: PlanConfig | None = N
     over are left out, and the soundness checks are those of a plan from that state. Every branch
     is then planned as via-point funnels (compile_funnels' schedule starts at t = 0), a branch of
     the fragment too, and only on the way to a goal: NoSoundPlanError inside a goal's window, or
-    when the position is too near an obstacle."""
+    when the position is too near an obstacle.
+
+    A plan made again keeps the formula's past. ``history`` = (times, positions), the trajectory
+    so far sampled from t = 0: a branch it has already broken (:func:`past_violations`: a goal
+    whose window is over unmet, a keep-out or corridor left) is not a candidate, so a disjunction
+    never moves to a branch whose earlier goals were never visited. Without a history, a branch with
+    a goal whose window is over is refused (nothing is dropped unseen), and the past of a keep-out
+    or corridor in force is taken as kept. ``branch`` (an index into the top-level disjunction, the
+    one an earlier plan committed to) plans that branch alone. NoSoundPlanError when no candidate
+    has a sound plan left."""
     config = config if config is not None else PlanConfig()
     p0 = np.asarray(start_position, dtype=float)
     if p0.shape != (3,) or not np.all(np.isfinite(p0)):
         raise ValueError(f"start_position must be 3 finite numbers, got {start_position!r}")
     check_number("start_time", start_time, low=0.0)
     branches = formula.operands if isinstance(formula, Or) else (formula,)
+    candidates = list(enumerate(branches))
+    if branch is not None:
+        if isinstance(branch, bool) or not isinstance(branch, int) or not 0 <= branch < len(branches):
+            raise ValueError(f"branch must be an index below {len(branches)}, got {branch!r}")
+        candidates = [candidates[branch]]
     plans, reasons = [], []
-    for i, b in enumerate(branches):
+    for i, b in candidates:
         try:
-            plans.append(_plan_branch(b, p0, config, i, float(start_time)))
+            plans.append(_plan_branch(b, p0, config, i, float(start_time), history))
         except FragmentError as err:
-            if len(branches) == 1:
+            if len(candidates) == 1:
                 raise NoSoundPlanError(str(err)) from None
             reasons.append(f"branch {i} ({b}): {err}")
     if not plans:

@@ -283,3 +283,89 @@ def test_a_fragment_plan_with_a_funnel_shorter_than_a_control_period_is_refused(
             "F[10,10.03](norm(p - [0.31,0,0.4]) <= 0.1)")
     with pytest.raises(NoSoundPlanError, match="shorter than a control period"):
         compile_plan(parse(text), (0.0, 0.0, 0.4))
+
+
+# ------------------------------------------------------------------------------ re-planning keeps the past
+CHOICE = ("(F[0,3](norm(p - [0.15,0,0.4]) <= 0.1) & F[0,12](norm(p - [0.8,0,0.4]) <= 0.1)) | "
+          "F[0,12](norm(p - [0.5,0.3,0.4]) <= 0.1)")
+
+
+def _followed(schedule, times):
+    return schedule.sample(times)[0]
+
+
+def test_a_re_plan_never_takes_a_branch_whose_earlier_goal_was_missed():
+    """The plan at t = 0 takes D; the object never went to A (whose window closed at 3 s). Planned
+    again at t = 5 from nearer C than D, the branch (A and C) would ask less, but A is lost: the
+    re-plan keeps D, with the history as without it, and tracking its targets meets the formula."""
+    formula = parse(CHOICE)
+    start = np.array([0.0, 0.0, 0.4])
+    first = compile_plan(formula, start)
+    assert first.branch == 1
+    dt = 0.05
+    times = np.arange(0.0, 5.0 + dt / 2, dt)
+    down = np.clip(times / 2.5, 0.0, 1.0)[:, None] * [0.0, -0.3, 0.0]  # away from A, then towards C
+    across = np.clip((times - 2.5) / 2.5, 0.0, 1.0)[:, None] * [0.6, 0.0, 0.0]
+    history = (times, start + down + across)
+    here = history[1][-1]
+    assert np.min(np.linalg.norm(history[1] - [0.15, 0.0, 0.4], axis=1)) > 0.1  # A never visited
+    for kwargs in ({"history": history}, {}):
+        plan = compile_plan(formula, here, start_time=5.0, **kwargs)
+        assert plan.branch == 1, kwargs
+    assert any("broken F[0,3]" in o for o in compile_plan(formula, here, start_time=5.0, history=history).others)
+    later = np.arange(5.0 + dt, formula.horizon + dt / 2, dt)
+    trace = np.vstack([history[1], _followed(compile_plan(formula, here, start_time=5.0, history=history).schedule,
+                                             later)])
+    assert formula.robustness(np.concatenate([times, later]), {"p": trace}) >= PlanConfig().margin - 1e-9
+
+
+def test_a_re_plan_may_take_a_branch_whose_past_was_kept():
+    """The negative control: the object did visit A in time, so the first branch is alive, and
+    from near C it asks less than D: the re-plan takes it, and its targets meet the formula."""
+    formula = parse(CHOICE)
+    dt = 0.05
+    times = np.arange(0.0, 5.0 + dt / 2, dt)
+    path = np.where((times < 2.0)[:, None], [0.15, 0.0, 0.4], [0.7, 0.0, 0.4])
+    plan = compile_plan(formula, path[-1], start_time=5.0, history=(times, path))
+    assert plan.branch == 0
+    later = np.arange(5.0 + dt, formula.horizon + dt / 2, dt)
+    trace = np.vstack([path, _followed(plan.schedule, later)])
+    assert formula.robustness(np.concatenate([times, later]), {"p": trace}) >= PlanConfig().margin - 1e-9
+
+
+def test_a_re_plan_after_a_deadline_needs_the_past_and_keeps_the_guarantee():
+    """sequence: planned again after its first waypoint's window closed. Without the trajectory so
+    far it is refused (the waypoint cannot be dropped unseen); with a history that met it, the new
+    plan's targets meet the whole formula; with one that missed it, it is refused."""
+    for seed in range(5):
+        task = make_task("sequence", seed=seed)
+        first = task.plan()
+        end = first.goals[0][1]
+        t = round(end + 0.5, 2)
+        if t >= first.goals[1][0] - 0.5:
+            continue
+        dt = 0.05
+        times = np.arange(0.0, t + dt / 2, dt)
+        kept = _followed(first.schedule, times)
+        here = kept[-1]
+        with pytest.raises(NoSoundPlanError, match="give the trajectory so far"):
+            compile_plan(task.formula, here, start_time=t)
+        plan = compile_plan(task.formula, here, start_time=t, history=(times, kept))
+        later = np.arange(t + dt, task.horizon + dt / 2, dt)
+        trace = np.vstack([kept, _followed(plan.schedule, later)])
+        assert task.formula.robustness(np.concatenate([times, later]), {"p": trace}) >= PlanConfig().margin - 1e-9
+        missed = np.tile(task.start, (times.size, 1))
+        with pytest.raises(NoSoundPlanError, match="broken"):
+            compile_plan(task.formula, here, start_time=t, history=(times, missed))
+
+
+def test_a_re_plan_can_be_held_to_the_branch_it_committed_to():
+    formula = parse(CHOICE)
+    dt = 0.05
+    times = np.arange(0.0, 5.0 + dt / 2, dt)
+    path = np.where((times < 2.0)[:, None], [0.15, 0.0, 0.4], [0.7, 0.0, 0.4])
+    assert compile_plan(formula, path[-1], start_time=5.0, history=(times, path), branch=1).branch == 1
+    with pytest.raises(ValueError, match="branch"):
+        compile_plan(formula, path[-1], start_time=5.0, history=(times, path), branch=2)
+    with pytest.raises(ValueError, match="history"):
+        compile_plan(formula, path[-1], start_time=5.0, history=(times, path[:, :2]))
