@@ -95,7 +95,9 @@ def plan_config(args, scene: SceneConfig) -> PlanConfig:
     """The planner's settings for this run: ``--margin`` and what the team can do (its masses, the
     compiled-funnel PPC leader's force, the followers' damping; :func:`coopenv.team.team_limits`)."""
     leader = default_leader_config(False)
-    return PlanConfig(margin=args.margin, team=team_limits(scene, leader.max_force, FollowerConfig().damping[0]))
+    damping = FollowerConfig().damping
+    linear_damping = float(damping[0]) if isinstance(damping, tuple) else float(damping)
+    return PlanConfig(margin=args.margin, team=team_limits(scene, leader.max_force, linear_damping))
 
 
 def setup(args):

@@ -54,12 +54,17 @@ from ..validation import check_number, check_positive
 from .formula import Always, And, Component, Eventually, Formula, NormBall, Or, Until
 from .funnels import FragmentError, FunnelSchedule, FunnelSegment, compile_funnels, group_by_centre
 
-__all__ = ["NoSoundPlanError", "TeamLimits", "PlanConfig", "KeepOut", "StayIn", "Plan", "compile_plan",
+__all__ = ["NoSoundPlanError", "MarginError", "TeamLimits", "PlanConfig", "KeepOut", "StayIn", "Plan", "compile_plan",
            "branch_constraints", "past_violations", "constraint_margins", "box_distance", "box_of"]
 
 
 class NoSoundPlanError(FragmentError):
     """No funnel plan that implies the formula exists (or none this compiler can find)."""
+
+
+class MarginError(ValueError):
+    """The plan's margin is not below a goal's radius: a setting the task cannot meet (not a
+    refusal of the formula, so an env raises it rather than offering no funnels)."""
 
 
 @dataclass(frozen=True)
@@ -491,7 +496,7 @@ def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: 
         text = " & ".join(texts)
         bound = (radius - margin) / math.sqrt(3.0)
         if bound <= 0:
-            raise NoSoundPlanError(f"compile_plan: margin {margin} is not below the radius {radius} of {text}")
+            raise MarginError(f"compile_plan: margin {margin} is not below the radius {radius} of {text}")
         span = need - t_switch
         if span <= 0:
             raise NoSoundPlanError(f"compile_plan: {text} is needed at t={need}, while the previous goal is held "
@@ -552,7 +557,7 @@ def _leg_demand(route, radius: float, need: float, t_from: float, config: PlanCo
     pts = np.asarray(route, dtype=float)
     reach = radius - config.margin
     if reach <= 0:
-        raise NoSoundPlanError(f"compile_plan: margin {config.margin} is not below the radius {radius} of {text}")
+        raise MarginError(f"compile_plan: margin {config.margin} is not below the radius {radius} of {text}")
     length = float(np.sum(np.hypot(*np.diff(pts[:, :2], axis=0).T))) if len(pts) > 1 else 0.0
     rise = float(pts[-1, 2] - pts[0, 2])
     seconds = config.settle_fraction * (need - t_from)
@@ -623,7 +628,8 @@ def compile_plan(formula: Formula, start_position, config: PlanConfig | None = N
     a goal whose window is over is refused (nothing is dropped unseen), and the past of a keep-out
     or corridor in force is taken as kept. ``branch`` (an index into the top-level disjunction, the
     one an earlier plan committed to) plans that branch alone. NoSoundPlanError when no candidate
-    has a sound plan left."""
+    has a sound plan left; :class:`MarginError` (a ValueError, not a refusal) when no branch has a
+    goal wider than ``config.margin``."""
     config = config if config is not None else PlanConfig()
     p0 = np.asarray(start_position, dtype=float)
     if p0.shape != (3,) or not np.all(np.isfinite(p0)):
@@ -635,14 +641,19 @@ def compile_plan(formula: Formula, start_position, config: PlanConfig | None = N
         if isinstance(branch, bool) or not isinstance(branch, int) or not 0 <= branch < len(branches):
             raise ValueError(f"branch must be an index below {len(branches)}, got {branch!r}")
         candidates = [candidates[branch]]
-    plans, reasons = [], []
+    plans, reasons, margin_errors = [], [], []
     for i, b in candidates:
         try:
             plans.append(_plan_branch(b, p0, config, i, float(start_time), history))
+        except MarginError as err:  # this branch's goals are smaller than the margin
+            margin_errors.append(err)
+            reasons.append(f"branch {i} ({b}): {err}")
         except FragmentError as err:
             if len(candidates) == 1:
                 raise NoSoundPlanError(str(err)) from None
             reasons.append(f"branch {i} ({b}): {err}")
+    if not plans and margin_errors:
+        raise margin_errors[0]
     if not plans:
         raise NoSoundPlanError(
             "compile_plan: no branch of the disjunction has a sound plan:\n  " + "\n  ".join(reasons))

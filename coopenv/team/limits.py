@@ -43,11 +43,13 @@ def team_limits(scene: SceneConfig, leader_force: float, follower_damping: float
     robot, arm = robot_masses(scene.robot_urdf)
     n = scene.n_followers + scene.n_leaders
     cfg = COMPILED_FUNNEL_LEADER
+    lift = lift_force if lift_force is not None else cfg.max_lift_force  # None: no tighter clip than the force
+    press = press_force if press_force is not None else cfg.max_press_force
     return TeamLimits(
         mass=n * robot + scene.object_mass,
         vertical_mass=n * arm + scene.object_mass,
         force=float(leader_force),
-        lift_force=float(min(leader_force, cfg.max_lift_force if lift_force is None else lift_force)),
-        press_force=float(min(leader_force, cfg.max_press_force if press_force is None else press_force)),
+        lift_force=float(leader_force if lift is None else min(leader_force, lift)),
+        press_force=float(leader_force if press is None else min(leader_force, press)),
         damping=scene.n_followers * float(follower_damping),
     )

@@ -208,7 +208,7 @@ INFEASIBLE = {
     "a 3 m detour round an obstacle in 0.4 s": (
         "F[0,8](norm(p - [0.5,0,0.4]) <= 0.1) & F[8.2,8.6](norm(p - [-2.5,0,0.4]) <= 0.1) & "
         "G[8,9](norm(p - [-1,0,0.4]) >= 0.3)", "infeasible for the team"),
-    "a lift the arms cannot push": ("F[0,2](norm(p - [0,0,0.5]) <= 0.02) & G[2,4](norm(p - [0,0,0.5]) <= 0.02)",
+    "a lift the arms cannot push": ("F[0,2](norm(p - [0,0,0.5]) <= 0.03) & G[2,4](norm(p - [0,0,0.5]) <= 0.03)",
                                     "N up of the leader's 1.2 N"),
 }
 
@@ -369,3 +369,16 @@ def test_a_re_plan_can_be_held_to_the_branch_it_committed_to():
         compile_plan(formula, path[-1], start_time=5.0, history=(times, path), branch=2)
     with pytest.raises(ValueError, match="history"):
         compile_plan(formula, path[-1], start_time=5.0, history=(times, path[:, :2]))
+
+
+def test_a_margin_wider_than_one_branch_leaves_the_other_and_wider_than_all_is_an_error():
+    """A margin the goal of one branch cannot hold rules that branch out; one no branch can hold is
+    a setting error (MarginError, a ValueError), not a refusal of the formula."""
+    from coopenv.stl.planning import MarginError
+
+    text = ("(F[0,8](norm(p - [0.5,0,0.4]) <= 0.02) & G[8,10](norm(p - [0.5,0,0.4]) <= 0.02)) | "
+            "(F[0,8](norm(p - [-0.5,0,0.4]) <= 0.1) & G[8,10](norm(p - [-0.5,0,0.4]) <= 0.1))")
+    plan = compile_plan(parse(text), (0.0, 0.0, 0.4), PlanConfig(margin=0.05))
+    assert plan.branch == 1 and any("margin 0.05 is not below the radius 0.02" in r for r in plan.others)
+    with pytest.raises(MarginError, match="margin 0.2 is not below the radius 0.02"):
+        compile_plan(parse(text), (0.0, 0.0, 0.4), PlanConfig(margin=0.2))
