@@ -55,18 +55,31 @@ class FollowerConfig:
             estimate c (see :class:`AdaptiveStiffnessFollower`). A lift or lowering by the leader
             then moves the estimate by at most Delta (plus c's slow drift) instead of Gamma g dz.
         band_floor: Delta_min in kg (default 2e-5, 0.4 % of the lightest share measured, 5 g).
-        learning_time, quiet_speed, quiet_time: the learning window, in which (13) runs unbanded
-            (kept >= 0) and c follows m_hat, lasts at least ``learning_time`` (default 0.3 s: the
-            paper's law settles within ~0.25 s at Gamma = 10) and until the object's speed
-            |pdot_o| has stayed below ``quiet_speed`` (default 2 mm/s) for ``quiet_time``
-            (default 0.2 s): the weight is learned on an object at rest, not on one a push or a
-            leader is moving (the paper's and the compiled-funnel leaders wait 0.6 s for it,
-            :attr:`~coopenv.control.LeaderConfig.start_delay`). The window closes once, and by
-            ``max_learning_time`` (default 2 s) at the latest: a leader that moves the object from
-            the start (a learned one, a person) finds the followers compliant after 2 s, with the
-            part of its own force they took for weight in their estimate.
+        learning_time, quiet_speed, quiet_time: the learning window, in which (13) runs as
+            written (unbanded, unprojected: the paper's vertical spring, so a push moves the object
+            by force / (N_f Gamma g^2) and the estimate comes back when it ends) and c follows
+            m_hat, lasts at least ``learning_time`` (default 0.3 s: the paper's law settles within
+            ~0.25 s at Gamma = 10) and until the object's speed |pdot_o| has stayed below
+            ``quiet_speed`` (default 2 mm/s) for ``quiet_time`` (default 0.2 s): the weight is
+            learned on an object at rest, not on one a push or a leader is moving (the paper's and
+            the compiled-funnel leaders wait 0.6 s for it,
+            :attr:`~coopenv.control.LeaderConfig.start_delay`). The window closes once, by
+            ``max_learning_time`` (default 2 s) at the latest, counted, like ``learning_time``,
+            from the last moment the estimate was at or below zero: a mass is positive, so such an
+            estimate says a force holds the object up (a leader pushing from the start), and the
+            window goes on until it lets go.
         settle_time_constant: T_c (s) of the settled estimate's moving average of m_hat (default
-            120: a 20 s lift moves c by at most delta 20 / 120 = 0.5 % of the share).
+            120: a 20 s lift moves c by at most delta 20 / 120 = 0.5 % of the share). c moves only
+            while the object does, |pdot_o| >= ``settle_speed`` (default 0.5 mm/s, above most of the jitter
+            of a slab the leader holds): an object held at rest is no evidence about the weight,
+            and a settled estimate that followed m_hat through every hold would walk away by
+            delta (1 - exp(-t_hold / T_c)) each lift.
+        centre_moves_at_rest: False (default): c is held while the object is at rest (above).
+            True, with ``window_clamped``: the band of release 0.2 (:meth:`band_v02`), kept to
+            compare.
+        window_clamped: False (default): (13) as written in the learning window. True: the
+            estimate kept >= 0 there and the window closed by ``max_learning_time`` whatever the
+            estimate (release 0.2): a push from the start is then learned as weight.
     """
 
     stiffness: float | tuple = 1.0
@@ -83,11 +96,21 @@ class FollowerConfig:
     quiet_speed: float = 2e-3
     quiet_time: float = 0.2
     max_learning_time: float = 2.0
+    settle_speed: float = 5e-4
+    centre_moves_at_rest: bool = False
+    window_clamped: bool = False
 
     @classmethod
     def paper_law(cls, **kwargs) -> FollowerConfig:
         """The paper's (13) as written: no band, no projection of the estimate (other fields as given)."""
         return cls(estimate_bounds=None, band_fraction=0.0, **kwargs)
+
+    @classmethod
+    def band_v02(cls, **kwargs) -> FollowerConfig:
+        """The settling band of release 0.2: its centre follows m_hat at rest too, and the learning
+        window keeps the estimate >= 0 and closes by ``max_learning_time`` whatever it holds
+        (lift-and-hold cycles walk the centre away, a push from the start is learned as weight)."""
+        return cls(centre_moves_at_rest=True, window_clamped=True, **kwargs)
 
     @classmethod
     def fixed_projection(cls, high: float = 0.1, **kwargs) -> FollowerConfig:
@@ -98,11 +121,15 @@ class FollowerConfig:
     def __post_init__(self):
         _diag6(self.stiffness, "stiffness")
         _diag6(self.damping, "damping")
-        for name in ("adaptation_gain", "set_point_time_constant", "gravity", "settle_time_constant", "quiet_speed"):
+        for name in ("adaptation_gain", "set_point_time_constant", "gravity", "settle_time_constant", "quiet_speed",
+                     "settle_speed"):
             check_positive(name, getattr(self, name))
         check_number("initial_estimate", self.initial_estimate)
         for name in ("band_fraction", "band_floor", "learning_time", "quiet_time", "max_learning_time"):
             check_non_negative(name, getattr(self, name))
+        for name in ("centre_moves_at_rest", "window_clamped"):
+            if not isinstance(getattr(self, name), bool):
+                raise TypeError(f"{name} must be a bool, got {getattr(self, name)!r}")
         if self.band_fraction > 0 and self.initial_estimate < 0:
             raise ValueError(f"initial_estimate must be >= 0 with a band (a mass), got {self.initial_estimate!r}")
         b = self.estimate_bounds
@@ -144,12 +171,15 @@ class FollowerGain(IntEnum):
     QUIET_SPEED = 21  #: speed |pdot_o| below which the object counts as at rest (m/s)
     QUIET_TIME = 22  #: how long it must be quiet to close the learning window (s)
     MAX_LEARNING_TIME = 23  #: the learning window closes by this time whatever the motion (s)
+    CENTRE_AT_REST = 24  #: 1: the settled estimate moves at rest too (release 0.2); 0: only while the object moves
+    WINDOW_CLAMPED = 25  #: 1: the window keeps m_hat >= 0 and closes whatever it holds (release 0.2)
+    SETTLE_SPEED = 26  #: the settled estimate moves only while |pdot_o| reaches this (m/s)
 
 
 #: Size of a follower's adaptive state (:class:`FollowerState`).
 STATE_SIZE = FollowerState.LAST_MOTION + 1
 #: Size of a follower's gain vector (:class:`FollowerGain`).
-GAIN_SIZE = FollowerGain.MAX_LEARNING_TIME + 1
+GAIN_SIZE = FollowerGain.SETTLE_SPEED + 1
 
 # Offsets of the agent fields every observation layout starts with (FOLLOWER_LAYOUT's order).
 _T, _P, _V, _OFFSET = FOLLOWER_LAYOUT.slice("t").start, FOLLOWER_LAYOUT.slice("p_o").start, \
@@ -167,22 +197,28 @@ def weight_estimate_update(obs, gains, state, t, dt):
     delta = gains[FollowerGain.BAND_FRACTION]
     if delta > 0.0:
         c = state[FollowerState.SETTLED]
+        speed2 = obs[_V] * obs[_V] + obs[_V + 1] * obs[_V + 1] + obs[_V + 2] * obs[_V + 2]
+        moving = speed2 >= gains[FollowerGain.QUIET_SPEED] * gains[FollowerGain.QUIET_SPEED]
+        creeping = speed2 >= gains[FollowerGain.SETTLE_SPEED] * gains[FollowerGain.SETTLE_SPEED]
+        clamped = gains[FollowerGain.WINDOW_CLAMPED] != 0.0
         if state[FollowerState.LEARNING] != 0.0:  # does the window close now?
-            speed2 = obs[_V] * obs[_V] + obs[_V + 1] * obs[_V + 1] + obs[_V + 2] * obs[_V + 2]
-            if speed2 >= gains[FollowerGain.QUIET_SPEED] * gains[FollowerGain.QUIET_SPEED]:
+            if moving:
                 state[FollowerState.LAST_MOTION] = t
+            if not clamped and m_hat <= 0.0:  # a force holds the object up: the window starts again
+                state[FollowerState.T_START] = t
             elapsed = t - state[FollowerState.T_START]
             if (elapsed >= gains[FollowerGain.LEARNING_TIME]
                     and t - state[FollowerState.LAST_MOTION] >= gains[FollowerGain.QUIET_TIME]) \
                     or elapsed >= gains[FollowerGain.MAX_LEARNING_TIME]:
                 state[FollowerState.LEARNING] = 0.0
         if state[FollowerState.LEARNING] != 0.0:
-            m_hat = max(m_hat + step, 0.0)
+            m_hat = max(m_hat + step, 0.0) if clamped else m_hat + step
             c = m_hat
         else:
             half = delta * abs(c) + gains[FollowerGain.BAND_FLOOR]
             m_hat = min(max(m_hat + step, max(c - half, 0.0)), c + half)
-            c += (1.0 - math.exp(-dt / gains[FollowerGain.SETTLE_TIME])) * (m_hat - c)
+            if creeping or gains[FollowerGain.CENTRE_AT_REST] != 0.0:
+                c += (1.0 - math.exp(-dt / gains[FollowerGain.SETTLE_TIME])) * (m_hat - c)
         state[FollowerState.SETTLED] = c
     else:
         m_hat += step
@@ -199,8 +235,10 @@ def follower_law(obs, gains, state, out):
 
     (13): tau = -Gamma g v_z; with a band (BAND_FRACTION > 0) and after the learning window,
     m_hat += Proj_[lo, hi](tau) dt with [lo, hi] = [max(c - Delta, 0), c + Delta],
-    Delta = delta c + Delta_min, and the settled estimate c += (1 - exp(-dt / T_c)) (m_hat - c);
-    in the learning window m_hat += tau dt kept >= 0, c = m_hat. Without a band: (13) as written.
+    Delta = delta c + Delta_min, and, while |pdot_o| >= SETTLE_SPEED (always with CENTRE_AT_REST),
+    the settled estimate c += (1 - exp(-dt / T_c)) (m_hat - c); in the learning window
+    m_hat += tau dt (kept >= 0 with WINDOW_CLAMPED), c = m_hat, and m_hat <= 0 restarts the window's
+    clock (unless WINDOW_CLAMPED). Without a band: (13) as written.
     Then the fixed bounds [M_LOW, M_HIGH] (infinite for the paper's law). Set point:
     x_od += (1 - exp(-dt / tau)) (x_o - x_od), angles wrapped; object wrench
     w = Y_o m_hat + J_or^-T K_x dx - K_v v_o; u_fi = J_oi^-T w.
@@ -276,16 +314,19 @@ class AdaptiveStiffnessFollower:
       or it would not adapt at all. So the estimate learns in two time scales:
 
       - learning (at least ``learning_time`` and until the object has been at rest for
-        ``quiet_time``, ``max_learning_time`` at most): (13) as written, kept >= 0 (a mass), and
-        the settled estimate c = m_hat;
+        ``quiet_time``, ``max_learning_time`` at most, both counted from the last moment the
+        estimate was at or below zero): (13) as written, and the settled estimate c = m_hat;
       - settled: gamma_hat_dot = Proj_B(-Gamma Y_o^T v_o) with B = [max(c - Delta, 0), c + Delta],
-        Delta = delta c + Delta_min, and c_dot = (m_hat - c) / T_c. Inside B this is (13)
-        exactly (the stiff spring that rejects fast disturbances); once m_hat reaches an edge, a
-        further height change adds nothing, so the leader moves the object against the
-        followers' damping alone, and the estimate stays within Delta of c (plus c's drift
-        toward the edge, Delta / T_c per second) whatever height the leader commands.
+        Delta = delta c + Delta_min, and c_dot = (m_hat - c) / T_c while |pdot_o| >=
+        ``settle_speed`` (c holds while the object is at rest). Inside B this is (13) exactly (the
+        stiff spring that rejects fast disturbances); once m_hat reaches an edge, a further height
+        change adds nothing, so the leader moves the object against the followers' damping alone,
+        and the estimate stays within Delta of c (plus c's drift toward the edge while the object
+        moves, Delta / T_c per second) whatever height the leader commands, and however long it
+        holds each height (``docs/follower_band.py``: ten 1 cm lifts each held 55 s move the
+        estimate 0.6 % of the share; the band of release 0.2, whose c moved at rest too, 11 %).
 
-      Stability and passivity (the argument of Theorem 1). With V as in (15),
+      Stability and passivity (the argument of Theorem 1), and its premise. With V as in (15),
       V = 1/2 v_o^T M v_o + 1/2 Delta x^T K_x Delta x + sum_i 1/(2 Gamma) (gamma_hat_i - gamma_i)^2,
       where gamma_i is follower i's share of the weight, the projection changes V_dot by
       sum_i (gamma_hat_i - gamma_i) (Proj(tau_i) - tau_i) / Gamma, tau_i = -Gamma g v_z. Each term
@@ -294,11 +335,23 @@ class AdaptiveStiffnessFollower:
       enter V, and it moves toward m_hat, so B's edges never cross m_hat (m_hat stays in B). So
       V_dot <= -v_o^T K_v v_o - Delta x^T K_x Delta x / tau + v_o^T G_l^T u_l: the followers are
       passive from the leader's wrench to the object's twist and, with u_l = 0, V does not grow and
-      the object comes to rest (LaSalle, as Theorem 1). If gamma_i lies outside B_i (the learning
-      window ended on a wrong estimate), the object drifts toward it, m_hat sits at the edge nearer
-      gamma_i and c follows it at a rate >= delta min(c, gamma_i) / T_c, so B_i contains gamma_i
-      after a finite time, and the argument applies from then on. The estimate is bounded by
-      construction. In the learning window the law is (13), and Theorem 1 applies as written.
+      the object comes to rest (LaSalle, as Theorem 1).
+
+      The premise is gamma_i in B_i, which holds when the learning window saw the weight alone. A
+      leader that pushes during the window breaks it where the followers cannot tell its force from
+      weight (they sense the object's motion only): a steady push up weaker than the weight, or any
+      press down, holds the object at rest exactly as another weight would. A push up stronger than
+      the weight drives the estimate below zero, which no mass gives, so the window goes on until
+      it ends and the weight is learned after it (tested). With gamma_i outside B_i the object
+      drifts toward it, m_hat sits at the edge nearer gamma_i and c follows at delta c / T_c a
+      second while the drift is above ``settle_speed``, so B_i reaches gamma_i after a finite time
+      (the argument then applies), but slowly: a share 33 % off takes about half an hour. No faster
+      re-centring is offered because, to the followers, such a drift looks like the leader's own
+      lifts, which must not move c (see above). The cure is the protocol: the PPC leaders wait
+      0.6 s (:attr:`~coopenv.control.LeaderConfig.start_delay`) and the ParallelEnv holds leader
+      agents for ``leader_start_delay``; a push after the window leaves the estimate where it was
+      (tested). The estimate is bounded by construction. In the learning window the law is (13),
+      and Theorem 1 applies as written.
     * Wrench, eq. (14) per agent: the paper writes J_oi^-1 and J_or^-1; the wrench mapping and its
       own Lyapunov proof (V_dot = v_o^T G_f^T u_f ...) need the inverse transposes, which is what
       is applied here. The robot's own gravity g_fi is added by the actuation layer.
@@ -342,6 +395,9 @@ class AdaptiveStiffnessFollower:
         gains[G.QUIET_SPEED] = cfg.quiet_speed
         gains[G.QUIET_TIME] = cfg.quiet_time
         gains[G.MAX_LEARNING_TIME] = cfg.max_learning_time
+        gains[G.CENTRE_AT_REST] = float(cfg.centre_moves_at_rest)
+        gains[G.WINDOW_CLAMPED] = float(cfg.window_clamped)
+        gains[G.SETTLE_SPEED] = cfg.settle_speed
         return gains
 
     def reset(self) -> None:

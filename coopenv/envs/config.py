@@ -23,7 +23,7 @@ FOLLOWER_ACTIONS = ("residual", "damping", "wrench")
 #: what a leader agent's action can mean (see :attr:`EnvConfig.leader_action`)
 LEADER_ACTIONS = ("wrench", "force")
 #: the followers' adaptive law (see :attr:`EnvConfig.follower_law`)
-FOLLOWER_LAWS = ("band", "projected", "paper")
+FOLLOWER_LAWS = ("band", "band_v02", "projected", "paper")
 #: the environments' control rate (Hz) when ``control_substeps`` is left to follow the physics rate
 CONTROL_HZ = 20
 
@@ -301,11 +301,13 @@ class EnvConfig:
         follower_law: the followers' weight estimate: ``band`` (default, ours: (13) projected onto
             a band around its settled value, :class:`~coopenv.control.FollowerConfig`: the
             estimate converges to m_o / N_f and the leader can lift and lower the object),
-            ``projected`` ((13) projected onto the fixed [0, 0.1] kg of earlier releases) or
-            ``paper`` ((13) as written: a stiff vertical spring that holds the start height). The reach and
-            sequence variants use ``paper``: their tasks keep one height, and their benchmarks
-            (and learned leaders) are defined on the paper's model. A ``follower_config`` given
-            to the env overrides this.
+            ``band_v02`` (the band of release 0.2, :meth:`~coopenv.control.FollowerConfig.band_v02`:
+            lift-and-hold cycles walk its centre away, a push from the start is learned as weight;
+            the v0 ids of the paper task and lift keep it), ``projected`` ((13) projected onto the
+            fixed [0, 0.1] kg of earlier releases) or ``paper`` ((13) as written: a stiff vertical
+            spring that holds the start height). The reach and sequence variants use ``paper``:
+            their tasks keep one height, and their benchmarks (and learned leaders) are defined on
+            the paper's model. A ``follower_config`` given to the env overrides this.
         follower_action: what a follower agent's action means in the ParallelEnv. ``residual``
             (default): a wrench added to the paper's law (12)-(14), which runs inside the env at
             every physics step, so the zero action is the paper's follower at 240 Hz.
@@ -455,6 +457,8 @@ class EnvConfig:
         """The FollowerConfig of ``follower_law`` (the default gains)."""
         if self.follower_law == "band":
             return FollowerConfig()
+        if self.follower_law == "band_v02":
+            return FollowerConfig.band_v02()
         return FollowerConfig.fixed_projection() if self.follower_law == "projected" else FollowerConfig.paper_law()
 
     @property

@@ -83,6 +83,16 @@ class Grasp:
         cos_angle = np.clip((np.trace(R_err) - 1.0) / 2.0, -1.0, 1.0)
         return pos_err, float(np.arccos(cos_angle))
 
+    def force_on_object(self) -> np.ndarray:
+        """The force (N, world frame) this grasp's constraint put on the object in the last physics
+        step: the negative of what pybullet reports for the constraint (its first three components,
+        the force on the parent link, the end-effector). Summed over a team's grasps it carries the
+        object's weight while the object is at rest (tests/sim/test_grasp.py)."""
+        if not self.attached:
+            raise RuntimeError("force_on_object: this grasp was removed")
+        state = pb.getConstraintState(self.constraint_id, physicsClientId=self._cid)
+        return -np.asarray(state[:3], dtype=float)
+
     def remove(self) -> None:
         """Open the grasp: the constraint is deleted (a torn grasp, in tests)."""
         if self.attached:

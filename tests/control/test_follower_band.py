@@ -28,12 +28,12 @@ def obs(t, vz=0.0, p=(0.0, 0.0, 0.4), eta=(0.0, 0.0, 0.0), v=None, offset=(0.22,
 
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.floats(-0.05, 0.05), min_size=5, max_size=80), st.floats(0.01, 0.3))
-def test_settled_estimate_keeps_m_hat_in_its_band_and_learning_is_13_kept_nonnegative(speeds, share):
+def test_settled_estimate_keeps_m_hat_in_its_band_and_learning_is_13(speeds, share):
     cfg = FollowerConfig(learning_time=0.3)
     f = AdaptiveStiffnessFollower(cfg)
     dt = 0.01
     f.act(obs(0.0))
-    # learning: (13) as written, kept >= 0, until 0.3 s; the object sinks to teach it the share
+    # learning: (13) as written until 0.3 s; the object sinks to teach it the share
     t, expected = 0.0, 0.0
     while t + dt < 0.3 - 1e-9:
         t += dt
@@ -88,36 +88,40 @@ def test_band_fields_are_validated():
 def test_every_gain_slot_is_packed_and_every_config_field_reaches_the_law():
     gains = AdaptiveStiffnessFollower.pack_gains(FollowerConfig())
     assert gains.shape == (GAIN_SIZE,) and not np.any(np.isnan(gains))
-    assert len(FollowerGain) == 14 and max(FollowerGain) < GAIN_SIZE
+    assert len(FollowerGain) == 17 and max(FollowerGain) < GAIN_SIZE
     assert not np.any(np.isnan(pack_leader_gains(LeaderConfig()))) and len(pack_leader_gains(LeaderConfig())) == \
         LEADER_GAIN_SIZE == max(LeaderGain) + 1
 
-    def run(cfg):
+    def run(cfg, rise=-0.001, steps=300):
         f = AdaptiveStiffnessFollower(cfg)
         out, p = [], np.array([0.0, 0.0, 0.4])
-        for k in range(300):
+        for k in range(steps):
             t = 0.01 * k
-            if t < 1.0:  # a slow drift (4 mm/s), then at rest, then rising and swaying
-                v = np.array([0.004, 0.0, -0.001, 0.0, 0.0, 0.0])
-            elif t < 1.5:
+            if t < 1.0:  # a slow drift (4 mm/s), then at rest, then rising and swaying, then at rest
+                v = np.array([0.004, 0.0, rise, 0.0, 0.0, 0.0])
+            elif t < 1.5 or t >= 3.0:
                 v = np.zeros(6)
             else:
                 v = np.array([0.01 * math.cos(t), 0.0, 0.003 + 0.01 * math.cos(3 * t), 0.01, 0.0, 0.03])
             p = p + 0.01 * v[:3]
             out.append(f.act(obs(t, p=tuple(p), eta=(0.01 * t, 0.02, 0.03 * t), v=tuple(v))))
-        return np.array(out), f.m_hat
+        return np.array(out), f.m_hat, f.settled_estimate
 
     base_cfg = dict(initial_estimate=0.01)
-    base, m_base = run(FollowerConfig(**base_cfg))
     changes = dict(stiffness=2.0, damping=2.0, adaptation_gain=5.0, set_point_time_constant=0.2, gravity=9.0,
                    initial_estimate=0.02, estimate_bounds=(0.0, 0.012), band_fraction=0.2, band_floor=1e-3,
                    learning_time=2.0, settle_time_constant=0.5, quiet_speed=0.01, quiet_time=0.6,
-                   max_learning_time=0.8)
+                   max_learning_time=0.8, settle_speed=0.05, centre_moves_at_rest=True, window_clamped=True)
+    # the scenario that reaches each field: the window clamp needs an estimate pushed below zero in
+    # the window (a rise of 3 mm/s from 0.01 kg); the centre at rest needs a rest after the window
+    scenario = dict(window_clamped=dict(rise=0.003), centre_moves_at_rest=dict(steps=400), settle_speed=dict(steps=400))
     fields = set(FollowerConfig.__dataclass_fields__)
     assert fields == set(changes), "a FollowerConfig field this test does not vary"
     for name, value in changes.items():
-        out, m_hat = run(FollowerConfig(**{**base_cfg, name: value}))
-        assert not np.allclose(out, base) or m_hat != m_base, f"{name} does not change the law"
+        base = run(FollowerConfig(**base_cfg), **scenario.get(name, {}))
+        out, m_hat, settled = run(FollowerConfig(**{**base_cfg, name: value}), **scenario.get(name, {}))
+        changed = not np.allclose(out, base[0]) or m_hat != base[1] or settled != base[2]
+        assert changed, f"{name} does not change the law"
 
 
 def _leader(cfg):
@@ -147,3 +151,25 @@ def test_every_limit_field_bounds_the_ppc_output(dp, v, eta, max_force, max_mome
     assert -down - 1e-9 <= w[2] <= up + 1e-9
     if t < hold:
         np.testing.assert_allclose(u, 0.0, atol=1e-12)
+
+
+def test_the_band_switches_leave_the_paper_law_alone():
+    """centre_moves_at_rest and window_clamped belong to the band: the paper's law (no band) gives
+    the same wrenches with either, which is why the paper-law ids kept their version."""
+    def run(cfg):
+        f, out = AdaptiveStiffnessFollower(cfg), []
+        for k in range(400):  # 4 s: past the band's learning window
+            t = 0.01 * k
+            out.append(f.act(obs(t, vz=0.003 * math.sin(3 * t), p=(0.0, 0.0, 0.4 - 0.001 * math.cos(3 * t)))))
+        return np.array(out)
+
+    base = run(FollowerConfig.paper_law(initial_estimate=0.05))
+    for switches in (dict(centre_moves_at_rest=True), dict(window_clamped=True)):
+        assert np.array_equal(run(FollowerConfig.paper_law(initial_estimate=0.05, **switches)), base)
+    assert not np.array_equal(run(FollowerConfig(initial_estimate=0.05)), base)
+
+
+def test_band_switches_must_be_bools():
+    for name in ("centre_moves_at_rest", "window_clamped"):
+        with pytest.raises(TypeError, match=name):
+            FollowerConfig(**{name: 1})

@@ -155,3 +155,19 @@ def test_rearrange_refuses_another_team_and_reports_an_unreachable_pose():
             scene.rearrange(SceneConfig())
     finally:
         scene.close()
+
+
+def test_the_grasps_forces_carry_the_weight_of_a_slab_at_rest():
+    """Grasp.force_on_object: its sign and frame. Held still by the paper's followers (and an idle
+    leader) the slab's weight is the vertical sum of the grasps' forces, the horizontal sum ~0."""
+    from coopenv.control import AdaptiveStiffnessFollower, FollowerConfig
+    from coopenv.team import CoopSimulation, SimulationConfig
+
+    mass = 0.2
+    sim = CoopSimulation(SimulationConfig(scene=SceneConfig(n_followers=3, object_mass=mass)),
+                         followers=[AdaptiveStiffnessFollower(FollowerConfig.paper_law()) for _ in range(3)])
+    sim.rollout(2 * 240)
+    total = np.sum([g.force_on_object() for g in sim.scene.grasps], axis=0)
+    sim.close()
+    assert total[2] == pytest.approx(mass * 9.81, rel=0.02), total
+    assert np.linalg.norm(total[:2]) < 0.02 * mass * 9.81, total
