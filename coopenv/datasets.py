@@ -28,7 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from .extras import MissingExtra, require
-from .registration import FAMILY_ENV_IDS
+from .lab.jobs import one_thread
+from .registration import FAMILY_ENV_IDS, FORMULA_ENV_ID
 from .teleop.demonstrations import INFO_KEYS as DEMONSTRATION_INFO_KEYS
 
 __all__ = ["FAMILY_ENV_IDS", "INFO_KEYS", "collect", "episode_buffer", "make_policy", "replay", "write_episodes",
@@ -42,7 +43,7 @@ def env_for(task: str, env_kwargs: dict | None = None) -> tuple[str, dict]:
     """(env id, keyword arguments) of a task family or an STL formula."""
     if task in FAMILY_ENV_IDS:
         return FAMILY_ENV_IDS[task], dict(env_kwargs or {})
-    return "CoopManip-v0", {"task": task, **(env_kwargs or {})}
+    return FORMULA_ENV_ID, {"task": task, **(env_kwargs or {})}
 
 
 def make_policy(spec: str):
@@ -128,16 +129,8 @@ def _collect_one(request):
             _JOB["env"].close()
         _JOB.update(key=(env_id, json.dumps(env_kwargs, sort_keys=True), policy),
                     env=gym.make(env_id, **env_kwargs), policy=make_policy(policy))
-        _one_thread()  # (a model's loading imported torch)
+        one_thread()  # (a model's loading imported torch)
     return episode_buffer(_JOB["env"], _JOB["policy"], seed, episode_id)
-
-
-def _one_thread() -> None:
-    """A model's batch-of-one inference wants one torch thread (more only contend with the physics);
-    PPC needs no torch, so it is not imported for it."""
-    torch = sys.modules.get("torch")
-    if torch is not None:
-        torch.set_num_threads(1)
 
 
 def collect_buffers(env_id: str, env_kwargs: dict, policy: str, seeds, jobs: int = 1, progress: bool = True) -> list:
@@ -148,12 +141,12 @@ def collect_buffers(env_id: str, env_kwargs: dict, policy: str, seeds, jobs: int
     bar = tqdm(total=len(requests), desc="collect", unit="episode", disable=not progress)
     out = []
     if jobs == 1:
-        _one_thread()
+        one_thread()
         for r in requests:
             out.append(_collect_one(r))
             bar.update()
     else:
-        with multiprocessing.get_context("fork").Pool(min(jobs, len(requests)), initializer=_one_thread) as pool:
+        with multiprocessing.get_context("fork").Pool(min(jobs, len(requests)), initializer=one_thread) as pool:
             for buf in pool.imap(_collect_one, requests, chunksize=1):
                 out.append(buf)
                 bar.update()

@@ -14,7 +14,7 @@ import importlib.abc
 import importlib.util
 import sys
 
-__all__ = ["ENTRY_POINT", "VARIANTS", "FAMILY_ENV_IDS", "VERSION_HISTORY", "register_envs",
+__all__ = ["ENTRY_POINT", "VARIANTS", "FAMILY_ENV_IDS", "FORMULA_ENV_ID", "VERSION_HISTORY", "register_envs",
            "register_when_gymnasium_loads"]
 
 ENTRY_POINT = "coopenv.envs.leader_env:CoopManipEnv"
@@ -27,11 +27,15 @@ _SHORT = {"leader_force_limit": 16.0, "leader_moment_limit": 2.0}
 _LEVEL = {**_SHORT, "follower_law": "paper"}
 #: Beyond the paper's fragment: the same, and 12 rows of predicate features (every family fits).
 _BEYOND = {**_LEVEL, "predicate_features": 12}
-VARIANTS = {
-    "CoopManip-v0": {},  # the paper's task, dense reward, 20 Hz
+#: The followers of release 0.2 (FollowerConfig.band_v02): the ids registered before 0.3.0 keep them.
+_BAND_V02: dict[str, object] = {"follower_law": "band_v02"}
+VARIANTS: dict[str, dict[str, object]] = {
+    "CoopManip-v1": {},  # the paper's task, dense reward, 20 Hz
+    "CoopManip-v0": _BAND_V02,  # the same with the followers of release 0.2
     "CoopManipReach-v0": {"task": "reach", **_LEVEL},  # a random reach-and-hold, ~20 s episodes
     "CoopManipSequence-v0": {"task": "sequence", **_LEVEL},  # three waypoints with deadlines
-    "CoopManipLift-v0": {"task": "lift", **_SHORT},  # a reach that also lifts or lowers 5-10 cm
+    "CoopManipLift-v1": {"task": "lift", **_SHORT},  # a reach that also lifts or lowers 5-10 cm
+    "CoopManipLift-v0": {"task": "lift", **_SHORT, **_BAND_V02},
     "CoopManipReachSparse-v0": {"task": "reach", "reward_mode": "sparse", **_LEVEL},
     # beyond the paper's fragment (coopenv.stl.planning): an obstacle, a choice, a corridor, a mixture
     # with the formula-generic task block (coopenv.stl.features) after LEADER_LAYOUT
@@ -41,30 +45,45 @@ VARIANTS = {
     "CoopManipMix-v0": {"task": "mix", **_BEYOND},
 }
 
-#: task family -> the variant that runs it (its leader limits and follower law); a formula runs on CoopManip-v0
-FAMILY_ENV_IDS = {"paper": "CoopManip-v0", "reach": "CoopManipReach-v0", "sequence": "CoopManipSequence-v0",
-                  "lift": "CoopManipLift-v0", "avoid": "CoopManipAvoid-v0", "either": "CoopManipEither-v0",
+#: the id a formula of the user's runs on (``gymnasium.make(FORMULA_ENV_ID, task="...")``)
+FORMULA_ENV_ID = "CoopManip-v1"
+
+#: task family -> the variant that runs it (its leader limits and follower law); a formula runs on FORMULA_ENV_ID
+FAMILY_ENV_IDS = {"paper": "CoopManip-v1", "reach": "CoopManipReach-v0", "sequence": "CoopManipSequence-v0",
+                  "lift": "CoopManipLift-v1", "avoid": "CoopManipAvoid-v0", "either": "CoopManipEither-v0",
                   "until": "CoopManipUntil-v0", "mix": "CoopManipMix-v0"}
 
 
 _BAND = ("2026-12-16: the followers' default law became the settling band (FollowerConfig(); the estimate "
          "converges to m_o / N_f and the leader can lift), under the same id; follower_law='projected' gives the "
          "earlier followers")
+_V1 = ("2026-12-19: the followers' band no longer ratchets or learns a push as weight (FollowerConfig: the "
+       "settled estimate holds while the object is at rest, the learning window runs (13) as written and "
+       "starts again on an estimate at or below zero); the same task, rewards and leader limits as v0")
+_V0_KEPT = ("2026-12-19: kept with the followers it had, named follower_law='band_v02' "
+            "(FollowerConfig.band_v02(), the same law bit for bit); v1 has the new followers")
+_UNREAD = ("2026-12-19: FollowerConfig gained three fields of the band (settle_speed, centre_moves_at_rest, "
+           "window_clamped); "
+           "this id's paper law has no band and reads none of them, so its episodes are unchanged "
+           "(tests/control/test_follower_band.py), and its fingerprint was recorded again")
 #: each id's version history, oldest first: the date and what changed. From 0.2.0 on an id's suffix goes
 #: up whenever its dynamics, rewards or defaults change (Gymnasium's rule), the old id kept or refused with
 #: a pointer; tests/envs/test_versions.py fingerprints every id's defaults and fails when they change
 #: under the same id. The two entries dated 2026-12-13 and 2026-12-16 predate that rule.
 VERSION_HISTORY = {
     "CoopManip-v0": ["2026-12-12: first registered, the paper's follower law (13) as written",
-                     "2026-12-13: the default law became (13) projected onto [0, 0.1] kg, under the same id", _BAND],
-    "CoopManipReach-v0": ["2026-12-12: first registered (the paper's follower law)"],
-    "CoopManipSequence-v0": ["2026-12-12: first registered (the paper's follower law)"],
-    "CoopManipReachSparse-v0": ["2026-12-12: first registered (the paper's follower law)"],
-    "CoopManipLift-v0": ["2026-12-13: first registered, (13) projected onto [0, 0.1] kg", _BAND],
-    "CoopManipAvoid-v0": ["2026-12-16: first registered (the paper's follower law)"],
-    "CoopManipEither-v0": ["2026-12-16: first registered (the paper's follower law)"],
-    "CoopManipUntil-v0": ["2026-12-16: first registered (the paper's follower law)"],
-    "CoopManipMix-v0": ["2026-12-16: first registered (the paper's follower law)"],
+                     "2026-12-13: the default law became (13) projected onto [0, 0.1] kg, under the same id", _BAND,
+                     _V0_KEPT],
+    "CoopManip-v1": [_V1],
+    "CoopManipReach-v0": ["2026-12-12: first registered (the paper's follower law)", _UNREAD],
+    "CoopManipSequence-v0": ["2026-12-12: first registered (the paper's follower law)", _UNREAD],
+    "CoopManipReachSparse-v0": ["2026-12-12: first registered (the paper's follower law)", _UNREAD],
+    "CoopManipLift-v0": ["2026-12-13: first registered, (13) projected onto [0, 0.1] kg", _BAND, _V0_KEPT],
+    "CoopManipLift-v1": [_V1],
+    "CoopManipAvoid-v0": ["2026-12-16: first registered (the paper's follower law)", _UNREAD],
+    "CoopManipEither-v0": ["2026-12-16: first registered (the paper's follower law)", _UNREAD],
+    "CoopManipUntil-v0": ["2026-12-16: first registered (the paper's follower law)", _UNREAD],
+    "CoopManipMix-v0": ["2026-12-16: first registered (the paper's follower law)", _UNREAD],
 }
 
 

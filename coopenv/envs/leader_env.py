@@ -79,14 +79,14 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
 
     ## Arguments
 
-    ``gymnasium.make("CoopManip-v0", **kwargs)`` with the fields of :class:`~coopenv.envs.EnvConfig`
+    ``gymnasium.make("CoopManip-v1", **kwargs)`` (or ``-v0``, below) with the fields of :class:`~coopenv.envs.EnvConfig`
     as keywords (``task``, ``task_seed``, ``reward_mode``, ``object_mass``, ``n_followers``,
     ``control_substeps``, the force and moment limits, ``margin``, ``randomization``,
     ``termination``, ``world``, ``actuation``, ``failure_penalty``), or ``config=EnvConfig(...)``;
     ``render_mode`` (``"rgb_array"`` or ``"human"``); ``follower_config`` (the followers' gains;
     default the ``follower_law``'s).
     Variants: ``CoopManipReach-v0``, ``CoopManipSequence-v0`` (both with the paper's follower law),
-    ``CoopManipLift-v0``, ``CoopManipReachSparse-v0``, and beyond the paper's fragment
+    ``CoopManipLift-v1``, ``CoopManipReachSparse-v0``, and beyond the paper's fragment
     ``CoopManipAvoid-v0`` (an obstacle), ``CoopManipEither-v0`` (a choice of two targets),
     ``CoopManipUntil-v0`` (a corridor until the target) and ``CoopManipMix-v0`` (one of reach,
     sequence, avoid, either and until per reset); the task families ``paper``, ``reach``,
@@ -103,7 +103,11 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
     * v0 (all ids): the first versions. ``CoopManip-v0`` changed its followers' default law twice
       under the same id, before the rule above: the paper's law (2026-12-12), the fixed projection
       (2026-12-13), the settling band (2026-12-16); ``CoopManipLift-v0`` the last of these.
-      ``follower_law`` selects any of them.
+      ``follower_law`` selects any of them. Both are kept with the band of release 0.2
+      (``follower_law="band_v02"``).
+    * v1 (``CoopManip-v1``, ``CoopManipLift-v1``, 2026-12-19): the band that neither ratchets over
+      lift-and-hold cycles nor learns a push in its learning window as weight
+      (:class:`~coopenv.control.FollowerConfig`); task, rewards and leader limits as v0.
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 20}

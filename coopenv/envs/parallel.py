@@ -108,10 +108,13 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
     * v0: the first version (the settling band the followers' default law since 2026-12-16, as
       ``CoopManip-v0``'s); from 0.2.0 on a change of the defaults, dynamics or rewards comes with a
       new version of this env, recorded here.
+    * v1 (0.3.0, 2026-12-19): the followers of ``CoopManip-v1`` (the band's centre holds while the
+      object is at rest; the learning window runs (13) as written and starts again on an estimate
+      at or below zero). ``follower_law="band_v02"`` gives v0's followers, bit for bit.
     """
 
     metadata = {
-        "name": "coopmanip_v0",
+        "name": "coopmanip_v1",
         "render_modes": ["rgb_array", "human"],
         "render_fps": 20,
         "is_parallelizable": True,

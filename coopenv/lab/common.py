@@ -12,6 +12,7 @@ from coopenv.envs.learned import ALGOS, algo_class, leader_from_files, load_lead
 from coopenv.registration import FAMILY_ENV_IDS
 
 from .configs import CONFIG_DIR, read_config
+from .jobs import map_jobs, one_thread  # noqa: F401  (re-exported)
 
 TASK_ENV_IDS = FAMILY_ENV_IDS  # task family -> the variant that runs it
 
@@ -89,21 +90,4 @@ def report_table(rows: list[dict], cols: list[str], out: Path, width: int = 14) 
             w.writerow({k: (json.dumps(v) if isinstance(v, list) else v) for k, v in r.items()})
 
 
-def one_thread() -> None:
-    """Batch-of-one inference wants one torch thread: more only contend with the simulation (with
-    two processes on two cores, torch's default made an episode 4x slower)."""
-    import torch
-
-    torch.set_num_threads(1)
-
-
-def map_episodes(run, requests: list, jobs: int = 1, start_method: str = "fork") -> list:
-    """``[run(r) for r in requests]``, in order; ``jobs > 1`` in that many processes (one torch
-    thread each), forked or, with ``start_method="spawn"``, fresh interpreters (for a parent whose
-    threads must not be forked: a Ray driver). ``run`` is a module-level function, so that it
-    reaches the workers."""
-    one_thread()
-    if jobs == 1 or len(requests) <= 1:
-        return [run(r) for r in requests]
-    with multiprocessing.get_context(start_method).Pool(min(jobs, len(requests)), initializer=one_thread) as pool:
-        return pool.map(run, requests, chunksize=1)
+map_episodes = map_jobs  # the name the scripts import

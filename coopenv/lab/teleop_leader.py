@@ -38,7 +38,7 @@ from coopenv.cli import nonnegative_int, positive_float
 from coopenv.control.observation import LEADER_LAYOUT
 from coopenv.envs import CoopManipEnv
 from coopenv.extras import MissingExtra, require
-from coopenv.registration import FAMILY_ENV_IDS, VARIANTS
+from coopenv.registration import FAMILY_ENV_IDS, FORMULA_ENV_ID, VARIANTS
 from coopenv.stl import make_task
 from coopenv.teleop import KEY_HELP, DemonstrationRecorder, KeyboardDevice, ScriptedDevice, TeleopConfig, TeleopLeader
 from coopenv.teleop.overlay import TaskOverlay
@@ -82,7 +82,7 @@ def parse_args(argv=None):
 
 
 def env_for(task: str, seed: int, gui: bool) -> tuple[CoopManipEnv, str, dict]:
-    env_id = TASK_VARIANTS.get(task, "CoopManip-v0")
+    env_id = TASK_VARIANTS.get(task, FORMULA_ENV_ID)
     kwargs = {**VARIANTS[env_id], "task": task, "task_seed": seed}
     return CoopManipEnv(render_mode="human" if gui else None, **kwargs), env_id, kwargs
 

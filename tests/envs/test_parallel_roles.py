@@ -50,6 +50,8 @@ def test_roles_inside_the_env_are_not_agents_and_residuals_act():
     assert penv.possible_agents == ["follower_0", "follower_1"]
     obs, _ = penv.reset(seed=3)
     assert set(obs) == {"follower_0", "follower_1"}
+    for _ in range(40):  # 2 s: the followers' learning window, in which they are the paper's stiff spring, ends
+        obs, *_ = penv.step({a: np.zeros(6) for a in penv.agents})
     z0 = obs["follower_0"][3]
     for _ in range(10):  # both followers push up with their whole residual
         obs, *_ = penv.step({a: np.array([0, 0, 1.0, 0, 0, 0]) for a in penv.agents})
@@ -77,13 +79,16 @@ def test_bad_roles_and_actions_are_refused():
 
 def test_follower_law_per_variant_and_its_validation():
     """Reach and sequence keep the paper's law (their benchmarks' model); lift and the paper task
-    use the settling band (the default); a follower_config given to the env wins."""
+    use the settling band (the default; their v0 ids the band of release 0.2); a follower_config
+    given to the env wins."""
     from coopenv.control import FollowerConfig
 
     assert gym.make("CoopManipReach-v0").unwrapped.follower_config == FollowerConfig.paper_law()
     assert gym.make("CoopManipSequence-v0").unwrapped.follower_config == FollowerConfig.paper_law()
-    assert gym.make("CoopManipLift-v0").unwrapped.follower_config == FollowerConfig()
-    assert gym.make("CoopManip-v0").unwrapped.follower_config == FollowerConfig()
+    assert gym.make("CoopManipLift-v1").unwrapped.follower_config == FollowerConfig()
+    assert gym.make("CoopManip-v1").unwrapped.follower_config == FollowerConfig()
+    assert gym.make("CoopManipLift-v0").unwrapped.follower_config == FollowerConfig.band_v02()
+    assert gym.make("CoopManip-v0").unwrapped.follower_config == FollowerConfig.band_v02()
     assert coopenv.parallel_env(follower_law="paper").follower_config == FollowerConfig.paper_law()
     assert coopenv.parallel_env(follower_law="projected").follower_config == FollowerConfig.fixed_projection()
     mine = FollowerConfig(adaptation_gain=2.0)
