@@ -368,8 +368,9 @@ def test_the_reference_rllib_team_meets_the_targets_on_held_out_tasks_with_no_pp
     """train/reference/rllib_team (both roles learned: the damping-action followers and a
     force-only leader, ``leader_action="force"``, on the target-relative features with its cost,
     ``leader_role``; policies only) on held-out seeds 30000-30009, against the issue's targets:
-    >= 8 of 10 tasks met, each follower's load share in 0.8-1.2, after the release the slab at
-    rest (< 0.01 m/s) within 5 cm of where the leader let go, the squeeze within twice the paper's
+    >= 8 of 10 tasks met (and 10 of 10, what the docs' 50 of 50 allows), each follower's load share in
+    0.8-1.2, after the release the slab at rest (< 0.01 m/s) within 5 cm of where the leader let go, the squeeze
+    within twice the paper's
     followers' (2.08 N beside PPC), and the leader's force far below the team's learned without
     the cost (0.47 of 64 N there). Measured: 10 of 10, 3.5 N, 0.069, drift at most 8 mm."""
     from pathlib import Path
@@ -379,7 +380,12 @@ def test_the_reference_rllib_team_meets_the_targets_on_held_out_tasks_with_no_pp
     assert meta["roles"] == ["follower", "leader"] and meta["env_config"]["baseline_roles"] == []
     assert meta["env_config"]["leader_role"]["weight"] > 0 and meta["env_config"]["leader_action"] == "force"
     assert set(train_multiagent.observation_filters(reference)) == {"follower", "leader"}
-    assert_team_targets(evaluate_multiagent.run_episodes(meta["env_config"], range(30_000, 30_010), reference, jobs=2))
+    episodes = evaluate_multiagent.run_episodes(meta["env_config"], range(30_000, 30_010), reference, jobs=2)
+    assert_team_targets(episodes)
+    # and no weaker than the docs' claim for it, 50 of 50 held-out tasks (a 100 % claim allows no miss)
+    from tests.lab.test_reference import required
+
+    assert sum(e["satisfied"] for e in episodes) >= required((50, 50)), [(e["seed"], e["robustness"]) for e in episodes]
 
 
 def assert_team_targets(episodes):

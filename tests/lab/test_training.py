@@ -80,7 +80,7 @@ def test_evaluate_runs_ppc_on_held_out_seeds(tmp_path):
     assert res["seeds"] == [10_000, 10_001]
     row = res["leaders"][0]
     assert row["leader"] == "ppc" and row["episodes"] == 2
-    assert 0.0 <= row["satisfaction_rate"] <= 1.0
+    assert row["satisfaction_rate"] == 1.0  # PPC on reach: 100 % of held-out tasks is the docs' claim
     assert (tmp_path / "results.csv").is_file() and (tmp_path / "robustness.png").is_file()
 
 
@@ -267,7 +267,9 @@ def test_evaluate_reports_the_obstacle_contrast_and_a_task_with_no_baseline(tmp_
            for name in ("ppc", PPC_BLIND)}
     sound, blind = summarise("ppc", eps["ppc"], None), summarise(PPC_BLIND, eps[PPC_BLIND], None)
     assert sound["satisfaction_rate"] == 1.0 and sound["constraint_violations"] == 0
-    assert sound["constraint_margin_min"] > 0.0
+    from coopenv.stl.planning import PlanConfig
+
+    assert sound["constraint_margin_min"] >= PlanConfig().margin  # the plan's promise: clear by the margin
     assert blind["constraint_violations"] == 2 and blind["satisfaction_rate"] == 0.0
     # a mixture: tasks without a keep-out or corridor do not count either way
     mixed = summarise("ppc", eps["ppc"] + [run_episode("CoopManipReach-v0", 10_000, "ppc")], None)

@@ -382,3 +382,96 @@ def test_a_margin_wider_than_one_branch_leaves_the_other_and_wider_than_all_is_a
     assert plan.branch == 1 and any("margin 0.05 is not below the radius 0.02" in r for r in plan.others)
     with pytest.raises(MarginError, match="margin 0.2 is not below the radius 0.02"):
         compile_plan(parse(text), (0.0, 0.0, 0.4), PlanConfig(margin=0.2))
+
+
+# ------------------------------------------------------------------ tests with the power to fail
+
+def _mutated(plan, mutation):
+    """The plan's schedule with one defect of the kind each clause of the plan check exists for."""
+    from dataclasses import replace
+
+    from coopenv.stl.funnels import FunnelSchedule
+
+    segs = list(plan.schedule.segments)
+    need, end, center, radius, _ = plan.goals[-1]
+    goal = next(i for i, s in enumerate(segs) if np.allclose(s.target, center))
+    if mutation == "a funnel shorter than a control period":
+        segs.insert(goal, replace(segs[goal - 1], t_start=segs[goal].t_start - 0.01))
+    elif mutation == "a funnel within the margin of the obstacle":
+        ko = plan.keep_outs[0]
+        k = len(segs) // 2
+        segs[k] = replace(segs[k], target=tuple(np.add(ko.center, [ko.radius + 0.01, 0.0, 0.0])))
+    elif mutation == "a funnel leaving the corridor":
+        k = len(segs) // 2
+        segs[k] = replace(segs[k], target=(10.0, 10.0, 0.4))
+    elif mutation == "the goal's funnel 5 % too wide":
+        g = segs[goal]
+        segs[goal] = replace(g, gamma_inf=g.gamma_inf * 1.05, gamma_0=max(g.gamma_0, g.gamma_inf * 1.05))
+    elif mutation == "another funnel inside the hold":  # for 0.5 s in the middle of the hold, then the goal's again
+        middle = (need + end) / 2
+        k = max(i for i, s in enumerate(segs) if s.t_start <= middle)
+        segs[k + 1:k + 1] = [replace(segs[goal], t_start=middle, target=tuple(np.add(center, [0.5, 0.0, 0.0]))),
+                             replace(segs[goal], t_start=middle + 0.5, gamma_0=segs[goal].gamma_inf)]
+    return FunnelSchedule(tuple(segs), plan.schedule.horizon)
+
+
+MUTATIONS = {"a funnel shorter than a control period": ("sequence", "shorter than a control period"),
+             "a funnel within the margin of the obstacle": ("avoid", "within the margin of the obstacle"),
+             "a funnel leaving the corridor": ("until", "leaves the corridor"),
+             "the goal's funnel 5 % too wide": ("reach", "do not hold"),
+             "another funnel inside the hold": ("sequence", "another funnel is active")}
+
+
+@pytest.mark.parametrize("mutation", sorted(MUTATIONS))
+def test_each_clause_of_the_plan_check_refuses_the_defect_it_exists_for(mutation):
+    """Mutation checks: a sound plan passes the check, and the same plan with one defect is refused
+    by the clause that names it (disable a clause and its case here fails)."""
+    from coopenv.stl.planning import _verify
+
+    family, match = MUTATIONS[mutation]
+    config = PlanConfig()
+    plan = make_task(family, seed=1).plan(config)
+    args = (plan.goals, plan.keep_outs, plan.stay_ins, config.margin, plan.branch_text, config.team.control_period)
+    _verify(plan.schedule, *args)
+    with pytest.raises(NoSoundPlanError, match=match):
+        _verify(_mutated(plan, mutation), *args)
+
+
+def _switch_times(plan, horizon, step=1.0 / 240.0):
+    """Every physics step to the horizon (the robustness needs a uniform grid), so every segment
+    switch and goal time is sampled within one step on either side; checked, not assumed."""
+    times = np.arange(0.0, horizon + step / 2, step)
+    marks = [s.t_start for s in plan.schedule.segments] + [t for g in plan.goals for t in g[:2]]
+    for m in marks:
+        k = np.searchsorted(times, m)
+        assert (k == 0 or m - times[k - 1] <= step + 1e-9) and (k == len(times) or times[k] - m <= step + 1e-9)
+    return times
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(("reach", "sequence", "lift", *NEW_FAMILIES)), st.integers(0, 9_999), st.floats(0.01, 0.04))
+def test_trajectories_at_the_funnels_edge_keep_the_margin_at_every_switch(family, seed, margin):
+    """Inside the funnels (filled to 0.999) the formula holds with the margin, sampled at every
+    physics step, so at every segment switch +- one step."""
+    task = make_task(family, seed=seed)
+    plan = task.plan(PlanConfig(margin=margin))
+    times = _switch_times(plan, task.horizon)
+    p = _adversarial_trajectory(plan, times, np.random.default_rng(seed))
+    p[0] = task.start
+    assert task.formula.robustness(times, {"p": p}) >= margin - 1e-9
+
+
+@pytest.mark.parametrize("family", ["reach", "sequence", "lift", *NEW_FAMILIES])
+def test_negative_control_funnels_filled_to_1_05_lose_the_margin(family):
+    """The soundness test's power: the same trajectories at 1.05 of the funnels' width fall short
+    of the margin on nearly every task (the plans leave no slack to hide a wider funnel)."""
+    config = PlanConfig()
+    short = 0
+    for seed in range(20):
+        task = make_task(family, seed=seed)
+        plan = task.plan(config)
+        times = _switch_times(plan, task.horizon)
+        p = _adversarial_trajectory(plan, times, np.random.default_rng(seed), fill=1.05)
+        p[0] = task.start
+        short += task.formula.robustness(times, {"p": p}) < config.margin
+    assert short >= 18, f"{short} of 20"
