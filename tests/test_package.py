@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -48,3 +49,19 @@ def test_every_subpackage_is_installed():
     listed = set(tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
     found = {".".join(p.parent.relative_to(root).parts) for p in (root / "coopenv").rglob("__init__.py")}
     assert found <= listed, sorted(found - listed)
+
+
+def test_no_function_in_the_package_or_the_scripts_is_longer_than_80_lines():
+    """Long functions hide what they do; the package, train/ and baselines/ keep each under 80 lines."""
+    import ast
+
+    root = Path(__file__).resolve().parents[1]
+    long = []
+    for folder in ("coopenv", "train", "baselines"):
+        for path in sorted((root / folder).rglob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text())):
+                if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                    length = node.end_lineno - node.lineno + 1
+                    if length > 80:
+                        long.append(f"{path.relative_to(root)}:{node.name} ({length} lines)")
+    assert not long, long

@@ -455,39 +455,9 @@ def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: 
     if config.ignore_keep_outs:
         keep_outs = []
     if start_time > 0.0:
-        over = [g[4] for g in goals if g[1] < start_time]
-        goals = [g for g in goals if g[1] >= start_time]  # the others' windows are over: no funnel of theirs
-        if not goals:
-            raise NoSoundPlanError(f"compile_plan: at t={start_time} every goal's window of {branch} is over")
-        held = [g[4] for g in goals if g[0] <= start_time + 1e-9]  # (the clock's rounding: 13.2999... is 13.3)
-        if held:
-            raise NoSoundPlanError(f"compile_plan: at t={start_time} {held[0]} is being held: a plan starts on the "
-                                   "way to a goal, not inside its window")
-        if history is not None:
-            broken = past_violations(branch, history, start_time)
-            if broken:
-                raise NoSoundPlanError(f"compile_plan: at t={start_time} the trajectory so far has broken {broken[0]}: "
-                                       "the branch is violated")
-        elif over:
-            raise NoSoundPlanError(f"compile_plan: at t={start_time} the window of {over[0]} is over: give the "
-                                   "trajectory so far (history) to know whether it was met")
+        goals = _goals_left(branch, goals, start_time, history)
     if not keep_outs and not stay_ins and start_time == 0.0:  # the fragment: compile_funnels' schedule
-        conjuncts = branch.operands if isinstance(branch, And) else (branch,)
-        goals_only = [c for c in conjuncts if isinstance(c, (Eventually, Always)) and _inside_ball(c.operand)]
-        fragment = branch if len(goals_only) == len(conjuncts) else (
-            goals_only[0] if len(goals_only) == 1 else And(*goals_only))
-        demand, here, t_free = 0.0, np.asarray(start, dtype=float), 0.0
-        for need, end, center, radius, texts in group_by_centre(goals):
-            text = " & ".join(texts)
-            t_from = max(t_free, config.start_delay)
-            if need <= config.start_delay and t_free == 0.0:
-                raise NoSoundPlanError(f"compile_plan: {text} is needed at t={need}, before the leader starts "
-                                       f"(start_delay {config.start_delay} s)")
-            demand = max(demand, _leg_demand([here, np.asarray(center)], radius, need, t_from, config, text))
-            here, t_free = np.asarray(center, dtype=float), end
-        sched = compile_funnels(fragment, start, margin=config.margin, settle_fraction=config.settle_fraction)
-        _verify(sched, goals, [], [], config.margin, branch, config.team.control_period)
-        return Plan(sched, index, str(branch), tuple(goals), demand=demand)
+        return _fragment_plan(branch, goals, start, config, index)
     margin = config.margin
     segments: list[FunnelSegment] = []
     t_switch, here = float(start_time), np.asarray(start, dtype=float)
@@ -515,38 +485,89 @@ def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: 
             segments.append(FunnelSegment(t_switch, tuple(here), config.slack, config.slack, 0.0, settle=1.0))
             t_switch, span = config.start_delay, need - config.start_delay
         demand = max(demand, _leg_demand(route, radius, need, t_switch, config, text))
-        points = _resample(route, config.spacing)
-        # time shared out along the route's length; each funnel's gamma_0 is the worst error it can
-        # start with (the step from the last target plus the last funnel's width at the switch)
-        steps = np.array([np.linalg.norm(q - p) for p, q in zip([here, *points[:-1]], points)])
-        # a speed profile that ramps up from rest and down to the goal over ``ramp`` of length
-        along = np.cumsum(steps) - 0.5 * steps
-        rise = np.full_like(along, np.inf) if in_motion else along
-        speed = np.clip(np.minimum(rise, along[-1] + 0.5 * steps[-1] - along) / config.ramp, 0.25, 1.0)
-        cost = steps / speed
-        durations = span * cost / cost.sum() if cost.sum() > 0 else np.full(len(points), span / len(points))
-        if np.any(durations < config.team.control_period - 1e-9):
-            raise NoSoundPlanError(f"compile_plan: {span:.3g} s to reach {text} from t={t_switch:.3f} is too short for "
-                                   f"its {len(points)} via-points: a funnel of {float(durations.min()):.3g} s, shorter "
-                                   f"than a control period ({config.team.control_period:g} s)")
-        previous = here if not segments else np.asarray(segments[-1].target)
-        t = t_switch
-        for k, (p, tau) in enumerate(zip(points, durations)):
-            last = k == len(points) - 1
-            g_inf = bound if last else config.via_bound
-            width_before = segments[-1].gamma(t) if segments else 0.0
-            g0 = max(float(np.max(np.abs(previous - p))) + float(width_before) + config.slack, g_inf)
-            settle = config.settle_fraction * (need - t) if last else float(tau)  # closes as the next one opens
-            segments.append(FunnelSegment(t, tuple(p), g0, g_inf, 0.0, settle=settle))
-            previous = p
-            if not last:
-                t += float(tau)
-                vias += 1
+        vias += _leg_funnels(segments, here, route, need, t_switch, span, bound, in_motion, config, text)
         here, t_switch = np.asarray(center, dtype=float), end
     horizon = max(branch.horizon, segments[-1].t_start)
     sched = FunnelSchedule(tuple(segments), horizon)
     _verify(sched, goals, keep_outs, stay_ins, margin, branch, config.team.control_period)
     return Plan(sched, index, str(branch), tuple(goals), tuple(keep_outs), tuple(stay_ins), vias, demand)
+
+
+def _goals_left(branch: Formula, goals: list, start_time: float, history) -> list:
+    """The goals a plan made at ``start_time`` still has to meet; NoSoundPlanError when none is left,
+    one is being held, or the trajectory so far (``history``; without it, a goal whose window is over)
+    leaves the branch's past unknown or broken."""
+    over = [g[4] for g in goals if g[1] < start_time]
+    goals = [g for g in goals if g[1] >= start_time]  # the others' windows are over: no funnel of theirs
+    if not goals:
+        raise NoSoundPlanError(f"compile_plan: at t={start_time} every goal's window of {branch} is over")
+    held = [g[4] for g in goals if g[0] <= start_time + 1e-9]  # (the clock's rounding: 13.2999... is 13.3)
+    if held:
+        raise NoSoundPlanError(f"compile_plan: at t={start_time} {held[0]} is being held: a plan starts on the "
+                               "way to a goal, not inside its window")
+    if history is not None:
+        broken = past_violations(branch, history, start_time)
+        if broken:
+            raise NoSoundPlanError(f"compile_plan: at t={start_time} the trajectory so far has broken {broken[0]}: "
+                                   "the branch is violated")
+    elif over:
+        raise NoSoundPlanError(f"compile_plan: at t={start_time} the window of {over[0]} is over: give the "
+                               "trajectory so far (history) to know whether it was met")
+    return goals
+
+
+def _fragment_plan(branch: Formula, goals: list, start, config: PlanConfig, index: int) -> Plan:
+    """A branch of the paper's fragment (goals only, planned from the start): compile_funnels' schedule,
+    with the same feasibility checks as the via-point path."""
+    conjuncts = branch.operands if isinstance(branch, And) else (branch,)
+    goals_only = [c for c in conjuncts if isinstance(c, (Eventually, Always)) and _inside_ball(c.operand)]
+    fragment = branch if len(goals_only) == len(conjuncts) else (
+        goals_only[0] if len(goals_only) == 1 else And(*goals_only))
+    demand, here, t_free = 0.0, np.asarray(start, dtype=float), 0.0
+    for need, end, center, radius, texts in group_by_centre(goals):
+        text = " & ".join(texts)
+        t_from = max(t_free, config.start_delay)
+        if need <= config.start_delay and t_free == 0.0:
+            raise NoSoundPlanError(f"compile_plan: {text} is needed at t={need}, before the leader starts "
+                                   f"(start_delay {config.start_delay} s)")
+        demand = max(demand, _leg_demand([here, np.asarray(center)], radius, need, t_from, config, text))
+        here, t_free = np.asarray(center, dtype=float), end
+    sched = compile_funnels(fragment, start, margin=config.margin, settle_fraction=config.settle_fraction)
+    _verify(sched, goals, [], [], config.margin, branch, config.team.control_period)
+    return Plan(sched, index, str(branch), tuple(goals), demand=demand)
+
+
+def _leg_funnels(segments: list, here, route, need: float, t_switch: float, span: float, bound: float,
+                 in_motion: bool, config: PlanConfig, text: str) -> int:
+    """Append one leg's funnels (its via-points, then the goal's) to ``segments``; the via-points' count."""
+    points = _resample(route, config.spacing)
+    # time shared out along the route's length; each funnel's gamma_0 is the worst error it can
+    # start with (the step from the last target plus the last funnel's width at the switch)
+    steps = np.array([np.linalg.norm(q - p) for p, q in zip([here, *points[:-1]], points)])
+    # a speed profile that ramps up from rest and down to the goal over ``ramp`` of length
+    along = np.cumsum(steps) - 0.5 * steps
+    rise = np.full_like(along, np.inf) if in_motion else along
+    speed = np.clip(np.minimum(rise, along[-1] + 0.5 * steps[-1] - along) / config.ramp, 0.25, 1.0)
+    cost = steps / speed
+    durations = span * cost / cost.sum() if cost.sum() > 0 else np.full(len(points), span / len(points))
+    if np.any(durations < config.team.control_period - 1e-9):
+        raise NoSoundPlanError(f"compile_plan: {span:.3g} s to reach {text} from t={t_switch:.3f} is too short for "
+                               f"its {len(points)} via-points: a funnel of {float(durations.min()):.3g} s, shorter "
+                               f"than a control period ({config.team.control_period:g} s)")
+    previous = here if not segments else np.asarray(segments[-1].target)
+    t, vias = t_switch, 0
+    for k, (p, tau) in enumerate(zip(points, durations)):
+        last = k == len(points) - 1
+        g_inf = bound if last else config.via_bound
+        width_before = segments[-1].gamma(t) if segments else 0.0
+        g0 = max(float(np.max(np.abs(previous - p))) + float(width_before) + config.slack, g_inf)
+        settle = config.settle_fraction * (need - t) if last else float(tau)  # closes as the next one opens
+        segments.append(FunnelSegment(t, tuple(p), g0, g_inf, 0.0, settle=settle))
+        previous = p
+        if not last:
+            t += float(tau)
+            vias += 1
+    return vias
 
 
 def _leg_demand(route, radius: float, need: float, t_from: float, config: PlanConfig, text: str) -> float:
