@@ -3,6 +3,7 @@
     coopenv ppc                      # the paper's Section VI simulation (or any task: --task)
     coopenv train-leader --task reach --n-envs 2 --out runs/ppo_reach
     coopenv train-team --roles follower leader --task reach --out runs/team
+    coopenv benchmark --suite reach --policy ppc --jobs 2 --out results/ppc_reach.json
     coopenv evaluate --models runs/ppo_reach --task reach --episodes 50
     coopenv SUBCOMMAND --help        # its own options
 
@@ -40,6 +41,8 @@ SUBCOMMANDS = {
                                ("stable_baselines3", "yaml")),
     "train-team": Subcommand("coopenv.lab.train_multiagent", "train followers and/or a leader with RLlib",
                              ("ray", "torch", "yaml")),
+    "benchmark": Subcommand("coopenv.lab.benchmark", "any policy on a named suite of held-out tasks (JSON results)"),
+    "report": Subcommand("coopenv.lab.report", "tables and figures from benchmark results"),
     "evaluate": Subcommand("coopenv.lab.evaluate", "learned leaders against PPC on held-out tasks",
                            ("stable_baselines3", "yaml")),
     "evaluate-team": Subcommand("coopenv.lab.evaluate_multiagent", "an RLlib team run on held-out tasks",

@@ -22,7 +22,8 @@ import numpy as np
 from coopenv.cli import nonnegative_int, positive_int
 from coopenv.extras import require
 
-from .evaluate import run_episodes, wilson
+from .evaluate import run_episodes
+from .statistics import wilson
 
 
 def curve(run_dir: Path, seeds: list[int], every: int = 1, jobs: int = 1) -> list[dict]:

@@ -1,6 +1,9 @@
-"""Benchmark learned leaders against the PPC baseline on the same held-out task seeds.
+"""Learned leaders against the PPC baseline on the same held-out task seeds, in one table.
 
     python train/evaluate.py --models runs/sac_reach [runs/other ...] --task reach --episodes 50
+
+A caller of the benchmark (:mod:`coopenv.lab.benchmark`: its episode and its summary), for comparing
+several training runs on their own env at once; ``coopenv benchmark`` scores one policy on a suite.
 
 Each leader runs the same episodes: task seeds from --seed-start (default 10000, never drawn in
 training) up. Prints a table and writes results.csv and results.json (one row per leader:
@@ -15,22 +18,18 @@ import argparse
 import json
 import math
 import sys
-import time
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 
 from coopenv.cli import nonnegative_int, positive_int
-from coopenv.control.observation import LEADER_LAYOUT
-from coopenv.envs import baseline_leader
 from coopenv.extras import require
 from coopenv.sim import PHYSICS_RATES
-from coopenv.stl import fragment_tasks
-from coopenv.stl.funnels import FragmentError
-from coopenv.stl.planning import constraint_margins
 
-from .common import TASK_ENV_IDS, leader_from_files, map_episodes, report_table
+from .benchmark import PolicySpec, run_leader_episode
+from .benchmark import summarise as benchmark_summary
+from .common import TASK_ENV_IDS, map_episodes, report_table
+from .statistics import wilson  # noqa: F401  (re-exported)
 
 
 def parse_args(argv=None):
@@ -63,84 +62,30 @@ def parse_args(argv=None):
 PPC_BLIND = "ppc-ignoring-obstacles"
 
 
-def _policy(env, leader: str, predict):
-    episode = env.unwrapped.episode
-    if leader == "ppc":
-        return baseline_leader(env)
-    if leader == PPC_BLIND:
-        blind = episode.task.plan(episode.plan_config(ignore_keep_outs=True))
-        return baseline_leader(env, plan=blind)
-    return predict
+def _spec(leader: str, model_dir: str | Path | None) -> PolicySpec:
+    """The benchmark's SPEC for a row of this table: PPC, its obstacle-blind contrast, or a saved model."""
+    if model_dir is not None:
+        return PolicySpec(leader, "sb3", str(model_dir))
+    if leader not in (PPC, PPC_BLIND):
+        raise ValueError(f"leader {leader!r}: give its model folder, or one of {(PPC, PPC_BLIND)}")
+    return PolicySpec(leader, "builtin", leader)
 
 
-def run_episode(env_id: str, seed: int, leader: str, predict=None, env_kwargs: dict | None = None) -> dict:
-    env = gym.make(env_id, task_seed=seed, **(env_kwargs or {}))
-    obs, info = env.reset(seed=seed)
-    base = env.unwrapped
-    episode = base.episode
-    try:
-        policy = _policy(env, leader, predict)
-    except ValueError as err:  # no sound plan: no PPC baseline for this task
-        env.close()
-        return {"leader": leader, "seed": seed, "task": info["task"], "no_baseline": str(err)}
-    limits = episode.leader_limits
-    P, T, Gm, U, times = [], [], [], [], []
-    t0 = time.perf_counter()
-    done = False
-    while not done:
-        action = policy(obs)
-        P.append(obs[LEADER_LAYOUT.slice("p_o")])
-        T.append(obs[LEADER_LAYOUT.slice("target")])
-        Gm.append(float(obs[LEADER_LAYOUT.slice("gamma")][0]))
-        times.append(float(obs[0]))
-        U.append(np.clip(action, -1, 1) * limits)
-        obs, reward, terminated, truncated, info = env.step(action)
-        done = terminated or truncated
-    wall = time.perf_counter() - t0
-    env.close()
-    P, T, Gm, U, times = map(np.asarray, (P, T, Gm, U, times))
-    ratio = np.max(np.abs(P - T), axis=1) / np.where(Gm > 0, Gm, np.inf)
-    reach_times = []
-    goals = episode.plan.goals if episode.plan is not None else _goals(episode.task.formula)
-    for _, _, center, radius, _ in goals:
-        inside = np.linalg.norm(P - center, axis=1) <= radius
-        reach_times.append(float(times[np.argmax(inside)]) if inside.any() else math.nan)
-    margins = constraint_margins(episode.task.formula, times, P)
-    rho = float(info["robustness"])
-    failed = info["termination_reason"] is not None
-    final = bool(info["robustness_final"]) and not failed
-    if failed:  # a failed episode counts as unsatisfied, with its held robustness capped at 0
-        rho = min(rho, 0.0)
-    return {
-        "leader": leader, "seed": seed, "task": info["task"], "robustness": rho,
-        "final": final, "satisfied": bool(final and rho > 0), "termination": info["termination_reason"],
-        "violation_rate": float(np.mean(ratio >= 1.0)), "effort_N": float(np.mean(np.linalg.norm(U[:, :3], axis=1))),
-        "reach_times": reach_times, "wall_seconds": wall, "trace": {"t": times, "p": P, "target": T, "gamma": Gm},
-        # the least clearance kept from the task's obstacles / inside its corridors (m; None: it has none)
-        "constraint_margin": min(margins.values()) if margins else None,
-    }
+PPC = "ppc"
 
 
-def _goals(formula) -> list:
-    try:
-        return fragment_tasks(formula)
-    except FragmentError:
-        return []
-
-
-_PREDICTORS: dict = {}  # (model, statistics) -> predict, per process
+def run_episode(env_id: str, seed: int, leader: str, model_dir: str | Path | None = None,
+                env_kwargs: dict | None = None) -> dict:
+    """One episode of ``leader`` (``ppc``, ``ppc-ignoring-obstacles``, or a name with its
+    ``model_dir``): :func:`coopenv.lab.benchmark.run_leader_episode`'s row, named."""
+    row = run_leader_episode(env_id, seed, _spec(leader, model_dir), env_kwargs)
+    return {"leader": leader, **row}
 
 
 def _run_request(request: tuple) -> dict:
     env_id, seed, leader, source, env_kwargs = request
-    predict = None
-    if source is not None:
-        meta, model_path, norm_path = source
-        key = (str(model_path), str(norm_path))
-        if key not in _PREDICTORS:
-            _PREDICTORS[key] = leader_from_files(meta, Path(model_path), Path(norm_path))
-        predict = _PREDICTORS[key]
-    return run_episode(env_id, seed, leader, predict, env_kwargs)
+    model_dir = None if source is None else Path(source[1]).parent
+    return run_episode(env_id, seed, leader, model_dir, env_kwargs)
 
 
 def model_source(model_dir: str | Path) -> tuple:
@@ -151,48 +96,33 @@ def model_source(model_dir: str | Path) -> tuple:
 
 def run_episodes(requests: list[tuple], jobs: int = 1) -> list[dict]:
     """:func:`run_episode` for each request ``(env_id, seed, leader, source, env_kwargs)``, in order;
-    ``source`` is None for PPC or ``(run metadata, model path, VecNormalize path)``. ``jobs > 1``
-    runs them in that many forked processes, each loading a model once."""
+    ``source`` is None for PPC or :func:`model_source`'s. ``jobs > 1`` runs them in that many forked
+    processes, each loading a model once."""
     return map_episodes(_run_request, requests, jobs)
 
 
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    p = k / n
-    d = 1 + z * z / n
-    c = (p + z * z / (2 * n)) / d
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
-    return max(0.0, c - h), min(1.0, c + h)
-
-
 def summarise(name: str, eps: list[dict], meta: dict | None) -> dict:
+    """One row of the table: the benchmark's summary (:func:`coopenv.lab.benchmark.summarise`) and
+    what this table adds (the funnel-violation rate, time to the targets, wall time, the training run)."""
     missing = [e for e in eps if "no_baseline" in e]
     if missing:  # the compiler found no sound plan for these tasks: the table says so
         return {"leader": name, "episodes": len(eps), "satisfaction_rate": "no baseline",
                 "no_baseline_episodes": len(missing), "no_baseline_reason": missing[0]["no_baseline"]}
-    rho = np.array([e["robustness"] for e in eps])
-    margins = [e["constraint_margin"] for e in eps if e["constraint_margin"] is not None]
-    n = len(eps)
-    k = int(sum(e["satisfied"] for e in eps))
-    half = 1.96 * rho.std(ddof=1) / math.sqrt(n) if n > 1 else math.nan
+    summary = benchmark_summary(eps)
     reach = np.array(
         [np.nanmean(e["reach_times"]) if not all(map(math.isnan, e["reach_times"])) else math.nan for e in eps]
     )
     row = {
         "leader": name,
-        "episodes": n,
-        "satisfaction_rate": k / n,
-        "satisfaction_ci95": list(wilson(k, n)),
-        "robustness_mean": float(rho.mean()),
-        "robustness_ci95": [float(rho.mean() - half), float(rho.mean() + half)],
-        "robustness_min": float(rho.min()),
+        **{k: summary[k] for k in ("episodes", "satisfaction_rate", "satisfaction_ci95", "robustness_mean",
+                                   "robustness_ci95", "robustness_iqm", "robustness_min", "failures")},
         "violation_rate": float(np.mean([e["violation_rate"] for e in eps])),
-        "effort_N": float(np.mean([e["effort_N"] for e in eps])),
+        "effort_N": summary["effort_mean"],
         "reach_time_s": float(np.nanmean(reach)) if np.isfinite(reach).any() else None,
         "reached_fraction": float(np.mean(np.isfinite(reach))),
-        "failures": int(sum(e["termination"] is not None for e in eps)),
         # episodes that entered an obstacle or left the corridor before the goal (None: no task had one)
-        "constraint_violations": int(sum(m < 0 for m in margins)) if margins else None,
-        "constraint_margin_min": float(min(margins)) if margins else None,
+        "constraint_violations": summary.get("constraint_violations"),
+        "constraint_margin_min": summary.get("constraint_margin_min"),
         "wall_seconds_per_episode": float(np.mean([e["wall_seconds"] for e in eps])),
     }
     if meta:

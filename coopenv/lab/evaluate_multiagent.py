@@ -48,8 +48,8 @@ from coopenv.extras import require
 from coopenv.spatial import wrap_angle
 
 from .common import map_episodes, report_table
-from .evaluate import wilson
 from .rllib_policies import load_policies
+from .statistics import wilson
 
 RELEASE_SECONDS = 20.0
 
@@ -222,6 +222,8 @@ def run_episode(env_config: dict, seed: int, learned: dict | None, leader_quiet:
     penv = coopenv.parallel_env(task_seed=seed, **config)
     obs, _ = penv.reset(seed=seed)
     base = baseline_policies(penv)
+    # a role's policy that needs the episode (a benchmark factory) is made from it now
+    learned = {r: (p.for_episode(penv) if hasattr(p, "for_episode") else p) for r, p in learned.items()}
     learned = _learned_policies(learned, leader_wrapper, penv.episode, leader_quiet, leader_forces_only)
     policy = {a: (learned[a.split("_")[0]] if a.split("_")[0] in learned else base[a]) for a in penv.possible_agents}
     tally = _EpisodeTally(penv)
