@@ -2,8 +2,8 @@
 
     python docs/vertical_compliance.py [--jobs 2]
 
-For the paper's law (13) at Gamma = 10, the fixed projection of earlier releases ([0, 0.1] kg) and
-the settling band (the default followers), it runs
+For the paper's law (13) at Gamma = 10, the fixed projection of earlier releases ([0, 0.1] kg), the
+settling band of release 0.2 and the settling band of the default followers, it runs
 
 * the paper's Section VI simulation (350 s, paper funnels) with 2, 3 and 4 followers and payloads
   from 0.02 kg up to the team's capacity (:data:`coopenv.team.PAYLOAD_CAPACITY_KG`): the weight
@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import multiprocessing
 import sys
 from pathlib import Path
 
@@ -26,6 +25,7 @@ import numpy as np
 
 from coopenv.control import AdaptiveStiffnessFollower, FollowerConfig, PrescribedPerformanceLeader
 from coopenv.control.leader import default_leader_config
+from coopenv.lab.jobs import map_jobs
 from coopenv.sim import SceneConfig
 from coopenv.stl import compile_funnels, paper_funnel_schedule, parse
 from coopenv.team import PAYLOAD_CAPACITY_KG, TRACE_SIZE, CoopSimulation, SimulationConfig
@@ -34,6 +34,7 @@ ROOT = Path(__file__).resolve().parents[1]
 LAWS = {
     "paper's law (13), Gamma 10": FollowerConfig.paper_law(),
     "fixed projection [0, 0.1] kg": FollowerConfig.fixed_projection(),
+    "settling band of release 0.2": FollowerConfig.band_v02(),
     "settling band (default)": FollowerConfig(),
 }
 TEAMS = (2, 3, 4)
@@ -95,11 +96,7 @@ def main(argv=None) -> int:
         return 0
     jobs = [("paper", law, nf, m) for law in LAWS for nf in TEAMS for m in payloads(nf)]
     jobs += [("height", law, dz) for law in LAWS for dz in (0.1, -0.1)]
-    if args.jobs > 1:
-        with multiprocessing.get_context("fork").Pool(args.jobs) as pool:
-            rows = pool.map(_job, jobs, chunksize=1)
-    else:
-        rows = [_job(j) for j in jobs]
+    rows = map_jobs(_job, jobs, args.jobs)
     out = {"paper_run": [r for r in rows if "mass" in r], "height": [r for r in rows if "commanded_m" in r]}
     for r in rows:
         print(json.dumps(r))
@@ -131,7 +128,7 @@ def plot(out: dict, path: Path) -> None:
     ax.set_title("The paper's run: weight estimate", fontsize=9)
     ax.legend(fontsize=6, ncol=1, loc="upper right")
     bx.axhline(10.0, color="grey", lw=0.8, ls="--")
-    bx.set_xticks(range(len(LAWS)), ["paper's law", "fixed projection", "settling band"], fontsize=7)
+    bx.set_xticks(range(len(LAWS)), ["paper's law", "fixed projection", "band 0.2", "band (default)"], fontsize=7)
     bx.set_ylabel("height change at 30 s (cm; left lift, right lowering)")
     bx.set_ylim(0, 11)
     bx.set_title("10 cm commanded", fontsize=9)

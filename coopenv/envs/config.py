@@ -327,7 +327,7 @@ class EnvConfig:
             the object but not turn it. Whatever orientation the task leaves free, the followers'
             compliance (14) alone decides it (the paper's PPC leader (22) holds the start
             orientation with its moment; its force part is what ``force`` leaves a learner). A
-            PPC leader run inside (``baseline_roles``) keeps its wrench. CoopManip-v0 refuses
+            PPC leader run inside (``baseline_roles``) keeps its wrench. The Gymnasium env refuses
             ``force``.
         residual_force_limit, residual_moment_limit: the residual an action of 1 means (default
             4 N, 0.5 N m: several times the law's own wrench on the default slab).
@@ -338,8 +338,8 @@ class EnvConfig:
         baseline_roles: roles (``"follower"``, ``"leader"``) that the paper's controllers drive
             inside the ParallelEnv at every physics step; their robots are not agents. Default
             () (every robot an agent). ``"leader"`` needs one leader and a task in the paper's
-            fragment. CoopManip-v0 always runs its followers' law inside and refuses ``"leader"``.
-        predicate_features: rows of the formula-generic task block appended to CoopManip-v0's
+            fragment. The Gymnasium env always runs its followers' law inside and refuses ``"leader"``.
+        predicate_features: rows of the formula-generic task block appended to the Gymnasium env's
             observation (default 0: none; 12 for the avoid, either, until and mix variants): for
             each predicate of the task its margin, gradient, window and role
             (:mod:`coopenv.stl.features`), so that one policy architecture serves any formula. A
@@ -348,17 +348,17 @@ class EnvConfig:
             (:class:`FollowerRoleConfig`, or a mapping of its fields; default off).
         leader_role: the cost of the leader agents' rewards in the ParallelEnv: effort, squeeze,
             motion left at the horizon (:class:`LeaderRoleConfig`, or a mapping; default off). It
-            changes a learned leader's objective, so it is off unless asked for; CoopManip-v0's
+            changes a learned leader's objective, so it is off unless asked for; the Gymnasium env's
             and the inside PPC leader's rewards never include it.
         release: release phases after the task's horizon, the leader idle
-            (:class:`ReleaseConfig`, or a mapping; default off). The ParallelEnv's: CoopManip-v0
+            (:class:`ReleaseConfig`, or a mapping; default off). The ParallelEnv's: the Gymnasium env
             refuses them.
         leader_start_delay: seconds from the episode's start during which leader *agents'*
             wrenches are checked and held at zero (default 0: none), as the PPC leader's own
             :attr:`~coopenv.control.LeaderConfig.start_delay` (0.6 s) does: the followers learn
             the weight on an object at rest (:attr:`~coopenv.control.FollowerConfig.learning_time`),
             and a leader that pushes meanwhile is taken into their estimate for the whole episode.
-            The ParallelEnv's (a PPC leader inside keeps its own delay); CoopManip-v0 refuses it.
+            The ParallelEnv's (a PPC leader inside keeps its own delay); the Gymnasium env refuses it.
     """
 
     task: str = "paper"

@@ -1,4 +1,4 @@
-"""Gymnasium ``CoopManip-v0``: the leader learns, the followers run the paper's adaptive
+"""Gymnasium ``CoopManip-v1`` (and its variants): the leader learns, the followers run the paper's adaptive
 stiffness controller inside (at every physics step).
 
 Action: the leader's end-effector wrench normalised to [-1, 1]^6 (x ``leader_force_limit`` for the
@@ -122,7 +122,7 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
     ):
         config, self.metadata = resolve_config(config, kwargs, render_mode, self.metadata)
         if config.n_leaders != 1:
-            raise ValueError(f"CoopManip-v0 has one learned leader, got n_leaders={config.n_leaders}")
+            raise ValueError(f"CoopManipEnv has one learned leader, got n_leaders={config.n_leaders}")
         if "leader" in config.baseline_roles:
             raise ValueError("baseline_roles: CoopManip-v0's leader is the learner; use the ParallelEnv for that")
         if config.release.probability > 0:
