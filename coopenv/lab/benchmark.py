@@ -500,7 +500,7 @@ def result_document(suite: Suite, specs: dict, seeds: list[int], rows: list[dict
 
 
 def _check_first_action(suite: Suite, specs: dict) -> None:
-    """Resolve the SPEC on the suite's first task and take one action: a factory that fails, returns
+    """Resolve the SPEC on the suite's first task and take one step: a factory that fails, returns
     no callable or acts in the wrong shape is refused before any episode runs."""
     if suite.kind != "leader":
         return
@@ -523,6 +523,7 @@ def _check_first_action(suite: Suite, specs: dict) -> None:
         if action.shape != env.action_space.shape or not np.all(np.isfinite(action)):
             raise ValueError(f"--policy {spec.text!r}: its action has shape {action.shape} "
                              f"(finite: {bool(np.all(np.isfinite(action)))}), the env's is {env.action_space.shape}")
+        env.step(action)  # (and the step's compiled kernels are loaded here, once, before workers fork)
     finally:
         env.close()
 
