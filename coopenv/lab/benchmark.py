@@ -56,7 +56,8 @@ from coopenv.registration import FAMILY_ENV_IDS
 from coopenv.stl import EVAL_SEED_START
 
 from .jobs import map_jobs
-from .statistics import iqm, stratified_bootstrap, wilson
+from .metrics import summarise
+from .statistics import iqm, stratified_bootstrap, wilson  # noqa: F401  (re-exported)
 
 __all__ = ["SCHEMA", "Suite", "SUITES", "BUILTIN_POLICIES", "PolicySpec", "parse_policy", "resolve_suite",
            "run_leader_episode", "run_suite", "summarise", "wilson", "stratified_bootstrap", "iqm",
@@ -425,38 +426,6 @@ def run_suite(suite: Suite, specs: dict, seeds: list[int], jobs: int = 1, addres
     for row in rows:
         row.pop("trace", None)
     return rows
-
-
-# ---------------------------------------------------------------------------------------------- summary
-
-def summarise(rows: list[dict]) -> dict:
-    """The summary of a result's rows: satisfaction (Wilson interval), robustness mean and IQM with
-    stratified-bootstrap intervals, effort, failures; for constraint suites the episodes that broke a
-    constraint, for team suites the follower metrics' means. Episodes with no PPC plan are counted."""
-    scored = [r for r in rows if "no_baseline" not in r]
-    summary: dict = {"episodes": len(rows), "no_baseline": len(rows) - len(scored)}
-    if not scored:
-        return summary
-    n, k = len(scored), int(sum(r["satisfied"] for r in scored))
-    rho = np.array([r["robustness"] for r in scored])
-    summary.update({
-        "satisfaction_rate": k / n, "satisfaction_ci95": list(wilson(k, n)),
-        "robustness_mean": float(rho.mean()), "robustness_ci95": list(stratified_bootstrap([rho], np.mean)),
-        "robustness_iqm": iqm(rho), "robustness_iqm_ci95": list(stratified_bootstrap([rho], iqm)),
-        "robustness_min": float(rho.min()),
-        "effort_mean": float(np.mean([r["effort_N"] if "effort_N" in r else r["effort"] for r in scored])),
-        "failures": int(sum(r["termination"] is not None for r in scored)),
-    })
-    costs = [r["constraint_cost"] for r in scored if r.get("constraint_cost") is not None]
-    if costs:
-        summary["constraint_violations"] = int(sum(costs))
-        summary["constraint_margin_min"] = float(min(r["constraint_margin"] for r in scored
-                                                     if r.get("constraint_margin") is not None))
-    for key in ("load_share", "internal_force_N", "release_speed", "release_drift_m", "leader_force"):
-        values = [r[key] for r in scored if isinstance(r.get(key), float) and math.isfinite(r[key])]
-        if values:
-            summary[f"{key}_mean"] = float(np.mean(values))
-    return summary
 
 
 # ---------------------------------------------------------------------------------------------- results

@@ -27,8 +27,8 @@ from coopenv.extras import require
 from coopenv.sim import PHYSICS_RATES
 
 from .benchmark import PolicySpec, run_leader_episode
-from .benchmark import summarise as benchmark_summary
 from .common import TASK_ENV_IDS, map_episodes, report_table
+from .metrics import summarise as benchmark_summary
 from .statistics import wilson  # noqa: F401  (re-exported)
 
 
@@ -102,7 +102,7 @@ def run_episodes(requests: list[tuple], jobs: int = 1) -> list[dict]:
 
 
 def summarise(name: str, eps: list[dict], meta: dict | None) -> dict:
-    """One row of the table: the benchmark's summary (:func:`coopenv.lab.benchmark.summarise`) and
+    """One row of the table: the benchmark's summary (:func:`coopenv.lab.metrics.summarise`) and
     what this table adds (the funnel-violation rate, time to the targets, wall time, the training run)."""
     missing = [e for e in eps if "no_baseline" in e]
     if missing:  # the compiler found no sound plan for these tasks: the table says so
@@ -116,14 +116,14 @@ def summarise(name: str, eps: list[dict], meta: dict | None) -> dict:
         "leader": name,
         **{k: summary[k] for k in ("episodes", "satisfaction_rate", "satisfaction_ci95", "robustness_mean",
                                    "robustness_ci95", "robustness_iqm", "robustness_min", "failures")},
-        "violation_rate": float(np.mean([e["violation_rate"] for e in eps])),
+        "violation_rate": summary["violation_rate_mean"],
         "effort_N": summary["effort_mean"],
         "reach_time_s": float(np.nanmean(reach)) if np.isfinite(reach).any() else None,
         "reached_fraction": float(np.mean(np.isfinite(reach))),
         # episodes that entered an obstacle or left the corridor before the goal (None: no task had one)
         "constraint_violations": summary.get("constraint_violations"),
         "constraint_margin_min": summary.get("constraint_margin_min"),
-        "wall_seconds_per_episode": float(np.mean([e["wall_seconds"] for e in eps])),
+        "wall_seconds_per_episode": summary["wall_seconds_mean"],
     }
     if meta:
         row.update(

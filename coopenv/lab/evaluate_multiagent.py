@@ -48,8 +48,9 @@ from coopenv.extras import require
 from coopenv.spatial import wrap_angle
 
 from .common import map_episodes, report_table
+from .metrics import finite_mean
+from .metrics import summarise as summarise_rows
 from .rllib_policies import load_policies
-from .statistics import wilson
 
 RELEASE_SECONDS = 20.0
 
@@ -305,33 +306,25 @@ def validation_score(episodes: list[dict], roles) -> dict:
     return score
 
 
-def finite_mean(episodes: list[dict], key: str) -> float:
-    """The mean of ``key`` over the episodes that report it finite (NaN where none does)."""
-    vals = [e[key] for e in episodes if e.get(key) is not None and np.isfinite(e[key])]
-    return float(np.mean(vals)) if vals else math.nan
-
-
 def summarise(name: str, eps: list[dict]) -> dict:
-    n = len(eps)
-    k = int(sum(e["satisfied"] for e in eps))
-    rho = np.array([e["robustness"] for e in eps])
+    """One row of the table: the benchmark's summary (:func:`coopenv.lab.metrics.summarise`) under this
+    table's names, and the load share's extremes over followers and episodes."""
+    summary = summarise_rows(eps)
 
     def mean(key):
-        return finite_mean(eps, key)
+        return summary.get(f"{key}_mean", math.nan)
 
     return {
-        "controllers": name, "episodes": n, "satisfaction_rate": k / n, "satisfaction_ci95": list(wilson(k, n)),
-        "robustness_mean": float(rho.mean()), "robustness_min": float(rho.min()),
-        "violation_rate": mean("violation_rate"), "effort": mean("effort"),
-        "leader_force": mean("leader_force"), "handover_force_N": mean("handover_force_N"),
-        "failures": int(sum(e["termination"] is not None for e in eps)),
+        "controllers": name, "episodes": summary["episodes"], "satisfaction_rate": summary["satisfaction_rate"],
+        "satisfaction_ci95": summary["satisfaction_ci95"], "robustness_mean": summary["robustness_mean"],
+        "robustness_min": summary["robustness_min"], "violation_rate": mean("violation_rate"),
+        "effort": summary["effort_mean"], "leader_force": mean("leader_force"),
+        "handover_force_N": mean("handover_force_N"), "failures": summary["failures"],
         "load_share": mean("load_share"),
         "load_share_min": float(np.nanmin([min(e["load_share_per_follower"], default=math.nan) for e in eps])),
         "load_share_max": float(np.nanmax([max(e["load_share_per_follower"], default=math.nan) for e in eps])),
-        "internal_force_N": mean("internal_force_N"), "release_speed": mean("release_speed"),
-        "release_drift_m": mean("release_drift_m"), "release_tilt_deg": mean("release_tilt_deg"),
-        "release_turn_deg": mean("release_turn_deg"), "release_spin_deg_s": mean("release_spin_deg_s"),
-        "release_base_speed": mean("release_base_speed"),
+        **{key: mean(key) for key in ("internal_force_N", "release_speed", "release_drift_m", "release_tilt_deg",
+                                      "release_turn_deg", "release_spin_deg_s", "release_base_speed")},
         "release_failures": int(sum(e.get("release_failure") is not None for e in eps)),
         "wall_seconds_per_episode": mean("wall_seconds"),
     }

@@ -81,39 +81,44 @@ def _lines(stderr: str) -> list[str]:
     return [line for line in stderr.strip().splitlines() if not line.startswith("pybullet build time")]
 
 
-def _refused(*args, cwd=None) -> str:
-    """The one line a refused command ends with (argparse's usage may come before it)."""
-    done = _cli(*args, cwd=cwd)
-    assert done.returncode == 2, (args, done.stdout, done.stderr)
-    last = _lines(done.stderr)[-1]
-    assert last.startswith("coopenv benchmark: "), done.stderr
+def _refused(capsys, *args) -> str:
+    """The one line a refused command ends with (argparse's usage may come before it), run in this
+    process (the command line's own path is the subprocess check below)."""
+    with pytest.raises(SystemExit) as exit_:
+        benchmark.main(list(args))
+    assert exit_.value.code == 2, args
+    last = _lines(capsys.readouterr().err)[-1]
+    assert last.startswith("coopenv benchmark: "), last
     return last
 
 
-def test_every_bad_suite_spec_or_override_is_refused_in_one_line_before_any_episode(tmp_path):
+def test_every_bad_suite_spec_or_override_is_refused_in_one_line_before_any_episode(tmp_path, capsys):
     (tmp_path / "wrong.py").write_text("def short(env):\n    return lambda obs: [0.0] * 3\n"
                                        "def nothing(env):\n    return 3\n")
     (tmp_path / "empty").mkdir()
-    assert "no suite 'rech'" in _refused("--suite", "rech", "--policy", "ppc")
-    assert "--policy is required" in _refused("--suite", "reach")
-    assert "cannot import 'no_such_module'" in _refused("--suite", "reach", "--policy", "no_such_module:f")
-    assert "has no callable 'absent'" in _refused("--suite", "reach", "--policy", f"{tmp_path / 'wrong.py'}:absent")
-    assert "neither an SB3 run" in _refused("--suite", "reach", "--policy", str(tmp_path / "empty"))
-    assert "not one of" in _refused("--suite", "reach", "--policy", "pcc")
-    assert "ROLE=SPEC is for team suites" in _refused("--suite", "reach", "--policy", "follower=ppc")
-    assert "an SB3 leader run" in _refused("--suite", "team-reach", "--policy", "train/reference/ppo_reach")
-    assert "an RLlib team run" in _refused("--suite", "reach", "--policy", "train/reference/rllib_team")
-    assert "the role must be follower or leader" in _refused("--suite", "team-reach", "--policy", "robot=ppc")
-    assert "below 10000, the training seeds" in _refused("--suite", "reach", "--policy", "ppc", "--seed-start", "5")
-    assert "must be a positive integer" in _refused("--suite", "reach", "--policy", "ppc", "--episodes", "0")
-    assert "give one" in _refused("--suite", "reach", "--policy", "ppc", "--jobs", "2", "--address", "auto")
-    assert "a leader suite takes one" in _refused("--suite", "reach", "--policy", "ppc", "--policy", "zeros")
-    # resolved on the first task, before any episode runs: no result file
+    refused = lambda *args: _refused(capsys, *args)  # noqa: E731
+    assert "no suite 'rech'" in refused("--suite", "rech", "--policy", "ppc")
+    assert "--policy is required" in refused("--suite", "reach")
+    assert "cannot import 'no_such_module'" in refused("--suite", "reach", "--policy", "no_such_module:f")
+    assert "has no callable 'absent'" in refused("--suite", "reach", "--policy", f"{tmp_path / 'wrong.py'}:absent")
+    assert "neither an SB3 run" in refused("--suite", "reach", "--policy", str(tmp_path / "empty"))
+    assert "not one of" in refused("--suite", "reach", "--policy", "pcc")
+    assert "ROLE=SPEC is for team suites" in refused("--suite", "reach", "--policy", "follower=ppc")
+    assert "an SB3 leader run" in refused("--suite", "team-reach", "--policy", str(ROOT / "train/reference/ppo_reach"))
+    assert "an RLlib team run" in refused("--suite", "reach", "--policy", str(ROOT / "train/reference/rllib_team"))
+    assert "the role must be follower or leader" in refused("--suite", "team-reach", "--policy", "robot=ppc")
+    assert "below 10000, the training seeds" in refused("--suite", "reach", "--policy", "ppc", "--seed-start", "5")
+    assert "must be a positive integer" in refused("--suite", "reach", "--policy", "ppc", "--episodes", "0")
+    assert "give one" in refused("--suite", "reach", "--policy", "ppc", "--jobs", "2", "--address", "auto")
+    assert "a leader suite takes one" in refused("--suite", "reach", "--policy", "ppc", "--policy", "zeros")
+    # resolved on the first task, before any episode runs (no result file); through the command line, one line
     out = tmp_path / "never.json"
     for factory, message in (("short", "its action has shape (3,)"), ("nothing", "returned int, not a callable")):
         done = _cli("--suite", "reach", "--policy", f"{tmp_path / 'wrong.py'}:{factory}", "--out", str(out))
         assert done.returncode == 2 and message in done.stderr and len(_lines(done.stderr)) == 1, done.stderr
         assert not out.exists()
+    done = _cli("--suite", "rech", "--policy", "ppc")
+    assert done.returncode == 2 and _lines(done.stderr)[-1].startswith("coopenv benchmark: error: --suite: no suite")
 
 
 def test_the_result_document_has_every_field_of_the_schema(tmp_path):
