@@ -193,3 +193,10 @@ def test_the_docs_example_factory_scores_through_the_command_line(tmp_path):
     # a spring and a damper toward the funnel's target meets reach seed 10000 (measured: robustness 0.068;
     # 4 of 4 seeds from 10000; the zeros leader: about -0.66)
     assert summary["satisfaction_rate"] == 1.0 and summary["robustness_mean"] > 0.03, summary
+
+
+def test_list_prints_every_suite_with_its_env_seeds_and_rate(capsys):
+    assert benchmark.main(["--list"]) == 0
+    lines = [line for line in capsys.readouterr().out.splitlines() if line.strip()]
+    assert [line.split()[0] for line in lines] == list(SUITES)
+    assert "CoopManipReach-v0" in lines[0] and "seeds 10000-10099" in lines[0] and "240 Hz" in lines[0]
