@@ -295,14 +295,15 @@ def run_leader_episode(env_id: str, seed: int, spec: PolicySpec, env_kwargs: dic
         env.close()  # no sound plan: no PPC baseline for this task
         return {"seed": seed, "task": info["task"], "no_baseline": str(err)}
     limits = episode.leader_limits
+    p_o, target, gamma = (LEADER_LAYOUT.slice(name) for name in ("p_o", "target", "gamma"))
     positions, targets, widths, forces, times = [], [], [], [], []
     t0 = time.perf_counter()
     done = False
     while not done:
         action = np.asarray(policy(obs), dtype=np.float64)
-        positions.append(obs[LEADER_LAYOUT.slice("p_o")])
-        targets.append(obs[LEADER_LAYOUT.slice("target")])
-        widths.append(float(obs[LEADER_LAYOUT.slice("gamma")][0]))
+        positions.append(obs[p_o])
+        targets.append(obs[target])
+        widths.append(float(obs[gamma][0]))
         times.append(float(obs[0]))
         forces.append((np.clip(action, -1, 1) * limits)[:3])
         obs, _, terminated, truncated, info = env.step(action)
