@@ -124,8 +124,10 @@ def entry_point(dispatcher, *args):
 
     A hot loop that calls a kernel with the same argument types every time can call this instead
     of the dispatcher (which resolves the types of every argument at every call, ~0.1 us each).
-    The caller must keep passing arguments of exactly these types.
+    The caller must keep passing arguments of exactly these types. Nothing is run: the arguments
+    give their types only (a kernel that writes its arguments leaves them as they were).
     """
-    dispatcher(*args)  # compiles, or loads from the cache, for these types
     signature = tuple(numba.typeof(a) for a in args)
+    if signature not in dispatcher.overloads:
+        dispatcher.compile(signature)  # compiles, or loads from the cache, for these types
     return dispatcher.overloads[signature].entry_point
