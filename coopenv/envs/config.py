@@ -10,10 +10,11 @@ from ..control import FollowerConfig
 from ..sim import PHYSICS_RATES, WorldConfig
 from ..stl.monitor import REWARD_MODES
 from ..team import TerminationConfig
+from ..team.perturbation import PerturbationConfig
 from ..team.capacity import check_payload
 from ..validation import check_int, check_non_negative, check_number, check_positive, is_number
 
-__all__ = ["RandomizationConfig", "FollowerRoleConfig", "LeaderRoleConfig", "ReleaseConfig", "EnvConfig", "ROLES",
+__all__ = ["RandomizationConfig", "PerturbationConfig", "FollowerRoleConfig", "LeaderRoleConfig", "ReleaseConfig", "EnvConfig", "ROLES",
            "FOLLOWER_ACTIONS", "LEADER_ACTIONS", "FOLLOWER_LAWS", "PHYSICS_RATES"]
 
 #: the agents' roles, as agent names begin
@@ -359,6 +360,11 @@ class EnvConfig:
             the weight on an object at rest (:attr:`~coopenv.control.FollowerConfig.learning_time`),
             and a leader that pushes meanwhile is taken into their estimate for the whole episode.
             The ParallelEnv's (a PPC leader inside keeps its own delay); the Gymnasium env refuses it.
+        perturbation: forces on the object from outside, an unknown payload, floor friction, sensor
+            noise and delays (:class:`~coopenv.team.perturbation.PerturbationConfig`, or a mapping of
+            its fields; default none, the unperturbed episode bit for bit). Drawn from a generator
+            spawned off the reset seed's: a seed's task and start are those of its unperturbed
+            episode. Its ``mass_range`` and ``randomization.mass_range`` are one draw: give one.
     """
 
     task: str = "paper"
@@ -395,8 +401,10 @@ class EnvConfig:
     leader_role: LeaderRoleConfig = field(default_factory=LeaderRoleConfig)
     release: ReleaseConfig = field(default_factory=ReleaseConfig)
     leader_start_delay: float = 0.0
+    perturbation: PerturbationConfig = field(default_factory=PerturbationConfig)
 
     def __post_init__(self):
+        object.__setattr__(self, "perturbation", _nested(self.perturbation, PerturbationConfig, "perturbation"))
         object.__setattr__(self, "follower_role", _nested(self.follower_role, FollowerRoleConfig, "follower_role"))
         object.__setattr__(self, "leader_role", _nested(self.leader_role, LeaderRoleConfig, "leader_role"))
         object.__setattr__(self, "release", _nested(self.release, ReleaseConfig, "release"))
@@ -450,6 +458,10 @@ class EnvConfig:
             check_payload(self.object_mass, self.n_followers, "object_mass")
             if self.randomization.mass_range is not None:
                 check_payload(self.randomization.mass_range[1], self.n_followers, "randomization.mass_range")
+            self.perturbation.check_payload(self.n_followers)
+        if self.perturbation.mass_range is not None and self.randomization.mass_range is not None:
+            raise ValueError(f"perturbation.mass_range {self.perturbation.mass_range!r} and randomization.mass_range "
+                             f"{self.randomization.mass_range!r}: both draw the object's mass, give one")
         if self.task_seed is not None and (not isinstance(self.task_seed, int) or isinstance(self.task_seed, bool)):
             raise TypeError(f"task_seed must be an int or None, got {self.task_seed!r}")
 

@@ -19,6 +19,7 @@ from ..stl.planning import Plan, PlanConfig
 from ..stl.shaping import ConjunctPotential, TargetPotential
 from ..team import CoopSimulation, SimulationConfig, targets_outside_workspace
 from ..team.limits import team_limits
+from ..team.perturbation import ActionDelay, EpisodePerturbation
 from ..team.roles import FollowerSignals, follower_signals
 from ..teleop.overlay import TaskOverlay
 from .config import EnvConfig
@@ -35,9 +36,15 @@ class Episode:
         scene, bit for bit."""
         self.config = config
         r = config.randomization
+        #: this episode's draw of ``config.perturbation`` (None: nothing perturbed). Its generator is
+        #: spawned, not drawn from ``rng``: the seed's other draws stay the unperturbed episode's
+        self.perturbation = (EpisodePerturbation(config.perturbation, rng.spawn(1)[0], config.object_mass)
+                             if config.perturbation.active else None)
         # the draws happen in a fixed order so that a seed fixes the whole episode
         task_seed = config.task_seed if config.task_seed is not None else int(rng.integers(0, EVAL_SEED_START))
         mass = float(rng.uniform(*r.mass_range)) if r.mass_range is not None else config.object_mass
+        if self.perturbation is not None and config.perturbation.mass_range is not None:
+            mass = self.perturbation.mass
         dxy = rng.uniform(-r.position_noise, r.position_noise, size=2) if r.position_noise else np.zeros(2)
         yaw = float(rng.uniform(-r.yaw_noise, r.yaw_noise)) if r.yaw_noise else 0.0
         dr = float(rng.uniform(-r.grasp_radius_noise, r.grasp_radius_noise)) if r.grasp_radius_noise else 0.0
@@ -59,6 +66,9 @@ class Episode:
             ),
             scene=scene,
         )
+        if self.perturbation is not None:
+            self.perturbation.mass = mass
+            self.perturbation.attach(self.sim, config.control_substeps)
         if self.task.name == "formula":  # the named families lie inside the workspace by construction
             for line in targets_outside_workspace(self.task.formula, self.sim.config.scene):
                 warnings.warn(f"task: {line}", stacklevel=3)
@@ -134,8 +144,10 @@ class Episode:
         ps = self.sim.scene.payload.state
         return {"p": ps.p, "eta": ps.eta, "v": ps.v[:3], "w": ps.v[3:]}
 
-    def observation(self, i: int) -> np.ndarray:
-        base = self.sim.observation(i)
+    def observation(self, i: int, true: bool = False) -> np.ndarray:
+        """Agent i's observation (its role's layout); ``true``: as the state is, without the
+        perturbation's sensor delay and noise (:meth:`~coopenv.team.CoopSimulation.true_observation`)."""
+        base = self.sim.true_observation(i) if true else self.sim.observation(i)
         if i < self.sim.n_followers:
             return base
         t = self.sim.time
@@ -168,6 +180,19 @@ class Episode:
         return np.concatenate(parts)
 
     # ------------------------------------------------------------------------- stepping
+    def rollout(self, wrenches, leader=None) -> None:
+        """One env step's physics (``control_substeps`` physics steps, the failure checks at its
+        end) with the robots not driven inside holding ``wrenches``, the episode's external wrench
+        applied at every physics step."""
+        substeps = self.config.control_substeps
+        before_step = self.perturbation.before_step if self.perturbation is not None else None
+        self.sim.rollout(substeps, wrenches=wrenches, leader=leader, before_step=before_step, check_every=substeps)
+
+    def action_delay(self, zero) -> ActionDelay:
+        """The delay line of the episode's ``perturbation.action_delay`` (``zero``: what is applied
+        before the first action arrives)."""
+        return ActionDelay(self.config.perturbation.action_delay, zero)
+
     def finish_step(self) -> tuple[float, bool, bool, dict]:
         """After the physics substeps of one env step: reward, termination, truncation, info."""
         self.env_steps += 1

@@ -152,6 +152,7 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
         self._next_episode(self.config, self.np_random)
         self._followers = [make_follower(self.follower_config) for _ in range(self.config.n_followers)]
         self._episode.sim.attach_followers(self._followers)
+        self._action_delay = self._episode.action_delay(np.zeros(6))
         self._over = False
         return self._episode.observation(self.config.n_followers), self._episode.info()
 
@@ -162,9 +163,8 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
             raise RuntimeError("the episode is over (terminated or truncated): call reset() before step()")
         ep = self._episode
         nf = self.config.n_followers
-        u_leader = action_to_wrench(action, ep.leader_limits, "leader_0")
-        substeps = self.config.control_substeps
-        ep.sim.rollout(substeps, wrenches=u_leader, check_every=substeps)
+        u_leader = self._action_delay(action_to_wrench(action, ep.leader_limits, "leader_0"))
+        ep.rollout(u_leader)
         reward, terminated, truncated, info = ep.finish_step()
         self._over = terminated or truncated
         info["mass_estimates"] = [f.m_hat for f in self._followers]

@@ -210,6 +210,7 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
             self._inside_leader = make_leader(ep.schedule, None, ep.uses_paper_funnels, ep.leader_limits,
                                               ep.leader_tracking)
         self.agents = self.possible_agents[:]
+        self._action_delay = ep.action_delay({a: np.zeros(self._action_size(a)) for a in self.agents})
         obs = {a: self._episode.observation(self._index[a]) for a in self.agents}
         info = self._episode.info()
         return obs, {a: dict(info) for a in self.agents}
@@ -226,6 +227,10 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
         ep = self._episode
         sim = ep.sim
         cfg = self.config
+        if cfg.perturbation.action_delay:  # a bad action is refused when given, not when applied
+            for a in self.agents:
+                action_to_wrench(actions[a], 1.0, a, self._action_size(a))
+            actions = self._action_delay(dict(actions))
         idle = ep.leader_idle  # a release phase: the leaders hold zero, whoever drives them
         inside_leader = None if idle else self._inside_leader
         if self._damping_actions:
@@ -250,9 +255,7 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
         if idle:  # every leader robot (an inside PPC leader's too) holds zero
             wrenches = [w for a, w in zip(held, wrenches) if not a.startswith("leader")]
             wrenches += [np.zeros(6)] * cfg.n_leaders
-        substeps = cfg.control_substeps
-        sim.rollout(substeps, wrenches=np.array(wrenches).reshape(-1, 6), leader=inside_leader,
-                    check_every=substeps)
+        ep.rollout(np.array(wrenches).reshape(-1, 6), leader=inside_leader)
         reward, terminated, truncated, info = ep.finish_step()
         agents = self.agents
         obs = {a: ep.observation(self._index[a]) for a in agents}

@@ -6,16 +6,18 @@ Once per physics step, :func:`team_sense` (after the physics step) and :func:`te
 * **sense**: the object's R and eta from its quaternion; the cheap check of the object and every
   joint (finite, joint speeds below ``max_joint_speed``: a solver blow-up); every robot's
   kinematics (:func:`coopenv.sim.kinematics.chain_kinematics`); every agent's observation row
-  (FOLLOWER_LAYOUT); the followers' adaptive law (12)-(14) on their rows
+  (FOLLOWER_LAYOUT), then what the sensors report in place of the true values (:class:`Sensing`:
+  a delay, noise; off by default); the followers' adaptive law (12)-(14) on their rows
   (:func:`coopenv.control.follower.follower_law`), written into their wrench rows; the failure
   checks (drop, pitch near the J_or singularity, torn grasps); the object's trace row.
 * **actuate**: a compiled PPC leader (16)-(22) (:func:`coopenv.control.leader.ppc_law`) when one
   is given, then every robot's torques (:func:`coopenv.actuation.team_torques`).
 
-The team's arrays travel as six structures (numba structrefs, cached on disk like the kernels),
+The team's arrays travel as seven structures (numba structrefs, cached on disk like the kernels),
 each one group with named fields: :class:`Robots` (the robots' state and what the kernels write
 for them), :class:`Kinematics` (the chain model), :class:`Actuation`, :class:`Followers`,
-:class:`Leader` and :class:`ObjectState` (the object and the termination limits). The fields are
+:class:`Leader`, :class:`ObjectState` (the object and the termination limits) and
+:class:`Sensing` (the sensors' delay and noise). The fields are
 views of the arrays the rest of the package owns: a write on either side is seen by the other.
 
 Each kernel returns a status code (the ``STATUS_*`` constants).
@@ -39,7 +41,7 @@ from ..sim.payload import Packed
 from ..spatial import matrix_to_rpy_into, quat_to_matrix_rpy
 
 __all__ = ["team_sense", "team_actuate", "Robots", "Kinematics", "Actuation", "Followers", "Leader", "ObjectState",
-           "Limit", "STATUS_OK", "STATUS_PHYSICS", "STATUS_DROPPED", "STATUS_ORIENTATION", "STATUS_GRASP",
+           "Sensing", "MEASURED_SIZE", "Limit", "STATUS_OK", "STATUS_PHYSICS", "STATUS_DROPPED", "STATUS_ORIENTATION", "STATUS_GRASP",
            "STATUS_SINGULAR_JACOBIAN", "TRACE_SIZE", "STATUS_REASONS", "TERMINATION_REASONS"]
 
 STATUS_OK, STATUS_PHYSICS, STATUS_DROPPED, STATUS_ORIENTATION, STATUS_GRASP = 0, 1, 2, 3, 4
@@ -66,6 +68,9 @@ _T, _P, _ETA, _V, _EE_POS, _EE_ETA, _EE_TWIST, _OFFSET = (
     FOLLOWER_LAYOUT.slice(name).start
     for name in ("t", "p_o", "eta_o", "v_o", "ee_pos", "ee_eta", "ee_twist", "grasp_offset")
 )
+#: The measured entries of an observation row, p_o .. ee_twist (contiguous in FOLLOWER_LAYOUT): what
+#: a sensor reports. The time is the controllers' clock and the grasp offset a known constant.
+MEASURED_SIZE = _OFFSET - _P
 
 
 @kernel
@@ -131,6 +136,11 @@ class ObjectStateType(_Fields):
     pass
 
 
+@structref.register
+class SensingType(_Fields):
+    pass
+
+
 def _proxy(name: str, numba_type, fields: tuple[str, ...], doc: str):
     """The Python side of a structure: built from its fields in order, each readable by name."""
 
@@ -167,13 +177,42 @@ Leader = _proxy("Leader", LeaderType, ("segments", "gains", "state", "last"),
 ObjectState = _proxy("ObjectState", ObjectStateType, ("packed", "limits"),
                      "The object's PayloadState.packed (p, quat and v filled from pybullet; R and eta written by "
                      "the sense kernel) and the termination limits (:class:`Limit`).")
+Sensing = _proxy("Sensing", SensingType, ("active", "scale", "noise", "history", "counter"),
+                 "What the sensors report in place of the true measured entries (MEASURED_SIZE of them, p_o .. "
+                 "ee_twist) of every observation row: ``active`` (False: the true values, untouched); the "
+                 "noise's standard deviation per entry (MEASURED_SIZE,); standard normal draws (R, N, "
+                 "MEASURED_SIZE), one (N, MEASURED_SIZE) block per sense call, cycled; the true entries of the "
+                 "last D sense calls (D, N, MEASURED_SIZE): the rows report the oldest, a delay of D - 1 physics "
+                 "steps; and two counters (int64): sense calls so far, the next noise block.")
 
 
 @kernel
-def team_sense(t, trace, trace_row, robots, model, body, followers):
+def _measure(obs, sensing):
+    """Overwrite each row's measured entries with the sensors' report: the true entries of D - 1
+    sense calls ago (the first call's until there are that many), plus scale * a standard normal draw."""
+    history, noise, scale, counter = sensing.history, sensing.noise, sensing.scale, sensing.counter
+    depth, N = history.shape[0], obs.shape[0]
+    calls = counter[0]
+    slot = calls % depth
+    for i in range(N):
+        for j in range(MEASURED_SIZE):
+            history[slot, i, j] = obs[i, _P + j]
+    oldest = (calls - depth + 1) % depth if calls >= depth - 1 else 0
+    row = counter[1] % noise.shape[0]
+    counter[0] = calls + 1
+    counter[1] = row + 1
+    for i in range(N):
+        for j in range(MEASURED_SIZE):
+            obs[i, _P + j] = history[oldest, i, j] + scale[j] * noise[row, i, j]
+
+
+@kernel
+def team_sense(t, trace, trace_row, robots, model, body, followers, sensing):
     """The sense stage (module docstring) at time ``t``. Returns a ``STATUS_*`` code.
 
-    Trace row ``trace_row`` (if inside ``trace``) gets the first 13 observation entries.
+    Trace row ``trace_row`` (if inside ``trace``) gets [t, p_o, eta_o, v_o], the true values (the
+    layout of the observation's first 13 entries). The failure checks read the true state too;
+    the followers' law reads its observation row, the sensors' report.
     """
     obj, limits = body.packed, body.limits
     R = obj[Packed.R:Packed.R + 9].reshape(3, 3)
@@ -196,7 +235,12 @@ def team_sense(t, trace, trace_row, robots, model, body, followers):
         o[_EE_TWIST:_EE_TWIST + 6] = robots.ee_twist[i]
         o[_OFFSET:_OFFSET + 3] = offsets[i]
     if 0 <= trace_row < trace.shape[0]:
-        trace[trace_row, :] = obs[0, 0:TRACE_SIZE]
+        trace[trace_row, 0] = t
+        trace[trace_row, _P:_P + 3] = obj[Packed.P:Packed.P + 3]
+        trace[trace_row, _ETA:_ETA + 3] = obj[Packed.ETA:Packed.ETA + 3]
+        trace[trace_row, _V:_V + 6] = obj[Packed.V:Packed.V + 6]
+    if sensing.active:
+        _measure(obs, sensing)
     state, gains, residual = followers.state, followers.gains, followers.residual
     for i in range(state.shape[0]):
         if not follower_law(obs[i], gains[i], state[i], W[i]):

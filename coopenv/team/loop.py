@@ -47,8 +47,10 @@ from .kernel import (
     Kinematics,
     Leader,
     Limit,
+    MEASURED_SIZE,
     ObjectState,
     Robots,
+    Sensing,
     status_reason,
     team_actuate,
     team_sense,
@@ -120,6 +122,10 @@ class CoopSimulation:
         self._fstate = np.zeros((0, STATE_SIZE))
         self._fgains = np.zeros((0, GAIN_SIZE))
         self._fresidual = np.zeros((0, 6))
+        self._sensing = Sensing(False, np.zeros(MEASURED_SIZE), np.zeros((1, n_robots, MEASURED_SIZE)),
+                                np.zeros((1, n_robots, MEASURED_SIZE)), np.zeros(2, dtype=np.int64))
+        self._sensing_rng: np.random.Generator | None = None
+        self._sensing_arrays: tuple | None = None  # (scale, noise, history, counter) while the sensors are perturbed
         self.set_termination(self.config.termination)
         self._status = STATUS_OK
         #: the robot whose Jacobian was singular when a rollout ended with "jacobian_singular"
@@ -215,13 +221,54 @@ class CoopSimulation:
         self._followers_struct = Followers(self._fstate, self._fgains, self._fresidual)
         self._no_leader = Leader(*_NO_LEADER)
         self._sense_entry = entry_point(team_sense, 0.0, self._no_trace, -1, self._robots, self._kinematics,
-                                        self._object, self._followers_struct)
+                                        self._object, self._followers_struct, self._sensing)
         self._actuate_entry = entry_point(team_actuate, self._no_leader, self._robots, self._actuation, 0)
 
     def _sense(self, trace, trace_row: int) -> int:
         """The sense kernel at the current state."""
         return self._sense_entry(self.steps * self.dt, trace, trace_row, self._robots, self._kinematics,
-                                 self._object, self._followers_struct)
+                                 self._object, self._followers_struct, self._sensing)
+
+    def set_sensing(self, noise_std, delay_steps: int, rng: np.random.Generator | None = None) -> None:
+        """What the sensors report from now on, in place of the true values, in every robot's
+        observation row (the agents' observations, and what the followers' law and a compiled
+        leader read): the true measured entries (:data:`~coopenv.team.kernel.MEASURED_SIZE` of
+        them, p_o .. ee_twist) of ``delay_steps`` physics steps ago plus Gaussian noise of standard
+        deviation ``noise_std`` (one per entry, or one for all) drawn from ``rng`` at every physics
+        step. The time entry stays the clock's; the failure checks, the trace and the joint-level
+        actuation read the true state. ``noise_std=0, delay_steps=0``: the true values again."""
+        scale = np.broadcast_to(np.asarray(noise_std, dtype=float), (MEASURED_SIZE,)).copy()
+        if not np.all(np.isfinite(scale)) or np.any(scale < 0):
+            raise ValueError(f"noise_std must be finite and non-negative, got {np.asarray(noise_std).tolist()}")
+        if not (isinstance(delay_steps, (int, np.integer)) and not isinstance(delay_steps, bool) and delay_steps >= 0):
+            raise ValueError(f"delay_steps must be a non-negative int, got {delay_steps!r}")
+        noisy = bool(np.any(scale > 0))
+        if noisy and rng is None:
+            raise ValueError("rng: noise needs a generator to draw it from")
+        n_robots = self._obs.shape[0]
+        self._sensing_rng = rng if noisy else None
+        self._sensing_arrays = (scale, np.zeros((1, n_robots, MEASURED_SIZE)),
+                                np.zeros((int(delay_steps) + 1, n_robots, MEASURED_SIZE)), np.zeros(2, dtype=np.int64))
+        if noisy:
+            rng.standard_normal(out=self._sensing_arrays[1])
+        active = noisy or delay_steps > 0
+        self._sensing = Sensing(active, *self._sensing_arrays)
+        if not active:
+            self._sensing_arrays = None  # the rows are the true values
+        self._bind_kernel()
+        self._status = self._sense(self._no_trace, -1)  # the rows as the sensors report them
+
+    def _draw_noise(self, steps: int) -> None:
+        """Fresh standard normals for the next ``steps`` sense calls of a rollout (a larger
+        block, and the kernels bound to it anew, when a rollout is longer than any before)."""
+        scale, noise, history, counter = self._sensing_arrays
+        if noise.shape[0] < steps:
+            noise = np.empty((steps, *noise.shape[1:]))
+            self._sensing_arrays = (scale, noise, history, counter)
+            self._sensing = Sensing(True, *self._sensing_arrays)
+            self._bind_kernel()
+        self._sensing_rng.standard_normal(out=noise)
+        counter[1] = 0
 
     def set_follower_residuals(self, residuals) -> None:
         """Wrenches (world frame, one row per attached follower) added to the followers' law at
@@ -303,7 +350,10 @@ class CoopSimulation:
         if self._status == STATUS_PHYSICS:
             return RolloutResult(0, status_reason(STATUS_PHYSICS))
         if self.steps < trace.shape[0]:
-            trace[self.steps] = self._obs[0, :TRACE_SIZE]
+            trace[self.steps] = np.concatenate(([self.time], self._obj[Packed.P:Packed.P + 3],
+                                                self._obj[Packed.ETA:Packed.ETA + 3], self._obj[Packed.V:Packed.V + 6]))
+        if self._sensing_rng is not None and steps > 0:
+            self._draw_noise(steps)
         return self._run(steps, compiled, act, before_step, record, record_every, check_every, trace)
 
     def _check_rollout(self, steps, record_every, check_every, trace) -> np.ndarray:
@@ -356,6 +406,7 @@ class CoopSimulation:
         get_pose, get_velocity, step_sim = pb.getBasePositionAndOrientation, pb.getBaseVelocity, pb.stepSimulation
         sense, actuate, dt = self._sense_entry, self._actuate_entry, self.dt
         robots, kinematics, obj_state, followers = self._robots, self._kinematics, self._object, self._followers_struct
+        sensing = self._sensing
         actuation = self._actuation
         taken = 0
         status = STATUS_OK
@@ -363,7 +414,7 @@ class CoopSimulation:
         try:
             for k in range(steps):
                 n = n0 + k
-                status = sense(n * dt, trace, n, robots, kinematics, obj_state, followers) if k > 0 else STATUS_OK
+                status = sense(n * dt, trace, n, robots, kinematics, obj_state, followers, sensing) if k > 0 else STATUS_OK
                 if status != STATUS_PHYSICS:
                     if act is not None:  # a Python policy (compiled is then the empty leader)
                         W[nf] = act(obs[nf])
@@ -408,6 +459,17 @@ class CoopSimulation:
     def observation(self, i: int) -> np.ndarray:
         """Agent i's measurements in :data:`FOLLOWER_LAYOUT` order (a fresh array)."""
         return self._obs[i].copy()
+
+    def true_observation(self, i: int) -> np.ndarray:
+        """Agent i's observation row as the state is, without the sensors' delay and noise
+        (:meth:`set_sensing`; a fresh array, :meth:`observation`'s when the sensors are exact):
+        for an expert that labels what a perturbed agent sees with what it should have done."""
+        row = self._obs[i].copy()
+        if self._sensing_arrays is not None:
+            _, _, history, counter = self._sensing_arrays
+            start = FOLLOWER_LAYOUT.slice("p_o").start
+            row[start:start + MEASURED_SIZE] = history[(counter[0] - 1) % history.shape[0], i]
+        return row
 
     @property
     def torques(self) -> np.ndarray:

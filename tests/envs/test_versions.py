@@ -13,13 +13,21 @@ from coopenv.envs.config import EnvConfig
 from coopenv.registration import VARIANTS, VERSION_HISTORY
 
 FINGERPRINTS = Path(__file__).with_name("env_defaults.json")
+#: fields added after the ids were registered whose default leaves every episode as it was, bit for
+#: bit (each has a test saying so: tests/envs/test_perturbation.py for ``perturbation``); at their
+#: default they are not part of an id's fingerprint, set to anything else they are
+NEUTRAL_AT_DEFAULT = {"perturbation": EnvConfig().perturbation}
 
 
 def fingerprint(kwargs: dict) -> str:
     """A digest of everything an id's defaults set: its EnvConfig (nested configs included) and
     the followers' gains its ``follower_law`` resolves to."""
     config = EnvConfig(**kwargs)
-    blob = json.dumps({"env": dataclasses.asdict(config), "followers": dataclasses.asdict(config.follower_config())},
+    env = dataclasses.asdict(config)
+    for name, default in NEUTRAL_AT_DEFAULT.items():
+        if getattr(config, name) == default:
+            del env[name]
+    blob = json.dumps({"env": env, "followers": dataclasses.asdict(config.follower_config())},
                       sort_keys=True, default=repr)
     return hashlib.sha256(blob.encode()).hexdigest()
 
@@ -42,3 +50,4 @@ def test_an_ids_defaults_change_only_with_its_version(env_id):
 def test_the_fingerprint_sees_a_changed_default():
     assert fingerprint({}) != fingerprint({"follower_law": "projected"})
     assert fingerprint({}) != fingerprint({"failure_penalty": 2.0})
+    assert fingerprint({}) != fingerprint({"perturbation": {"obs_noise": 0.001}})
