@@ -43,6 +43,7 @@ SUBCOMMANDS = {
                              ("ray", "torch", "yaml")),
     "benchmark": Subcommand("coopenv.lab.benchmark", "any policy on a named suite of held-out tasks (JSON results)"),
     "report": Subcommand("coopenv.lab.report", "tables and figures from benchmark results"),
+    "sweep": Subcommand("coopenv.lab.sweep", "robustness curves: a suite under one perturbation at a range of levels"),
     "evaluate": Subcommand("coopenv.lab.evaluate", "learned leaders against PPC on held-out tasks",
                            ("stable_baselines3", "yaml")),
     "evaluate-team": Subcommand("coopenv.lab.evaluate_multiagent", "an RLlib team run on held-out tasks",

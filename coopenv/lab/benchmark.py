@@ -28,6 +28,12 @@ line) and again in every worker:
   :func:`coopenv.envs.baseline_leader` (team suites: ``--policy ROLE=...:factory``, ``factory(penv)``
   with the reset ParallelEnv, one callable for every agent of the role).
 
+``--perturb KEY=VALUE`` (repeatable) runs every episode under a perturbation
+(:class:`~coopenv.team.perturbation.PerturbationConfig`: ``slab_force=1.5``, ``obs_noise=0.002``,
+``obs_delay=2``, ``mass_range=0.05:0.2``, ``slab_force_shape=impulse``, ...), recorded in the result;
+``coopenv sweep`` runs one over a range of levels. Each row says why an unsatisfied episode failed
+(``failure_reason``, :func:`failure_reason`).
+
 ``--jobs N`` runs the episodes in N processes; ``--address ADDR`` as tasks on a Ray cluster (``ray
 start --head`` is enough), the same rows in the same order. The result is one JSON file of schema
 ``coopenv.benchmark/1`` (:func:`result_document`): the suite, the SPEC and what it resolved to, the
@@ -45,7 +51,7 @@ import math
 import subprocess
 import sys
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -61,7 +67,7 @@ from .statistics import iqm, stratified_bootstrap, wilson  # noqa: F401  (re-exp
 
 __all__ = ["SCHEMA", "Suite", "SUITES", "BUILTIN_POLICIES", "PolicySpec", "parse_policy", "resolve_suite",
            "run_leader_episode", "run_suite", "summarise", "wilson", "stratified_bootstrap", "iqm",
-           "result_document", "main"]
+           "result_document", "parse_perturbation", "failure_reason", "FAILURE_REASONS", "main"]
 
 #: the results format's tag; it goes up when a field changes meaning or goes away
 SCHEMA = "coopenv.benchmark/1"
@@ -268,6 +274,91 @@ def _leader_policy(spec: PolicySpec, env):
     return policy
 
 
+# ---------------------------------------------------------------------------------------------- perturbations
+
+def perturbation_value(key: str, text: str):
+    """One ``--perturb`` value as its field's type: a whole number for the delays, a word for the
+    shape, ``LOW:HIGH`` (or one mass) for ``mass_range``, a number otherwise."""
+    from coopenv.team.perturbation import PerturbationConfig
+
+    names = [f.name for f in fields(PerturbationConfig)]
+    if key not in names:
+        raise ValueError(f"--perturb {key}: not a perturbation; the fields are {names}")
+    try:
+        if key in ("obs_delay", "action_delay"):
+            return int(text)
+        if key == "slab_force_shape":
+            return text
+        if key == "randomize_levels":
+            if text.lower() not in ("true", "false", "1", "0"):
+                raise ValueError
+            return text.lower() in ("true", "1")
+        if key == "mass_range":
+            low, _, high = text.partition(":")
+            return (float(low), float(high or low))
+        return float(text)
+    except ValueError:
+        raise ValueError(f"--perturb {key}={text}: not a valid value for {key}") from None
+
+
+def parse_perturbation(items: list[str]) -> dict:
+    """``--perturb KEY=VALUE`` items as the mapping of a valid PerturbationConfig (ValueError naming
+    the field otherwise)."""
+    from coopenv.team.perturbation import PerturbationConfig
+
+    out: dict = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep:
+            raise ValueError(f"--perturb {item!r}: expected KEY=VALUE")
+        out[key] = perturbation_value(key, text)
+    return PerturbationConfig(**out).summary()
+
+
+#: why an unsatisfied episode failed, in the order :func:`failure_reason` tries them
+FAILURE_REASONS = ("terminated", "limit_reached", "estimate_wrong", "funnel_violated_below_limit",
+                   "robustness_not_positive")
+#: the followers' weight estimate counts as wrong beyond this relative error at the episode's end
+ESTIMATE_TOLERANCE = 0.25
+
+
+def failure_reason(row: dict) -> str | None:
+    """Why the episode of ``row`` was not satisfied (None: it was), the first that applies: the
+    termination's reason (a torn grasp, a drop...); ``limit_reached``, the funnel left and the
+    leader's force at its limit at some step (prescribed performance holds only while the control
+    stays within its limits); ``estimate_wrong``, the followers' weight estimate off by more than
+    :data:`ESTIMATE_TOLERANCE` at the end (they then push the object up or down themselves; under
+    the paper's law (13) the estimate also takes in any steady vertical force from outside);
+    ``funnel_violated_below_limit``, the funnel left with the force never at its limit and the
+    estimate right (what the paper's analysis excludes); ``robustness_not_positive``, inside the
+    funnel but not robustly (the margin's doing, or a task the funnels do not imply)."""
+    if row.get("satisfied", True) or "no_baseline" in row:
+        return None
+    if row.get("termination"):
+        return str(row["termination"])
+    violated = row.get("violation_rate", 0.0) > 0
+    if violated and row.get("saturation_rate", 0.0) > 0:
+        return "limit_reached"
+    error = row.get("estimate_error")
+    if isinstance(error, float) and math.isfinite(error) and abs(error) > ESTIMATE_TOLERANCE:
+        return "estimate_wrong"
+    return "funnel_violated_below_limit" if violated else "robustness_not_positive"
+
+
+def _force_caps(policy, limits: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(upper, lower) force a leader's action can reach on x, y, z (N): the PPC leader's own clips
+    (its force cap, the tighter lift and press caps on z) or, for any other policy, the env's limits."""
+    from coopenv.control.leader import LeaderGain, PrescribedPerformanceLeader
+
+    ppc = getattr(policy, "policy", None)
+    if isinstance(ppc, PrescribedPerformanceLeader):
+        g = ppc.kernel_arrays()[1]
+        cap = g[LeaderGain.MAX_FORCE]
+        return (np.array([cap, cap, g[LeaderGain.MAX_LIFT_FORCE]]),
+                -np.array([cap, cap, g[LeaderGain.MAX_PRESS_FORCE]]))
+    return limits[:3].copy(), -limits[:3]
+
+
 # ---------------------------------------------------------------------------------------------- episodes
 
 def run_leader_episode(env_id: str, seed: int, spec: PolicySpec, env_kwargs: dict | None = None) -> dict:
@@ -295,6 +386,7 @@ def run_leader_episode(env_id: str, seed: int, spec: PolicySpec, env_kwargs: dic
         env.close()  # no sound plan: no PPC baseline for this task
         return {"seed": seed, "task": info["task"], "no_baseline": str(err)}
     limits = episode.leader_limits
+    upper, lower = _force_caps(policy, limits)
     p_o, target, gamma = (LEADER_LAYOUT.slice(name) for name in ("p_o", "target", "gamma"))
     positions, targets, widths, forces, times = [], [], [], [], []
     t0 = time.perf_counter()
@@ -330,21 +422,30 @@ def run_leader_episode(env_id: str, seed: int, spec: PolicySpec, env_kwargs: dic
     final = bool(info["robustness_final"]) and failure is None
     if failure is not None:
         rho = min(rho, 0.0)
-    return {
+    saturated = np.any((F >= upper * (1 - 1e-3)) | (F <= lower * (1 - 1e-3)), axis=1)
+    estimates = info.get("mass_estimates") or []
+    row = {
         "seed": seed, "task": info["task"], "robustness": rho, "final": final, "satisfied": bool(final and rho > 0),
         "termination": failure, "violation_rate": float(np.mean(ratio >= 1.0)),
         "effort_N": float(np.mean(np.linalg.norm(F, axis=1))), "reach_times": reach_times,
         # the least clearance kept from the task's obstacles / inside its corridors (m; None: it has none)
         "constraint_margin": margin, "constraint_cost": None if margin is None else float(margin < 0.0),
+        # the steps with a force component at the leader's limit; the team's weight estimate's error
+        "saturation_rate": float(np.mean(saturated)),
+        "estimate_error": float(sum(estimates) / info["object_mass"] - 1.0) if estimates else None,
         "wall_seconds": wall, "trace": {"t": t, "p": P, "target": T, "gamma": G},
     }
+    row["failure_reason"] = failure_reason(row)
+    return row
 
 
-def _team_episode(suite: Suite, seed: int, specs: dict) -> dict:
+def _team_episode(suite: Suite, seed: int, specs: dict, perturbation: dict | None = None) -> dict:
     """One episode of a team suite: the roles ``specs`` names act, the paper's controllers the rest."""
     from . import evaluate_multiagent as team
 
     learned, config = {}, dict(suite.env_kwargs)
+    if perturbation:
+        config["perturbation"] = dict(perturbation)
     for role, spec in specs.items():
         if spec.kind == "builtin":
             if spec.target != "ppc":
@@ -398,10 +499,10 @@ class _FactoryRole:
 
 
 def _run_request(request: tuple) -> dict:
-    suite_id, seed, specs, env_kwargs = request
+    suite_id, seed, specs, env_kwargs, perturbation = request
     suite = SUITES[suite_id]
     if suite.kind == "team":
-        return _team_episode(suite, seed, specs)
+        return _team_episode(suite, seed, specs, perturbation)
     return run_leader_episode(suite.env_id, seed, specs[None], env_kwargs)  # type: ignore[arg-type]
 
 
@@ -419,10 +520,14 @@ def _ray_map(requests: list, address: str) -> list:
         ray.shutdown()
 
 
-def run_suite(suite: Suite, specs: dict, seeds: list[int], jobs: int = 1, address: str | None = None) -> list[dict]:
-    """The rows of ``seeds`` in order, in ``jobs`` processes or as tasks on the Ray cluster at ``address``."""
+def run_suite(suite: Suite, specs: dict, seeds: list[int], jobs: int = 1, address: str | None = None,
+              perturbation: dict | None = None) -> list[dict]:
+    """The rows of ``seeds`` in order, in ``jobs`` processes or as tasks on the Ray cluster at
+    ``address``, every episode under ``perturbation`` (a PerturbationConfig's fields; None: none)."""
     env_kwargs = {**suite.env_kwargs, "physics_hz": suite.physics_hz} if suite.kind == "leader" else None
-    requests = [(suite.id, int(s), specs, env_kwargs) for s in seeds]
+    if env_kwargs is not None and perturbation:
+        env_kwargs["perturbation"] = dict(perturbation)
+    requests = [(suite.id, int(s), specs, env_kwargs, perturbation) for s in seeds]
     rows = _ray_map(requests, address) if address else map_jobs(_run_request, requests, jobs)
     for row in rows:
         row.pop("trace", None)
@@ -448,8 +553,9 @@ def _commit() -> str | None:
 
 
 def result_document(suite: Suite, specs: dict, seeds: list[int], rows: list[dict], wall_seconds: float,
-                    jobs: int, address: str | None) -> dict:
-    """The JSON document of :data:`SCHEMA` for one run of one suite."""
+                    jobs: int, address: str | None, perturbation: dict | None = None) -> dict:
+    """The JSON document of :data:`SCHEMA` for one run of one suite (``perturbation``: the fields of
+    the PerturbationConfig its episodes ran under that differ from the defaults; {}: none)."""
     import coopenv
 
     return {
@@ -461,6 +567,7 @@ def result_document(suite: Suite, specs: dict, seeds: list[int], rows: list[dict
         "coopenv_version": coopenv.__version__,
         "commit": _commit(),
         "physics_hz": suite.physics_hz,
+        "perturbation": dict(perturbation or {}),
         "seeds": seeds,
         "episodes": rows,
         "summary": summarise(rows),
@@ -469,7 +576,7 @@ def result_document(suite: Suite, specs: dict, seeds: list[int], rows: list[dict
     }
 
 
-def _check_first_action(suite: Suite, specs: dict) -> None:
+def _check_first_action(suite: Suite, specs: dict, perturbation: dict | None = None) -> None:
     """Resolve the SPEC on the suite's first task and take one step: a factory that fails, returns
     no callable or acts in the wrong shape is refused before any episode runs."""
     if suite.kind != "leader":
@@ -479,7 +586,7 @@ def _check_first_action(suite: Suite, specs: dict) -> None:
     import coopenv  # noqa: F401
 
     assert suite.env_id is not None  # a leader suite names its env
-    env = gym.make(suite.env_id, task_seed=suite.seed_start, **suite.env_kwargs)
+    env = gym.make(suite.env_id, task_seed=suite.seed_start, **suite.env_kwargs, perturbation=perturbation or {})
     try:
         obs, _ = env.reset(seed=suite.seed_start)
         spec = specs[None]
@@ -507,6 +614,8 @@ def parse_args(argv=None):
     ap.add_argument("--seed-start", type=nonnegative_int, default=None, help="override the suite's first seed")
     ap.add_argument("--jobs", type=positive_int, default=1, help="worker processes (default 1)")
     ap.add_argument("--address", default=None, help="a Ray cluster's address: episodes as Ray tasks")
+    ap.add_argument("--perturb", action="append", default=[], metavar="KEY=VALUE",
+                    help="a perturbation of every episode (repeatable), e.g. slab_force=1.5 obs_noise=0.002")
     ap.add_argument("--out", default=None, help="the results file (default results/SUITE_POLICY.json)")
     ap.add_argument("--list", action="store_true", help="print the suites and exit")
     args = ap.parse_args(argv)
@@ -526,6 +635,7 @@ def parse_args(argv=None):
         if len(set(roles)) != len(roles) or (None in roles and len(roles) > 1):
             raise ValueError(f"--policy: each role at most once, and a SPEC for every role alone, got {args.policy}")
         args.specs = {s.role: s for s in specs}
+        args.perturbation = parse_perturbation(args.perturb)
         if args.seed_start is not None and args.seed_start < EVAL_SEED_START:
             raise ValueError(f"--seed-start {args.seed_start}: below {EVAL_SEED_START}, the training seeds; "
                              "a benchmark runs held-out tasks")
@@ -554,13 +664,14 @@ def main(argv=None) -> int:
     start = suite.seed_start if args.seed_start is None else args.seed_start
     seeds = list(range(start, start + (suite.episodes if args.episodes is None else args.episodes)))
     try:
-        _check_first_action(suite, args.specs)
+        _check_first_action(suite, args.specs, args.perturbation)
     except (ValueError, TypeError) as err:
         print(f"coopenv benchmark: {err}", file=sys.stderr)
         return 2
     t0 = time.perf_counter()
-    rows = run_suite(suite, args.specs, seeds, args.jobs, args.address)
-    document = result_document(suite, args.specs, seeds, rows, time.perf_counter() - t0, args.jobs, args.address)
+    rows = run_suite(suite, args.specs, seeds, args.jobs, args.address, args.perturbation)
+    document = result_document(suite, args.specs, seeds, rows, time.perf_counter() - t0, args.jobs, args.address,
+                               args.perturbation)
     label = "+".join(f"{r}={s.text}" if r else s.text for r, s in args.specs.items())
     out = Path(args.out or f"results/{suite.name}_{Path(label).name.replace(':', '_')}.json")
     out.parent.mkdir(parents=True, exist_ok=True)

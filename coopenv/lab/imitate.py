@@ -80,6 +80,12 @@ def parse_args(argv=None):
                          "from a state outside the plan's funnel (coopenv.envs.ReplanningLeader; default plan)")
     ap.add_argument("--off-plan", type=positive_float, default=1.0,
                     help="dagger --expert replan: plan again beyond this fraction of the funnel (default 1.0)")
+    ap.add_argument("--perturb", action="append", default=[], metavar="KEY=VALUE",
+                    help="a perturbation of every episode, collected and DAgger's (as coopenv benchmark's; with "
+                         "randomize_levels=true each episode draws its levels: domain randomisation)")
+    ap.add_argument("--privileged-expert", action="store_true",
+                    help="dagger: label each state with PPC's action for the true observation (without the "
+                         "perturbation's sensor noise and delay) where the clone acts on the perturbed one")
     ap.add_argument("--ppo-steps", type=positive_int, default=100_000, help="bc-ppo, dagger-ppo: env steps of PPO")
     ap.add_argument("--ppo-log-std", type=float, default=None,
                     help="bc-ppo, dagger-ppo: the Gaussian's log std (per action entry) PPO starts from (default "
@@ -93,6 +99,12 @@ def parse_args(argv=None):
         args.round_epochs = max(args.epochs // 3, 1)
     if args.task not in TASK_ENV_IDS:
         ap.error(f"--task: expected one of {sorted(TASK_ENV_IDS)}, got {args.task!r}")
+    from .benchmark import parse_perturbation
+
+    try:
+        args.perturbation = parse_perturbation(args.perturb)
+    except (ValueError, TypeError) as exc:
+        ap.error(str(exc))
     try:
         load_config("ppo", args.task)
     except ValueError as exc:
@@ -242,7 +254,7 @@ def _dagger_episode(request):
     from coopenv.envs import ReplanningLeader, baseline_leader
     from coopenv.envs.learned import leader_from_files
 
-    env_id, env_kwargs, model_dir, seed, beta, off_plan = request
+    env_id, env_kwargs, model_dir, seed, beta, off_plan, privileged = request
     if _ROLLOUT.get("key") != (env_id, model_dir):
         import torch
 
@@ -255,9 +267,10 @@ def _dagger_episode(request):
     rng = np.random.default_rng([seed, 7])
     obs, _ = env.reset(seed=seed)
     expert = baseline_leader(env) if off_plan is None else ReplanningLeader(env, off_plan)
+    episode, leader_row = env.unwrapped.episode, env.unwrapped.config.n_followers
     observations, labels, done = [], [], False
     while not done:
-        label = np.clip(expert(obs), -1.0, 1.0)
+        label = np.clip(expert(episode.observation(leader_row, true=True) if privileged else obs), -1.0, 1.0)
         observations.append(obs)
         labels.append(label)
         action = label if rng.random() < beta else predict(obs)
@@ -267,13 +280,15 @@ def _dagger_episode(request):
 
 
 def dagger_round(clone: Clone, seeds, beta: float, jobs: int,
-                 off_plan: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+                 off_plan: float | None = None, privileged: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """One DAgger round's (features, labels); ``off_plan``: label with a
-    :class:`~coopenv.envs.ReplanningLeader` of that threshold (None: the episode's plan)."""
+    :class:`~coopenv.envs.ReplanningLeader` of that threshold (None: the episode's plan);
+    ``privileged``: the expert sees the true observation, the clone the perturbed one."""
     with tempfile.TemporaryDirectory() as tmp:
         clone.save(Path(tmp))
         (Path(tmp) / "run.json").write_text(json.dumps(clone.meta()))
-        requests = [(clone.plan.env_id, clone.plan.env_kwargs, tmp, int(s), beta, off_plan) for s in seeds]
+        requests = [(clone.plan.env_id, clone.plan.env_kwargs, tmp, int(s), beta, off_plan, privileged)
+                    for s in seeds]
         with multiprocessing.get_context("fork").Pool(min(jobs, len(requests))) as pool:
             results = pool.map(_dagger_episode, requests, chunksize=1)
     features = clone.features
@@ -296,12 +311,15 @@ def imitate(args) -> dict:
     if args.checkpoints and (out / "checkpoints").is_dir():
         shutil.rmtree(out / "checkpoints")  # a rerun's curve is its own
     clone = Clone(args.task, args.seed, args.net_arch)
+    if args.perturbation:  # every episode's, collected, DAgger's and fine-tuning's; recorded in run.json
+        clone.plan.env_kwargs = {**clone.plan.env_kwargs, "perturbation": args.perturbation}
     if args.collect:
         dataset_id = f"coopenv/{args.task}-ppc-imitate-{out.name.replace('_', '-')}-v0"  # one per run
         if dataset_id in minari.list_local_datasets():
             minari.delete_dataset(dataset_id)
         dataset = datasets.collect("ppc", args.task, args.collect, dataset_id, seed_start=args.seed_start,
-                                   jobs=args.jobs, progress=False)
+                                   jobs=args.jobs, progress=False,
+                                   env_kwargs={"perturbation": args.perturbation} if args.perturbation else None)
     else:
         dataset = minari.load_dataset(args.dataset)
         datasets.check_same_env(dataset, clone.plan.env_id, clone.plan.env_kwargs)
@@ -321,7 +339,7 @@ def imitate(args) -> dict:
             seeds = range(next_seed, next_seed + args.dagger_episodes)
             next_seed += args.dagger_episodes
             xk, yk = dagger_round(clone, seeds, 0.5 ** k, args.jobs,
-                                  args.off_plan if args.expert == "replan" else None)
+                                  args.off_plan if args.expert == "replan" else None, args.privileged_expert)
             x, y = np.concatenate([x, xk]), np.concatenate([y, yk])
             rounds.append({"round": k, "beta": 0.5 ** k, "episodes": args.dagger_episodes, "new_samples": len(xk),
                            **clone.fit(x, y, None, args.round_epochs, args.batch_size, args.learning_rate,
@@ -337,6 +355,7 @@ def imitate(args) -> dict:
     run = {**clone.meta(), "method": args.method, "dataset": dataset.spec.dataset_id,
            "demonstration_episodes": dataset.total_episodes, "demonstration_steps": int(dataset.total_steps),
            "fit": fit, "dagger_rounds": rounds, "expert": args.expert,
+           "privileged_expert": args.privileged_expert,
            "off_plan": args.off_plan if args.expert == "replan" else None, "timesteps": ppo_steps, "wall_seconds": wall,
            "collection_seconds": collected, "n_envs": FINE_TUNE_ENVS,
            "steps_per_second": ppo_steps / wall if ppo_steps else 0.0,

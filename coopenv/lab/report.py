@@ -8,7 +8,9 @@
 A document marks a generated table with two comments; the first names the result files, as a
 glob relative to the repository root (the folder holding ``pyproject.toml`` above the document),
 and optionally ``columns=a,b`` (the flat table's, :data:`COLUMNS`) or ``by=suite`` (one row a
-suite, PPC beside the learned policies; ``suites=a/v1,b/v1`` to choose them):
+suite, PPC beside the learned policies; ``suites=a/v1,b/v1`` to choose them) or ``by=sweep`` (the
+files are ``coopenv sweep``'s: one row a sweep, its breaking level and why,
+:func:`coopenv.lab.sweep.sweep_table`):
 
     <!-- coopenv report: docs/results/*.json -->
     ...the table...
@@ -142,7 +144,8 @@ def _is_builtin(result: dict) -> bool:
 
 _BLOCK = re.compile(r"(<!-- coopenv report: (?P<glob>[^ ]+)(?P<options>(?: \w+=[\w,/.-]+)*) -->\n)"
                     r"(?P<body>.*?)(<!-- end coopenv report -->)", re.S)
-#: what a marker may set: columns=a,b (the flat table's), by=suite (one row a suite), suites=a/v1,b/v1
+#: what a marker may set: columns=a,b (the flat table's), by=suite (one row a suite) or by=sweep (sweep
+#: files' breaking levels), suites=a/v1,b/v1
 MARKER_OPTIONS = ("columns", "by", "suites")
 
 
@@ -168,6 +171,10 @@ def update_document(path: str | Path) -> tuple[str, str]:
         unknown = sorted(set(options) - set(MARKER_OPTIONS))
         if unknown:
             raise ValueError(f"{path}: report marker options {unknown}: expected some of {MARKER_OPTIONS}")
+        if options.get("by") == "sweep":
+            from .sweep import load_sweeps, sweep_table
+
+            return match.group(1) + sweep_table(load_sweeps(files)) + match.group(5)
         results = load_results(files)
         if options.get("by") == "suite":
             suites = options["suites"].split(",") if "suites" in options else None
