@@ -296,6 +296,8 @@ def perturbation_value(key: str, text: str):
         if key == "mass_range":
             low, _, high = text.partition(":")
             return (float(low), float(high or low))
+        if key == "slab_force_direction":
+            return tuple(float(x) for x in text.split(":"))
         return float(text)
     except ValueError:
         raise ValueError(f"--perturb {key}={text}: not a valid value for {key}") from None

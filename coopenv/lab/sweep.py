@@ -139,9 +139,10 @@ def sweep_table(documents: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def curves_figure(documents: list[dict], path: Path) -> Path:
-    """Robustness curves: one column a (suite, perturbation); satisfaction with its Wilson interval
-    (top) and the robustness mean with its bootstrap interval (bottom) against the level, one line a policy."""
+def curves_figure(documents: list[dict], path: Path, columns: int = 4) -> Path:
+    """Robustness curves: one panel a (suite, perturbation), ``columns`` a row; in each, satisfaction
+    with its Wilson interval (above) and the robustness mean with its bootstrap interval (below)
+    against the level, one line a policy."""
     from coopenv.extras import require
 
     require("matplotlib", purpose="the figures of coopenv sweep")
@@ -151,29 +152,37 @@ def curves_figure(documents: list[dict], path: Path) -> Path:
     import matplotlib.pyplot as plt
 
     panels = list(dict.fromkeys((d["suite"], d["perturbation"]) for d in documents))
-    cols = len(panels)
-    fig, axes = plt.subplots(2, cols, figsize=(2.6 * cols, 4.4), squeeze=False, sharex="col")
-    for c, (suite, name) in enumerate(panels):
+    cols = min(columns, len(panels))
+    rows = -(-len(panels) // cols)
+    fig, axes = plt.subplots(2 * rows, cols, figsize=(2.7 * cols, 3.6 * rows), squeeze=False)
+    for k, (suite, name) in enumerate(panels):
+        top, bottom = axes[2 * (k // cols), k % cols], axes[2 * (k // cols) + 1, k % cols]
         for d in (d for d in documents if (d["suite"], d["perturbation"]) == (suite, name)):
             x = [e["level"] for e in d["levels"]]
             s = [e["summary"] for e in d["levels"]]
-            rate = [v.get("satisfaction_rate", float("nan")) for v in s]
-            line, = axes[0, c].plot(x, rate, marker="o", ms=3, label=_policy(d))
-            axes[0, c].fill_between(x, [v["satisfaction_ci95"][0] for v in s], [v["satisfaction_ci95"][1] for v in s],
-                                    color=line.get_color(), alpha=0.2)
-            axes[1, c].plot(x, [v["robustness_mean"] for v in s], marker="o", ms=3, color=line.get_color())
-            axes[1, c].fill_between(x, [v["robustness_ci95"][0] for v in s], [v["robustness_ci95"][1] for v in s],
-                                    color=line.get_color(), alpha=0.2)
-        axes[0, c].axhline(BREAKING_SATISFACTION, color="k", lw=0.6, ls=":")
-        axes[0, c].set_ylim(-0.03, 1.03)
-        axes[0, c].set_title(f"{suite.split('/')[0]}: {name}", fontsize=8)
-        axes[1, c].axhline(0.0, color="k", lw=0.6, ls="--")
-        axes[1, c].set_xlabel(name, fontsize=7)
-        for ax in axes[:, c]:
+            line, = top.plot(x, [v.get("satisfaction_rate", float("nan")) for v in s], marker="o", ms=3,
+                             label=_policy(d))
+            top.fill_between(x, [v["satisfaction_ci95"][0] for v in s], [v["satisfaction_ci95"][1] for v in s],
+                             color=line.get_color(), alpha=0.15)
+            bottom.plot(x, [v["robustness_mean"] for v in s], marker="o", ms=3, color=line.get_color())
+            bottom.fill_between(x, [v["robustness_ci95"][0] for v in s], [v["robustness_ci95"][1] for v in s],
+                                color=line.get_color(), alpha=0.15)
+        top.axhline(BREAKING_SATISFACTION, color="k", lw=0.6, ls=":")
+        top.set_ylim(-0.03, 1.03)
+        top.set_title(f"{suite.split('/')[0]}: {name}", fontsize=8)
+        top.set_xticklabels([])
+        bottom.axhline(0.0, color="k", lw=0.6, ls="--")
+        bottom.set_xlabel(name, fontsize=7)
+        for ax in (top, bottom):
             ax.tick_params(labelsize=6)
-    axes[0, 0].set_ylabel("satisfied", fontsize=8)
-    axes[1, 0].set_ylabel("robustness mean", fontsize=8)
-    axes[0, 0].legend(fontsize=6)
+        if k % cols == 0:
+            top.set_ylabel("satisfied", fontsize=7)
+            bottom.set_ylabel("robustness", fontsize=7)
+        if k == 0:
+            top.legend(fontsize=5)
+    for k in range(len(panels), rows * cols):
+        axes[2 * (k // cols), k % cols].axis("off")
+        axes[2 * (k // cols) + 1, k % cols].axis("off")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=72)

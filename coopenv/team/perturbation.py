@@ -63,6 +63,8 @@ class PerturbationConfig:
             random instant of every period, in a new random direction) or ``periodic``
             (magnitude x sin(2 pi t / period) along one random direction an episode); the moment
             has the same shape, its own directions.
+        slab_force_direction: a fixed direction of the force (world frame, normalised here), or None
+            (default: drawn as the shape says). (0, 0, 1) is a push up.
         slab_force_period: the shapes' period (s, default 2).
         impulse_duration: an impulse's length (s, default 0.1: two control steps).
         disturbance_start: seconds from the episode's start before the force and moment act
@@ -96,6 +98,7 @@ class PerturbationConfig:
     slab_force: float = 0.0
     slab_torque: float = 0.0
     slab_force_shape: str = "step"
+    slab_force_direction: tuple[float, float, float] | None = None
     slab_force_period: float = 2.0
     impulse_duration: float = 0.1
     disturbance_start: float = 0.0
@@ -124,6 +127,13 @@ class PerturbationConfig:
                              f"perturbation.slab_force_period {self.slab_force_period!r}")
         for name in ("obs_delay", "action_delay"):
             check_int(f"perturbation.{name}", getattr(self, name), low=0)
+        if self.slab_force_direction is not None:
+            d = self.slab_force_direction
+            v = np.asarray(d, dtype=float) if isinstance(d, (tuple, list)) and len(d) == 3 and all(map(is_number, d)) \
+                else None
+            if v is None or not np.all(np.isfinite(v)) or np.linalg.norm(v) == 0:
+                raise ValueError(f"perturbation.slab_force_direction must be three finite numbers, not all 0, got {d!r}")
+            object.__setattr__(self, "slab_force_direction", tuple(float(x) for x in v / np.linalg.norm(v)))
         if self.com_offset >= 0.25:
             raise ValueError(f"perturbation.com_offset must be below 0.25 m (inside the slab), got {self.com_offset!r}")
         if self.mass_range is not None:
@@ -185,15 +195,17 @@ class _Shape:
     """One disturbance's value in time (a vector of fixed magnitude, :data:`DISTURBANCE_SHAPES`),
     its random directions and instants drawn from its own generator, period by period as time reaches them."""
 
-    def __init__(self, magnitude: float, config: PerturbationConfig, rng: np.random.Generator):
+    def __init__(self, magnitude: float, config: PerturbationConfig, rng: np.random.Generator,
+                 direction: tuple | None = None):
         self.magnitude, self.shape = float(magnitude), config.slab_force_shape
+        self._direction = None if direction is None else np.asarray(direction, dtype=float)
         self.period, self.pulse, self.start = config.slab_force_period, config.impulse_duration, config.disturbance_start
         self._rng = rng
         self._periods: list[tuple[np.ndarray, float]] = []  # (direction, impulse onset) of each period
 
     def _period(self, k: int) -> tuple[np.ndarray, float]:
         while len(self._periods) <= k:
-            direction = _unit(self._rng)
+            direction = _unit(self._rng) if self._direction is None else self._direction
             onset = float(self._rng.uniform(0.0, self.period - self.pulse))
             self._periods.append((direction, onset))
         return self._periods[k]
@@ -233,7 +245,7 @@ class EpisodePerturbation:
         #: the centre of mass's offset from the geometric centre, object frame (m)
         self.com_offset = config.com_offset * np.array([math.cos(angle), math.sin(angle), 0.0])
         force_rng, torque_rng, self._noise_rng = rng.spawn(3)
-        self.force = _Shape(config.slab_force, config, force_rng)
+        self.force = _Shape(config.slab_force, config, force_rng, config.slab_force_direction)
         self.torque = _Shape(config.slab_torque, config, torque_rng)
         self._sim = None
 

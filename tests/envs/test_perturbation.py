@@ -97,6 +97,9 @@ def test_the_shapes_keep_their_magnitude_period_and_pulse(magnitude, period, see
     periodic = _Shape(magnitude, PerturbationConfig(slab_force_shape="periodic", slab_force_period=period), rng)
     assert np.allclose(periodic.value(0.25 * period), -periodic.value(0.75 * period))
     assert np.linalg.norm(periodic.value(0.25 * period)) == pytest.approx(magnitude)
+    up = _Shape(magnitude, PerturbationConfig(slab_force_direction=(0, 0, 2)), rng, (0.0, 0.0, 1.0))
+    assert np.allclose(up.value(3 * period), (0, 0, magnitude))
+    assert PerturbationConfig(slab_force_direction=(0, 0, 2)).slab_force_direction == (0.0, 0.0, 1.0)
     late = _Shape(magnitude, PerturbationConfig(disturbance_start=1.0), rng)
     assert not late.value(0.99).any() and late.value(1.0).any()
 
@@ -203,6 +206,7 @@ def test_floor_friction_holds_the_bases_against_a_push_below_it():
     ("mass_range", (0.2, 0.1), "perturbation.mass_range"),
     ("com_offset", 0.3, "perturbation.com_offset"),
     ("slab_force_period", 0.0, "perturbation.slab_force_period"),
+    ("slab_force_direction", (0, 0, 0), "perturbation.slab_force_direction"),
 ])
 def test_bad_values_are_refused_naming_the_field(field, value, message):
     with pytest.raises((ValueError, TypeError), match=message.replace(".", r"\.")):

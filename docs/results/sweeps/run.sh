@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# The robustness sweeps of docs/robustness.md: PPC, the committed references and the domain-randomised
+# leader, each perturbation at five levels on held-out seeds (coopenv sweep). Run from the repository
+# root: bash docs/results/sweeps/run.sh [POLICY...]   (default: every policy below; ~70 min on 2 cores)
+set -euo pipefail
+out=docs/results/sweeps
+jobs=${JOBS:-2}
+sweep() {  # suite policy name episodes perturbation levels [--set KEY=VALUE]
+  local suite=$1 policy=$2 name=$3 episodes=$4 perturbation=$5 levels=$6; shift 6
+  python -m coopenv sweep --suite "$suite" --policy "$policy" --perturb "$perturbation" --levels "$levels" "$@" \
+    --episodes "$episodes" --jobs "$jobs" --out "$out/${suite}_${name}_${perturbation}.json"
+}
+grid() {  # suite policy name episodes: every perturbation at its five levels
+  sweep "$@" slab_force 4,8,12,16,24
+  sweep "$@" slab_torque 4,8,16,32,64
+  sweep "$@" obs_noise 0.008,0.016,0.032,0.064,0.128
+  sweep "$@" obs_delay 2,4,8,12,16
+  sweep "$@" action_delay 4,8,12,16,24
+  sweep "$@" mass_range 0.1,0.15,0.2,0.25,0.29
+  sweep "$@" com_offset 0.05,0.1,0.15,0.2,0.24 --set mass_range=0.25:0.25
+  sweep "$@" base_friction 0.005,0.01,0.015,0.02,0.03
+}
+policies=${*:-"ppc dr ppo"}
+for p in $policies; do
+  case $p in
+    ppc) grid reach ppc ppc 20; grid sequence ppc ppc 20 ;;
+    dr) grid reach train/reference/dagger_reach_dr dagger_reach_dr 20 ;;
+    ppo) grid reach train/reference/ppo_reach ppo_reach 10; grid sequence train/reference/ppo_sequence ppo_sequence 10 ;;
+  esac
+done
