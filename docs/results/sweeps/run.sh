@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The robustness sweeps of docs/robustness.md: PPC, the committed references and the domain-randomised
-# leader, each perturbation at five levels on held-out seeds (coopenv sweep). Run from the repository
-# root: bash docs/results/sweeps/run.sh [POLICY...]   (default: every policy below; ~70 min on 2 cores)
+# leader on held-out seeds (coopenv sweep): PPC at five levels of each perturbation, 20 episodes a level;
+# the learned leaders at three of them (20 episodes a level, the references 10). Run from the repository
+# root: bash docs/results/sweeps/run.sh [POLICY...]   (default: every policy below; ~2 h on 2 cores)
 set -euo pipefail
 out=docs/results/sweeps
 jobs=${JOBS:-2}
@@ -20,11 +21,21 @@ grid() {  # suite policy name episodes: every perturbation at its five levels
   sweep "$@" com_offset 0.05,0.1,0.15,0.2,0.24 --set mass_range=0.25:0.25
   sweep "$@" base_friction 0.005,0.01,0.015,0.02,0.03
 }
+short() {  # suite policy name episodes: every perturbation at three of its levels (the learned leaders)
+  sweep "$@" slab_force 4,8,12
+  sweep "$@" slab_torque 8,32,64
+  sweep "$@" obs_noise 0.016,0.064,0.128
+  sweep "$@" obs_delay 2,4,8
+  sweep "$@" action_delay 4,8,16
+  sweep "$@" mass_range 0.1,0.2,0.29
+  sweep "$@" com_offset 0.1,0.2,0.24 --set mass_range=0.25:0.25
+  sweep "$@" base_friction 0.005,0.01,0.015
+}
 policies=${*:-"ppc dr ppo"}
 for p in $policies; do
   case $p in
     ppc) grid reach ppc ppc 20; grid sequence ppc ppc 20 ;;
-    dr) grid reach train/reference/dagger_reach_dr dagger_reach_dr 20 ;;
-    ppo) grid reach train/reference/ppo_reach ppo_reach 10; grid sequence train/reference/ppo_sequence ppo_sequence 10 ;;
+    dr) short reach train/reference/dagger_reach_dr dagger_reach_dr 20 ;;
+    ppo) short reach train/reference/ppo_reach ppo_reach 10; short sequence train/reference/ppo_sequence ppo_sequence 10 ;;
   esac
 done
