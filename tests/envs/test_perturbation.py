@@ -79,6 +79,26 @@ def test_a_constant_force_on_the_slab_pushes_it_along_the_force():
     assert shift @ direction / np.linalg.norm(shift) > 0.9
 
 
+def test_a_constant_moment_on_the_slab_turns_it_about_the_moment():
+    from scipy.spatial.transform import Rotation
+
+    turned, moment = [], None
+    for torque in (0.0, 4.0):
+        env, obs = reach_env(slab_torque=torque, slab_force_period=1000.0)
+        for _ in range(10):
+            env.step(np.zeros(6))
+        state = env.unwrapped.episode.sim.scene.payload.state
+        turned.append(state.R.copy())
+        if torque:
+            moment = env.unwrapped.episode.perturbation.torque.value(0.0) / torque
+        env.close()
+    rotation = Rotation.from_matrix(turned[1] @ turned[0].T).as_rotvec()  # world frame, perturbed vs not
+    # the team resists turning with a stiffness K (positive definite, not isotropic: the slab rolls
+    # more easily than it yaws), so the turn K^-1 tau lies on the moment's side: tau . theta > 0
+    assert np.linalg.norm(rotation) > 1e-3
+    assert rotation @ moment / np.linalg.norm(rotation) > 0.5
+
+
 @settings(max_examples=30, deadline=None)
 @given(st.floats(0.1, 20.0), st.floats(0.2, 5.0), st.integers(0, 2**32 - 1))
 def test_the_shapes_keep_their_magnitude_period_and_pulse(magnitude, period, seed):
