@@ -33,7 +33,8 @@ SECONDS = 15.0
 #: (label, mass kg, perturbation)
 CASES = [
     ("no perturbation", 0.05, {}),
-    ("push up 0.2 N from t = 3 s", 0.05, {"slab_force": 0.2, "slab_force_direction": (0, 0, 1), "disturbance_start": 3.0}),
+    ("push up 0.2 N from t = 3 s", 0.05, {"slab_force": 0.2, "slab_force_direction": (0, 0, 1),
+                                          "disturbance_start": 3.0}),
     ("push up 0.2 N from t = 0", 0.05, {"slab_force": 0.2, "slab_force_direction": (0, 0, 1)}),
     ("press down 1 N from t = 3 s", 0.05, {"slab_force": 1.0, "slab_force_direction": (0, 0, -1),
                                            "disturbance_start": 3.0}),

@@ -10,11 +10,12 @@ from ..control import FollowerConfig
 from ..sim import PHYSICS_RATES, WorldConfig
 from ..stl.monitor import REWARD_MODES
 from ..team import TerminationConfig
-from ..team.perturbation import PerturbationConfig
 from ..team.capacity import check_payload
+from ..team.perturbation import PerturbationConfig
 from ..validation import check_int, check_non_negative, check_number, check_positive, is_number
 
-__all__ = ["RandomizationConfig", "PerturbationConfig", "FollowerRoleConfig", "LeaderRoleConfig", "ReleaseConfig", "EnvConfig", "ROLES",
+__all__ = ["RandomizationConfig", "PerturbationConfig", "FollowerRoleConfig", "LeaderRoleConfig", "ReleaseConfig",
+           "EnvConfig", "ROLES",
            "FOLLOWER_ACTIONS", "LEADER_ACTIONS", "FOLLOWER_LAWS", "PHYSICS_RATES"]
 
 #: the agents' roles, as agent names begin

@@ -578,6 +578,22 @@ def result_document(suite: Suite, specs: dict, seeds: list[int], rows: list[dict
     }
 
 
+def read_documents(paths, schema: str = SCHEMA) -> list[dict]:
+    """The JSON documents of ``paths``, each checked for the schema tag (ValueError naming a file
+    that is not readable or not of ``schema``)."""
+    documents = []
+    for path in paths:
+        try:
+            document = json.loads(Path(path).read_text())
+        except (OSError, json.JSONDecodeError) as err:
+            raise ValueError(f"{path}: not a readable JSON file ({err})") from err
+        if not isinstance(document, dict) or document.get("schema") != schema:
+            found = document.get("schema") if isinstance(document, dict) else None
+            raise ValueError(f"{path}: schema {found!r}, expected {schema!r}")
+        documents.append(document)
+    return documents
+
+
 def _check_first_action(suite: Suite, specs: dict, perturbation: dict | None = None) -> None:
     """Resolve the SPEC on the suite's first task and take one step: a factory that fails, returns
     no callable or acts in the wrong shape is refused before any episode runs."""

@@ -26,12 +26,11 @@ from __future__ import annotations
 
 import argparse
 import glob
-import json
 import re
 import sys
 from pathlib import Path
 
-from .benchmark import SCHEMA, SUITES
+from .benchmark import SCHEMA, SUITES, read_documents
 
 __all__ = ["load_results", "table", "table_by_suite", "COLUMNS", "update_document", "main"]
 
@@ -86,16 +85,7 @@ def _interval(summary: dict, key: str, ci: str) -> str:
 
 def load_results(paths) -> list[dict]:
     """The result documents of ``paths``, checked for the schema tag; ValueError naming a file that is not one."""
-    results = []
-    for path in paths:
-        try:
-            document = json.loads(Path(path).read_text())
-        except (OSError, json.JSONDecodeError) as err:
-            raise ValueError(f"{path}: not a readable JSON file ({err})") from err
-        if not isinstance(document, dict) or document.get("schema") != SCHEMA:
-            found = document.get("schema") if isinstance(document, dict) else None
-            raise ValueError(f"{path}: schema {found!r}, expected {SCHEMA!r}")
-        results.append(document)
+    results = read_documents(paths, SCHEMA)
     order = list(SUITES)
     return sorted(results, key=lambda r: (order.index(r["suite"]) if r["suite"] in order else len(order),
                                           r["suite"], COLUMNS["policy"][1](r)))

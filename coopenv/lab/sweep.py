@@ -100,16 +100,7 @@ def breaking_level(document: dict, threshold: float = BREAKING_SATISFACTION) -> 
 def load_sweeps(paths) -> list[dict]:
     """The sweep documents of ``paths`` (ValueError naming a file of another schema), by suite,
     perturbation and policy."""
-    out = []
-    for path in paths:
-        try:
-            document = json.loads(Path(path).read_text())
-        except (OSError, json.JSONDecodeError) as err:
-            raise ValueError(f"{path}: not a readable JSON file ({err})") from err
-        if not isinstance(document, dict) or document.get("schema") != SWEEP_SCHEMA:
-            found = document.get("schema") if isinstance(document, dict) else None
-            raise ValueError(f"{path}: schema {found!r}, expected {SWEEP_SCHEMA!r}")
-        out.append(document)
+    out = benchmark.read_documents(paths, SWEEP_SCHEMA)
     order = list(benchmark.SUITES)
     return sorted(out, key=lambda d: (order.index(d["suite"]) if d["suite"] in order else len(order),
                                       d["perturbation"], _policy(d)))
@@ -194,7 +185,8 @@ def parse_args(argv=None):
     ap = argparse.ArgumentParser(prog="coopenv sweep", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--suite", help="suite id or name (a leader or team suite)")
-    ap.add_argument("--policy", action="append", default=[], help="SPEC, as coopenv benchmark's (repeatable on team suites)")
+    ap.add_argument("--policy", action="append", default=[],
+                    help="SPEC, as coopenv benchmark's (repeatable on team suites)")
     ap.add_argument("--perturb", help="the perturbation swept (a PerturbationConfig field)")
     ap.add_argument("--levels", help="its levels, comma-separated (ascending)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a field fixed at every level")

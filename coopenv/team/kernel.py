@@ -41,7 +41,8 @@ from ..sim.payload import Packed
 from ..spatial import matrix_to_rpy_into, quat_to_matrix_rpy
 
 __all__ = ["team_sense", "team_actuate", "Robots", "Kinematics", "Actuation", "Followers", "Leader", "ObjectState",
-           "Sensing", "MEASURED_SIZE", "Limit", "STATUS_OK", "STATUS_PHYSICS", "STATUS_DROPPED", "STATUS_ORIENTATION", "STATUS_GRASP",
+           "Sensing", "MEASURED_SIZE", "Limit", "STATUS_OK", "STATUS_PHYSICS", "STATUS_DROPPED", "STATUS_ORIENTATION",
+           "STATUS_GRASP",
            "STATUS_SINGULAR_JACOBIAN", "TRACE_SIZE", "STATUS_REASONS", "TERMINATION_REASONS"]
 
 STATUS_OK, STATUS_PHYSICS, STATUS_DROPPED, STATUS_ORIENTATION, STATUS_GRASP = 0, 1, 2, 3, 4

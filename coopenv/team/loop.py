@@ -38,6 +38,7 @@ from ..spatial import rpy_to_matrix
 from .config import SimulationConfig, TerminationConfig
 from .kernel import (
     LIMITS_SIZE,
+    MEASURED_SIZE,
     STATUS_OK,
     STATUS_PHYSICS,
     STATUS_SINGULAR_JACOBIAN,
@@ -47,7 +48,6 @@ from .kernel import (
     Kinematics,
     Leader,
     Limit,
-    MEASURED_SIZE,
     ObjectState,
     Robots,
     Sensing,
@@ -414,7 +414,8 @@ class CoopSimulation:
         try:
             for k in range(steps):
                 n = n0 + k
-                status = sense(n * dt, trace, n, robots, kinematics, obj_state, followers, sensing) if k > 0 else STATUS_OK
+                status = (sense(n * dt, trace, n, robots, kinematics, obj_state, followers, sensing) if k > 0
+                          else STATUS_OK)
                 if status != STATUS_PHYSICS:
                     if act is not None:  # a Python policy (compiled is then the empty leader)
                         W[nf] = act(obs[nf])

@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, fields, replace
+from typing import Any
 
 import numpy as np
 import pybullet as pb
@@ -132,7 +133,8 @@ class PerturbationConfig:
             v = np.asarray(d, dtype=float) if isinstance(d, (tuple, list)) and len(d) == 3 and all(map(is_number, d)) \
                 else None
             if v is None or not np.all(np.isfinite(v)) or np.linalg.norm(v) == 0:
-                raise ValueError(f"perturbation.slab_force_direction must be three finite numbers, not all 0, got {d!r}")
+                raise ValueError(f"perturbation.slab_force_direction must be three finite numbers, not all 0, "
+                                 f"got {d!r}")
             object.__setattr__(self, "slab_force_direction", tuple(float(x) for x in v / np.linalg.norm(v)))
         if self.com_offset >= 0.25:
             raise ValueError(f"perturbation.com_offset must be below 0.25 m (inside the slab), got {self.com_offset!r}")
@@ -161,7 +163,8 @@ class PerturbationConfig:
     def summary(self) -> dict:
         """The fields that differ from the defaults (what a results file records)."""
         default = PerturbationConfig()
-        return {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) != getattr(default, f.name)}
+        return {f.name: getattr(self, f.name) for f in fields(self)
+                if getattr(self, f.name) != getattr(default, f.name)}
 
 
 def noise_std(config: PerturbationConfig) -> np.ndarray:
@@ -181,7 +184,7 @@ _DELAYS = ("obs_delay", "action_delay")
 
 def draw_levels(config: PerturbationConfig, rng: np.random.Generator) -> PerturbationConfig:
     """One episode's levels under ``randomize_levels`` (the draws in a fixed order)."""
-    drawn = {name: float(rng.uniform(0.0, getattr(config, name))) for name in _MAGNITUDES}
+    drawn: dict[str, Any] = {name: float(rng.uniform(0.0, getattr(config, name))) for name in _MAGNITUDES}
     drawn.update({name: int(rng.integers(0, getattr(config, name) + 1)) for name in _DELAYS})
     return replace(config, randomize_levels=False, **drawn)
 
@@ -199,7 +202,8 @@ class _Shape:
                  direction: tuple | None = None):
         self.magnitude, self.shape = float(magnitude), config.slab_force_shape
         self._direction = None if direction is None else np.asarray(direction, dtype=float)
-        self.period, self.pulse, self.start = config.slab_force_period, config.impulse_duration, config.disturbance_start
+        self.period, self.pulse = config.slab_force_period, config.impulse_duration
+        self.start = config.disturbance_start
         self._rng = rng
         self._periods: list[tuple[np.ndarray, float]] = []  # (direction, impulse onset) of each period
 
@@ -247,7 +251,7 @@ class EpisodePerturbation:
         force_rng, torque_rng, self._noise_rng = rng.spawn(3)
         self.force = _Shape(config.slab_force, config, force_rng, config.slab_force_direction)
         self.torque = _Shape(config.slab_torque, config, torque_rng)
-        self._sim = None
+        self._sim: Any = None  # the CoopSimulation of attach()
 
     def attach(self, sim, control_substeps: int) -> None:
         """Apply the episode's friction and sensing to ``sim`` (a :class:`~coopenv.team.CoopSimulation`
