@@ -464,7 +464,9 @@ def _team_episode(suite: Suite, seed: int, specs: dict, perturbation: dict | Non
         else:
             learned[role] = _FactoryRole(spec.target)
     config["baseline_roles"] = []  # every robot an agent; the roles not learned act by the paper's controllers
-    return team.run_episode(config, seed, learned or None)
+    row = team.run_episode(config, seed, learned or None)
+    row["failure_reason"] = failure_reason(row)
+    return row
 
 
 #: the env fields that belong to a learned role's interface (its action and observation), taken from its run

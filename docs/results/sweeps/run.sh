@@ -31,11 +31,16 @@ short() {  # suite policy name episodes: every perturbation at three of its leve
   sweep "$@" com_offset 0.1,0.2,0.24 --set mass_range=0.25:0.25
   sweep "$@" base_friction 0.005,0.01,0.015
 }
-policies=${*:-"ppc dr ppo"}
+policies=${*:-"ppc dr ppo team"}
 for p in $policies; do
   case $p in
     ppc) grid reach ppc ppc 20; grid sequence ppc ppc 20 ;;
     dr) short reach train/reference/dagger_reach_dr dagger_reach_dr 20 ;;
+    team) for policy in ppc follower=train/reference/rllib_followers; do
+            name=${policy##*/}; name=${name#follower=}
+            sweep team-reach "$policy" "$name" 10 slab_force 4,8
+            sweep team-reach "$policy" "$name" 10 obs_noise 0.016,0.064
+          done ;;
     ppo) short reach train/reference/ppo_reach ppo_reach 10; short sequence train/reference/ppo_sequence ppo_sequence 10 ;;
   esac
 done
