@@ -10,7 +10,8 @@ glob relative to the repository root (the folder holding ``pyproject.toml`` abov
 and optionally ``columns=a,b`` (the flat table's, :data:`COLUMNS`) or ``by=suite`` (one row a
 suite, PPC beside the learned policies; ``suites=a/v1,b/v1`` to choose them) or ``by=sweep`` (the
 files are ``coopenv sweep``'s: one row a sweep, its breaking level and why,
-:func:`coopenv.lab.sweep.sweep_table`):
+:func:`coopenv.lab.sweep.sweep_table`) or ``by=levels`` (sweep files' policies side by side at the
+levels they share, :func:`coopenv.lab.sweep.levels_table`):
 
     <!-- coopenv report: docs/results/*.json -->
     ...the table...
@@ -134,8 +135,8 @@ def _is_builtin(result: dict) -> bool:
 
 _BLOCK = re.compile(r"(<!-- coopenv report: (?P<glob>[^ ]+)(?P<options>(?: \w+=[\w,/.-]+)*) -->\n)"
                     r"(?P<body>.*?)(<!-- end coopenv report -->)", re.S)
-#: what a marker may set: columns=a,b (the flat table's), by=suite (one row a suite) or by=sweep (sweep
-#: files' breaking levels), suites=a/v1,b/v1
+#: what a marker may set: columns=a,b (the flat table's), by=suite (one row a suite), by=sweep or
+#: by=levels (sweep files' breaking levels, or policies side by side), suites=a/v1,b/v1
 MARKER_OPTIONS = ("columns", "by", "suites")
 
 
@@ -161,10 +162,11 @@ def update_document(path: str | Path) -> tuple[str, str]:
         unknown = sorted(set(options) - set(MARKER_OPTIONS))
         if unknown:
             raise ValueError(f"{path}: report marker options {unknown}: expected some of {MARKER_OPTIONS}")
-        if options.get("by") == "sweep":
-            from .sweep import load_sweeps, sweep_table
+        if options.get("by") in ("sweep", "levels"):
+            from .sweep import levels_table, load_sweeps, sweep_table
 
-            return match.group(1) + sweep_table(load_sweeps(files)) + match.group(5)
+            make = sweep_table if options["by"] == "sweep" else levels_table
+            return match.group(1) + make(load_sweeps(files)) + match.group(5)
         results = load_results(files)
         if options.get("by") == "suite":
             suites = options["suites"].split(",") if "suites" in options else None

@@ -13,7 +13,8 @@ and per level the benchmark's summary, the count of each failure reason
 (:func:`coopenv.lab.benchmark.failure_reason`) and the episode rows. The **breaking level** is the
 lowest level at which satisfaction falls below :data:`BREAKING_SATISFACTION` (95 %), given with the
 reasons of its failed episodes; none when every level holds. Reports read the files
-(``<!-- coopenv report: GLOB by=sweep -->`` in a document, ``coopenv report --update``).
+(``<!-- coopenv report: GLOB by=sweep -->`` in a document for the breaking levels, ``by=levels`` for
+the policies side by side at the levels they share; ``coopenv report --update``).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from . import benchmark
 from .benchmark import parse_perturbation, perturbation_value, resolve_suite
 
 __all__ = ["SWEEP_SCHEMA", "BREAKING_SATISFACTION", "run_sweep", "breaking_level", "load_sweeps", "sweep_table",
-           "curves_figure", "main"]
+           "levels_table", "curves_figure", "main"]
 
 SWEEP_SCHEMA = "coopenv.sweep/1"
 #: satisfaction below this at a level breaks the policy there
@@ -127,6 +128,25 @@ def sweep_table(documents: list[dict]) -> str:
         lines.append(f"| `{d['suite']}` | {d['perturbation']}{fixed} | {_policy(d)} | "
                      f"{d['levels'][0]['summary']['episodes']} | {cells} | "
                      f"{_level(b['level']) if b else 'holds'} | {why} |")
+    return "\n".join(lines) + "\n"
+
+
+def levels_table(documents: list[dict]) -> str:
+    """A markdown table, one row a (suite, perturbation, level) that more than one policy was run at,
+    one column a policy: its satisfaction and robustness mean there (policies side by side)."""
+    policies = list(dict.fromkeys(_policy(d) for d in documents))
+    cells: dict = {}
+    for d in documents:
+        for e in d["levels"]:
+            s = e["summary"]
+            cells.setdefault((d["suite"], d["perturbation"], e["level"]), {})[_policy(d)] = (
+                f"{s.get('satisfaction_rate', float('nan')):.0%}, {s.get('robustness_mean', float('nan')):.3f}")
+    lines = ["| suite | perturbation | level | " + " | ".join(f"{p}: satisfied, robustness" for p in policies) + " |",
+             "|---|---|---|" + "---|" * len(policies)]
+    for (suite, name, level), row in cells.items():
+        if len(row) > 1:
+            lines.append(f"| `{suite}` | {name} | {_level(level)} | " + " | ".join(row.get(p, "-") for p in policies)
+                         + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -68,6 +68,14 @@ def test_the_breaking_level_is_the_first_below_95_percent_with_its_reasons():
     assert "| 4 | limit reached 10 |" in table and "| holds | - |" in table and "1: 100%, 2: 95%, 4: 50%" in table
 
 
+def test_the_levels_table_puts_the_policies_side_by_side_where_they_share_a_level():
+    table = sweep.levels_table([synthetic((1.0, 0.95, 0.5)), synthetic((1.0, 0.9, 0.2), spec="zeros")])
+    assert "| ppc: satisfied, robustness | zeros: satisfied, robustness |" in table
+    assert "| `reach/v1` | slab_force | 4 | 50%, 0.050 | 20%, 0.020 |" in table
+    alone = synthetic((1.0, 1.0, 1.0), name="obs_delay")
+    assert "obs_delay" not in sweep.levels_table([synthetic((1.0, 1.0, 1.0)), alone])  # one policy: no row
+
+
 def test_a_document_marker_regenerates_the_breaking_table(tmp_path):
     (tmp_path / "pyproject.toml").write_text("")
     (tmp_path / "s.json").write_text(json.dumps(synthetic((1.0, 0.8, 0.5))))
