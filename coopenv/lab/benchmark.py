@@ -326,9 +326,9 @@ ESTIMATE_TOLERANCE = 0.25
 
 def failure_reason(row: dict) -> str | None:
     """Why the episode of ``row`` was not satisfied (None: it was), the first that applies: the
-    termination's reason (a torn grasp, a drop...); ``limit_reached``, the funnel left and the
-    leader's force at its limit at some step (prescribed performance holds only while the control
-    stays within its limits); ``estimate_wrong``, the followers' weight estimate off by more than
+    termination's reason (a torn grasp, a drop...); ``limit_reached``, the leader's force at its
+    limit at a step where the object was outside its funnel (prescribed performance holds only while
+    the control stays within its limits); ``estimate_wrong``, the followers' weight estimate off by more than
     :data:`ESTIMATE_TOLERANCE` at the end (they then push the object up or down themselves; under
     the paper's law (13) the estimate also takes in any steady vertical force from outside);
     ``funnel_violated_below_limit``, the funnel left with the force never at its limit and the
@@ -339,7 +339,7 @@ def failure_reason(row: dict) -> str | None:
     if row.get("termination"):
         return str(row["termination"])
     violated = row.get("violation_rate", 0.0) > 0
-    if violated and row.get("saturation_rate", 0.0) > 0:
+    if violated and row.get("saturated_outside_rate", 0.0) > 0:
         return "limit_reached"
     error = row.get("estimate_error")
     if isinstance(error, float) and math.isfinite(error) and abs(error) > ESTIMATE_TOLERANCE:
@@ -432,8 +432,10 @@ def run_leader_episode(env_id: str, seed: int, spec: PolicySpec, env_kwargs: dic
         "effort_N": float(np.mean(np.linalg.norm(F, axis=1))), "reach_times": reach_times,
         # the least clearance kept from the task's obstacles / inside its corridors (m; None: it has none)
         "constraint_margin": margin, "constraint_cost": None if margin is None else float(margin < 0.0),
-        # the steps with a force component at the leader's limit; the team's weight estimate's error
+        # the steps with a force component at the leader's limit (of them, those outside the funnel);
+        # the team's weight estimate's error
         "saturation_rate": float(np.mean(saturated)),
+        "saturated_outside_rate": float(np.mean(saturated & (ratio >= 1.0))),
         "estimate_error": float(sum(estimates) / info["object_mass"] - 1.0) if estimates else None,
         "wall_seconds": wall, "trace": {"t": t, "p": P, "target": T, "gamma": G},
     }

@@ -58,7 +58,8 @@ def check_perturbation(suite, perturbation: dict) -> None:
 
 
 def _text(value) -> str:
-    return f"{value[0]}:{value[1]}" if isinstance(value, tuple) else str(value)
+    """A field's value as ``--perturb``/``--set`` takes it (a pair, a tuple or a JSON list, as LOW:HIGH)."""
+    return ":".join(f"{v:g}" for v in value) if isinstance(value, (tuple, list)) else str(value)
 
 
 def run_sweep(suite, specs: dict, name: str, levels: list, fixed: dict, seeds: list[int], jobs: int = 1,

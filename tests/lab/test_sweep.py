@@ -26,7 +26,7 @@ def test_perturb_items_become_a_validated_perturbation_naming_the_bad_field():
 
 def row(**fields):
     base = {"satisfied": False, "termination": None, "violation_rate": 0.0, "saturation_rate": 0.0,
-            "estimate_error": 0.0}
+            "saturated_outside_rate": 0.0, "estimate_error": 0.0}
     return {**base, **fields}
 
 
@@ -34,10 +34,13 @@ def test_each_failure_reason_is_read_from_the_episode_in_order():
     assert failure_reason(row(satisfied=True)) is None
     assert failure_reason({"no_baseline": "no plan", "satisfied": False}) is None
     assert failure_reason(row(termination="grasp_broken", estimate_error=3.0)) == "grasp_broken"
-    assert failure_reason(row(estimate_error=-0.5, violation_rate=0.2, saturation_rate=0.1)) == "limit_reached"
+    outside = {"violation_rate": 0.2, "saturation_rate": 0.1, "saturated_outside_rate": 0.05}
+    assert failure_reason(row(estimate_error=-0.5, **outside)) == "limit_reached"
     assert failure_reason(row(estimate_error=-0.5, violation_rate=0.2)) == "estimate_wrong"
     assert failure_reason(row(estimate_error=0.5)) == "estimate_wrong"
-    assert failure_reason(row(violation_rate=0.2, saturation_rate=0.1)) == "limit_reached"
+    assert failure_reason(row(**outside)) == "limit_reached"
+    # at the limit only while inside the funnel: the funnel was left below it
+    assert failure_reason(row(violation_rate=0.2, saturation_rate=0.1)) == "funnel_violated_below_limit"
     assert failure_reason(row(saturation_rate=0.1)) == "robustness_not_positive"
     assert failure_reason(row(violation_rate=0.2)) == "funnel_violated_below_limit"
     assert failure_reason(row()) == "robustness_not_positive"
@@ -112,7 +115,9 @@ def test_a_sweep_runs_the_suite_at_each_level_and_records_why_episodes_failed(tm
         (episode,) = entry["episodes"]
         assert episode["failure_reason"] in (*FAILURE_REASONS, "object_dropped", "grasp_broken")
         assert entry["reasons"] == {episode["failure_reason"]: 1}
-        assert 0.0 <= episode["saturation_rate"] <= 1.0 and math.isfinite(episode["estimate_error"])
+        assert 0.0 <= episode["saturated_outside_rate"] <= episode["saturation_rate"] <= 1.0
+        assert 0.0 <= episode["saturated_outside_rate"] <= episode["violation_rate"]
+        assert math.isfinite(episode["estimate_error"])
     assert document["levels"][0]["episodes"][0]["robustness"] != document["levels"][1]["episodes"][0]["robustness"]
 
 
