@@ -23,7 +23,7 @@ grid() {  # suite policy name episodes: every perturbation at its five levels
 }
 short() {  # suite policy name episodes: every perturbation at three of its levels (the learned leaders)
   sweep "$@" slab_force 4,8,12
-  sweep "$@" slab_torque 8,32,64
+  sweep "$@" slab_torque 4,8,16
   sweep "$@" obs_noise 0.016,0.064,0.128
   sweep "$@" obs_delay 2,4,8
   sweep "$@" action_delay 4,8,16
@@ -31,11 +31,12 @@ short() {  # suite policy name episodes: every perturbation at three of its leve
   sweep "$@" com_offset 0.1,0.2,0.24 --set mass_range=0.25:0.25
   sweep "$@" base_friction 0.005,0.01,0.015
 }
-policies=${*:-"ppc dr ppo team"}
+policies=${*:-"ppc dr dr2 ppo team"}
 for p in $policies; do
   case $p in
     ppc) grid reach ppc ppc 20; grid sequence ppc ppc 20 ;;
     dr) short reach train/reference/dagger_reach_dr dagger_reach_dr 20 ;;
+    dr2) short reach train/reference/dagger_reach_dr2 dagger_reach_dr2 20 ;;
     team) for policy in ppc follower=train/reference/rllib_followers; do
             name=${policy##*/}; name=${name#follower=}
             sweep team-reach "$policy" "$name" 10 slab_force 4,8
