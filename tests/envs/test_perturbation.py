@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import coopenv  # noqa: F401  (registers the environments)
+import coopenv  # (registers the environments)
 from coopenv.control.observation import LEADER_LAYOUT
 from coopenv.envs import baseline_leader
 from coopenv.envs.config import EnvConfig, RandomizationConfig
@@ -238,3 +238,42 @@ def test_a_mass_range_beyond_the_teams_capacity_or_given_twice_is_refused():
         EnvConfig(perturbation={"mass_range": (0.1, 5.0)})
     with pytest.raises(ValueError, match="give one"):
         EnvConfig(perturbation={"mass_range": (0.05, 0.1)}, randomization=RandomizationConfig(mass_range=(0.05, 0.1)))
+
+
+def test_one_env_reset_twice_with_one_seed_gives_the_same_perturbed_episode():
+    env = gym.make("CoopManipReach-v0", task_seed=10003,
+                   perturbation={"slab_force": 2.0, "obs_noise": 0.002, "obs_delay": 1, "slab_force_shape": "impulse"})
+    runs = []
+    for _ in range(2):
+        obs, _ = env.reset(seed=7)
+        trajectory = [obs]
+        for _ in range(15):
+            obs, *_ = env.step(np.full(6, 0.05))
+            trajectory.append(obs)
+        runs.append(np.array(trajectory))
+    env.reset()  # an unseeded reset goes on drawing: another perturbed episode
+    for _ in range(15):
+        obs, *_ = env.step(np.full(6, 0.05))
+    env.close()
+    assert np.array_equal(runs[0], runs[1])
+    assert not np.array_equal(obs, runs[0][-1])
+
+
+def test_the_parallel_env_takes_a_perturbation_for_its_agents_and_its_followers_law():
+    penv = coopenv.parallel_env(task="reach", n_followers=2, perturbation={"obs_noise": 0.003, "action_delay": 1})
+    obs, _ = penv.reset(seed=10003)
+    episode = penv.episode
+    p_o = LEADER_LAYOUT.slice("p_o")  # where FOLLOWER_LAYOUT has it too
+    errors = []
+    for _ in range(10):
+        obs, *_ = penv.step({a: np.zeros(penv.action_space(a).shape) for a in penv.agents})
+        errors.append(obs["follower_0"][p_o] - episode.sim.scene.payload.state.p)
+    first = dict(obs)
+    penv.close()
+    assert 0.5 * 0.003 < np.std(errors) < 2 * 0.003  # the followers' rows (and so their law) are noisy
+    again = coopenv.parallel_env(task="reach", n_followers=2, perturbation={"obs_noise": 0.003, "action_delay": 1})
+    again.reset(seed=10003)
+    for _ in range(10):
+        obs, *_ = again.step({a: np.zeros(again.action_space(a).shape) for a in again.agents})
+    again.close()
+    assert all(np.array_equal(obs[a], first[a]) for a in obs)

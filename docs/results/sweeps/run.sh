@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The robustness sweeps of docs/robustness.md: PPC, the committed references and the domain-randomised
 # leader on held-out seeds (coopenv sweep): PPC at five levels of each perturbation, 20 episodes a level;
-# the learned leaders at three of them (20 episodes a level, the references 10). Run from the repository
-# root: bash docs/results/sweeps/run.sh [POLICY...]   (default: every policy below; ~2 h on 2 cores)
+# the learned leaders at three of them (20 episodes a level, the references 10); ``team`` (not in the
+# default) PPC and the learned followers on team-reach. Run from the repository root:
+# bash docs/results/sweeps/run.sh [POLICY...]   (default: every policy below; ~2 h on 2 cores)
 set -euo pipefail
 out=docs/results/sweeps
 jobs=${JOBS:-2}
@@ -31,7 +32,7 @@ short() {  # suite policy name episodes: every perturbation at three of its leve
   sweep "$@" com_offset 0.1,0.2,0.24 --set mass_range=0.25:0.25
   sweep "$@" base_friction 0.005,0.01,0.015
 }
-policies=${*:-"ppc dr dr2 ppo team"}
+policies=${*:-"ppc dr dr2 ppo"}
 for p in $policies; do
   case $p in
     ppc) grid reach ppc ppc 20; grid sequence ppc ppc 20 ;;
