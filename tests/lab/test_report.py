@@ -66,7 +66,8 @@ def test_check_fails_on_a_stale_table_and_update_regenerates_it(tmp_path):
 
 
 def test_the_readme_and_the_docs_tables_are_what_the_committed_results_make():
-    assert report.main(["--check", str(ROOT / "README.md"), str(ROOT / "docs" / "benchmark.md")]) == 0
+    assert report.main(["--check", str(ROOT / "README.md"), str(ROOT / "docs" / "benchmark.md"),
+                        str(ROOT / "docs" / "robustness.md")]) == 0
     for page in (ROOT / "README.md", ROOT / "docs" / "benchmark.md"):
         assert "<!-- coopenv report: docs/results/*.json" in page.read_text(), page
 
