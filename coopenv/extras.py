@@ -23,6 +23,10 @@ EXTRAS = {
     "minari": "datasets",
     "h5py": "datasets",
     "matplotlib": "plot",
+    "torchrl": "marl",
+    "tensordict": "marl",
+    "benchmarl": "marl",
+    "supersuit": "marl",
 }
 
 

@@ -14,7 +14,8 @@ import importlib.abc
 import importlib.util
 import sys
 
-__all__ = ["ENTRY_POINT", "VARIANTS", "FAMILY_ENV_IDS", "FORMULA_ENV_ID", "VERSION_HISTORY", "register_envs",
+__all__ = ["ENTRY_POINT", "VARIANTS", "MAX_EPISODE_STEPS", "FAMILY_ENV_IDS", "FORMULA_ENV_ID", "VERSION_HISTORY",
+           "register_envs",
            "register_when_gymnasium_loads"]
 
 ENTRY_POINT = "coopenv.envs.leader_env:CoopManipEnv"
@@ -44,6 +45,14 @@ VARIANTS: dict[str, dict[str, object]] = {
     "CoopManipUntil-v0": {"task": "until", **_BEYOND},
     "CoopManipMix-v0": {"task": "mix", **_BEYOND},
 }
+
+#: ``max_episode_steps`` of the ids whose horizon the task fixes: the paper's task, 350 s at the
+#: default 20 Hz control rate (12 physics steps of 1/240 s). The families draw their horizon per
+#: task seed (15-45 s), so their ids have none: the env truncates each episode at its own horizon
+#: (``info["truncated_by_horizon"]``). An explicit ``control_substeps`` changes the steps of 350 s:
+#: pass ``max_episode_steps=round(350 / control_dt)`` to ``gymnasium.make`` with it (the env cannot
+#: see the TimeLimit gymnasium puts around it).
+MAX_EPISODE_STEPS = {"CoopManip-v1": 7000, "CoopManip-v0": 7000}
 
 #: the id a formula of the user's runs on (``gymnasium.make(FORMULA_ENV_ID, task="...")``)
 FORMULA_ENV_ID = "CoopManip-v1"
@@ -93,7 +102,8 @@ def register_envs() -> None:
 
     for env_id, kwargs in VARIANTS.items():
         if env_id not in gymnasium.registry:
-            gymnasium.register(id=env_id, entry_point=ENTRY_POINT, kwargs=dict(kwargs), disable_env_checker=False)
+            gymnasium.register(id=env_id, entry_point=ENTRY_POINT, kwargs=dict(kwargs), disable_env_checker=False,
+                               max_episode_steps=MAX_EPISODE_STEPS.get(env_id))
 
 
 class _AfterGymnasiumImport(importlib.abc.MetaPathFinder):

@@ -75,7 +75,7 @@ def soak_leader_env(steps: int, seed: int) -> dict:
     import gymnasium as gym
 
     import coopenv  # noqa: F401  (registers the ids)
-    from coopenv.envs import RandomizationConfig
+    from coopenv.envs import RandomizationConfig, termination_reason
 
     env = gym.make("CoopManipReach-v0", randomization=RandomizationConfig(**RANDOMIZATION))
     env.action_space.seed(seed)
@@ -86,7 +86,7 @@ def soak_leader_env(steps: int, seed: int) -> dict:
 
     def step():
         obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
-        return [obs], [reward], terminated or truncated, info["termination_reason"]
+        return [obs], [reward], terminated or truncated, termination_reason(info)
 
     try:
         return _soak(step, reset, steps)
@@ -95,7 +95,7 @@ def soak_leader_env(steps: int, seed: int) -> dict:
 
 
 def soak_parallel_env(steps: int, seed: int) -> dict:
-    from coopenv.envs import RandomizationConfig, parallel_env
+    from coopenv.envs import RandomizationConfig, parallel_env, termination_reason
 
     env = parallel_env(task="reach", randomization=RandomizationConfig(**RANDOMIZATION))
     for i, agent in enumerate(env.possible_agents):
@@ -109,7 +109,7 @@ def soak_parallel_env(steps: int, seed: int) -> dict:
         actions = {a: env.action_space(a).sample() for a in env.agents}
         obs, rewards, terms, truncs, infos = env.step(actions)
         done = not env.agents
-        reason = next(iter(infos.values()))["termination_reason"] if infos else None
+        reason = termination_reason(next(iter(infos.values()))) if infos else None
         return list(obs.values()), list(rewards.values()), done, reason
 
     try:

@@ -48,6 +48,7 @@ def run_case(request) -> dict:
     import gymnasium as gym
 
     import coopenv  # noqa: F401  (registers the environments)
+    from coopenv.envs import termination_reason
 
     label, mass, perturbation, law = request
     perturbation = {**perturbation, "mass_range": (mass, mass)}
@@ -65,7 +66,7 @@ def run_case(request) -> dict:
     carried = np.array([g.force_on_object()[2] / GRAVITY for g in scene.grasps[:len(estimates)]])
     drift = float(scene.payload.state.p[2] - start[2])
     env.close()
-    return {"case": label, "law": law, "mass": mass, "t": info["t"], "termination": info["termination_reason"],
+    return {"case": label, "law": law, "mass": mass, "t": info["t"], "termination": termination_reason(info),
             "team_estimate_error": float(estimates.sum() / mass - 1.0),
             "follower_estimate_error": float(np.max(np.abs(estimates - carried)) / (mass / len(estimates))),
             "estimates": estimates.tolist(), "carried": carried.tolist(), "height_change_mm": 1000 * drift}

@@ -31,7 +31,7 @@ def episode(env_id: str, seed: int, physics_hz: int, solver_iterations: int | No
     import gymnasium as gym
 
     import coopenv  # noqa: F401
-    from coopenv.envs import baseline_leader
+    from coopenv.envs import baseline_leader, termination_reason
     from coopenv.sim import WorldConfig
 
     env = gym.make(env_id, task_seed=seed, physics_hz=physics_hz,
@@ -47,9 +47,9 @@ def episode(env_id: str, seed: int, physics_hz: int, solver_iterations: int | No
     wall = time.perf_counter() - t0
     env.close()
     return {"seed": seed, "physics_hz": physics_hz, "solver_iterations": env.unwrapped.config.world.iterations,
-            "termination": info["termination_reason"], "t_end": float(info["t"]),
+            "termination": termination_reason(info), "t_end": float(info["t"]),
             "robustness": float(info["robustness"]), "max_grasp_error_mm": 1e3 * float(worst),
-            "wall_seconds": wall, "satisfied": bool(info["robustness"] > 0 and info["termination_reason"] is None
+            "wall_seconds": wall, "satisfied": bool(info["robustness"] > 0 and termination_reason(info) is None
                                                     and info["robustness_final"])}
 
 

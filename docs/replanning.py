@@ -46,7 +46,7 @@ def pushed_episode(family: str, seed: int, replanning: bool, push_until: float) 
     import gymnasium as gym
 
     import coopenv  # noqa: F401
-    from coopenv.envs import ReplanningLeader, baseline_leader
+    from coopenv.envs import ReplanningLeader, baseline_leader, termination_reason
     from coopenv.stl.planning import constraint_margins
 
     env = gym.make(ENV_IDS[family])
@@ -68,7 +68,7 @@ def pushed_episode(family: str, seed: int, replanning: bool, push_until: float) 
     return {"family": family, "seed": seed, "leader": "replanning" if replanning else "plan",
             "robustness": float(info["robustness"]), "satisfied": bool(info["robustness"] > 0),
             "obstacle_margin": min(margins.values()) if margins else None,
-            "replans": int(getattr(leader, "replans", 0)), "termination": info.get("termination_reason")}
+            "replans": int(getattr(leader, "replans", 0)), "termination": termination_reason(info)}
 
 
 def main(argv=None) -> int:

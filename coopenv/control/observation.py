@@ -9,11 +9,14 @@ All vectors are in the world frame unless named otherwise; angles are roll-pitch
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 __all__ = [
+    "FIELD_BOUNDS",
+    "ANGLE_FIELDS",
     "check_agent_observation",
     "ObservationLayout",
     "AGENT_FIELDS",
@@ -61,6 +64,23 @@ FIELD_MEANINGS = {
     "robustness_hold": "leaders only: robustness if the last sample were held, clipped",
 }
 ROBUSTNESS_CLIP = 10.0
+_RPY_LOW, _RPY_HIGH = (-math.pi, -0.5 * math.pi, -math.pi), (math.pi, 0.5 * math.pi, math.pi)
+#: (low, high) of each field whose quantity has a bound; every other field is unbounded: positions
+#: and twists are physical quantities the model does not bound (an episode ends on a failure, not
+#: at a limit), the grasp offset depends on the object and the team, a target on the formula.
+#: Angles are roll-pitch-yaw as the kernel reads them (pitch in [-pi/2, pi/2]); under measurement
+#: noise on angles (``perturbation.obs_noise_angle``) they are unbounded too (Gaussian noise).
+FIELD_BOUNDS: dict[str, tuple] = {
+    "t": (0.0, math.inf),
+    "eta_o": (_RPY_LOW, _RPY_HIGH),
+    "ee_eta": (_RPY_LOW, _RPY_HIGH),
+    "time_to_deadline": (0.0, math.inf),
+    "gamma": (0.0, math.inf),
+    "robustness_interval": (-ROBUSTNESS_CLIP, ROBUSTNESS_CLIP),
+    "robustness_hold": (-ROBUSTNESS_CLIP, ROBUSTNESS_CLIP),
+}
+#: The fields that are measured angles (their bounds hold only without angle noise).
+ANGLE_FIELDS = ("eta_o", "ee_eta")
 
 
 @dataclass(frozen=True)
@@ -92,6 +112,15 @@ class ObservationLayout:
         for name, _ in self.fields:
             obs[self._slices[name]] = values[name]
         return obs
+
+    def bounds(self, noisy_angles: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high) of the layout's vector from :data:`FIELD_BOUNDS` (infinite elsewhere);
+        ``noisy_angles``: the measured angles carry Gaussian noise, so they are unbounded."""
+        low, high = np.full(self.size, -math.inf), np.full(self.size, math.inf)
+        for name, (lo, hi) in FIELD_BOUNDS.items():
+            if name in self._slices and not (noisy_angles and name in ANGLE_FIELDS):
+                low[self._slices[name]], high[self._slices[name]] = lo, hi
+        return low, high
 
     def check(self, obs, who: str = "policy") -> np.ndarray:
         """obs as a float64 array, after checking its shape and that it is finite (ValueError)."""

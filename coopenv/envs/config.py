@@ -24,6 +24,8 @@ ROLES = ("follower", "leader")
 FOLLOWER_ACTIONS = ("residual", "damping", "wrench")
 #: what a leader agent's action can mean (see :attr:`EnvConfig.leader_action`)
 LEADER_ACTIONS = ("wrench", "force")
+#: the observations' dtypes on offer (EnvConfig.observation_dtype)
+OBSERVATION_DTYPES = ("float64", "float32")
 #: the followers' adaptive law (see :attr:`EnvConfig.follower_law`)
 FOLLOWER_LAWS = ("band", "band_v02", "projected", "paper")
 #: the environments' control rate (Hz) when ``control_substeps`` is left to follow the physics rate
@@ -366,6 +368,9 @@ class EnvConfig:
             its fields; default none, the unperturbed episode bit for bit). Drawn from a generator
             spawned off the reset seed's: a seed's task and start are those of its unperturbed
             episode. Its ``mass_range`` and ``randomization.mass_range`` are one draw: give one.
+        observation_dtype: ``"float64"`` (default: the simulation's own numbers) or ``"float32"``:
+            the observation spaces', observations' and ``state()``'s dtype, for learners whose
+            networks take float32 (BenchMARL, TorchRL); the episode is the same, only cast.
     """
 
     task: str = "paper"
@@ -403,6 +408,7 @@ class EnvConfig:
     release: ReleaseConfig = field(default_factory=ReleaseConfig)
     leader_start_delay: float = 0.0
     perturbation: PerturbationConfig = field(default_factory=PerturbationConfig)
+    observation_dtype: str = "float64"
 
     def __post_init__(self):
         object.__setattr__(self, "perturbation", _nested(self.perturbation, PerturbationConfig, "perturbation"))
@@ -420,6 +426,8 @@ class EnvConfig:
             raise ValueError(f"leader_action must be one of {LEADER_ACTIONS}, got {self.leader_action!r}")
         check_number("damping_range", self.damping_range, low=1.0)
         check_non_negative("leader_start_delay", self.leader_start_delay)
+        if self.observation_dtype not in OBSERVATION_DTYPES:
+            raise ValueError(f"observation_dtype must be one of {OBSERVATION_DTYPES}, got {self.observation_dtype!r}")
         roles = self.baseline_roles
         if isinstance(roles, str) or not all(r in ROLES for r in roles):
             raise ValueError(f"baseline_roles must be a tuple of roles from {ROLES}, got {roles!r}")

@@ -12,7 +12,7 @@ import pybullet as pb
 from ..control.leader import default_leader_config
 from ..control.observation import FOLLOWER_LAYOUT, LEADER_LAYOUT, ROBUSTNESS_CLIP
 from ..sim import Scene, SceneConfig
-from ..stl import EVAL_SEED_START, RobustnessReward, Task, make_task, paper_funnel_schedule
+from ..stl import EVAL_SEED_START, ConstraintCost, RobustnessReward, Task, make_task, paper_funnel_schedule
 from ..stl.features import PredicateFeatures
 from ..stl.funnels import FragmentError, FunnelSchedule
 from ..stl.planning import Plan, PlanConfig
@@ -23,6 +23,7 @@ from ..team.perturbation import ActionDelay, EpisodePerturbation
 from ..team.roles import FollowerSignals, follower_signals
 from ..teleop.overlay import TaskOverlay
 from .config import EnvConfig
+from .info import termination_code
 
 __all__ = ["Episode"]
 
@@ -75,6 +76,9 @@ class Episode:
         self._compile_funnels(config)
         self.reward = RobustnessReward(self.task.formula, config.control_dt, config.reward_mode)
         self.reward.reset(self.sample())
+        #: the task's hard constraints, checked at each step's sample (``info["cost"]``)
+        self.constraint_cost = ConstraintCost(self.task.formula)
+        self.cost = 0.0
         self.potential: TargetPotential | None = None
         if config.target_potential > 0:
             if self.schedule is None:
@@ -211,21 +215,43 @@ class Episode:
         if reason is not None:
             reward -= self.config.failure_penalty
         self.termination_reason = reason
+        self.cost = self._step_cost(reason)
         return reward, reason is not None, truncated, self.info()
 
-    def info(self) -> dict:
+    def _step_cost(self, reason: str | None) -> float:
+        """This step's cost (:data:`coopenv.envs.info.INFO_KEYS`): the hard constraints its sample
+        breaks, plus 1 for a torn grasp (none checked after a physics failure: no state to read)."""
+        if reason == "physics_failed":
+            return 0.0
+        cost = self.constraint_cost.step(self.sim.time, self.sim.scene.payload.state.p)
+        return cost + (1.0 if reason == "grasp_broken" else 0.0)
+
+    def info(self, followers: bool = False, estimates: bool = False) -> dict:
+        """The step's info (:mod:`coopenv.envs.info`): numbers only, the same keys at reset and at
+        every step; ``followers`` adds TEAM_INFO_KEYS, ``estimates`` ESTIMATE_INFO_KEYS."""
         mon = self.reward.monitor
-        return {
+        info = {
             "t": self.sim.time,
-            "termination_reason": self.termination_reason,
+            "termination": termination_code(self.termination_reason),
             "truncated_by_horizon": self.termination_reason is None and self.env_steps >= self.end_steps,
             "leader_idle": self.leader_idle,
-            "robustness": self.reward.value,
-            "robustness_interval": (mon.lower, mon.upper),
-            "robustness_final": mon.done,
-            "task": self.task.text,
-            "object_mass": self.mass,
+            "robustness": float(self.reward.value),
+            "robustness_interval": np.array([mon.lower, mon.upper], dtype=float),
+            "robustness_final": bool(mon.done),
+            "object_mass": float(self.mass),
+            "cost": self.cost,
         }
+        nf = self.sim.n_followers
+        if followers and nf:
+            if self.termination_reason == "physics_failed":
+                info.update(load_share=np.zeros(nf), internal_force_N=0.0, object_speed=0.0, object_spin=0.0)
+            else:
+                signals = self.follower_signals()
+                info.update(load_share=signals.load_share, internal_force_N=signals.internal_force_total,
+                            object_speed=signals.object_speed, object_spin=signals.object_spin)
+        if estimates:
+            info["mass_estimates"] = self.sim.mass_estimates
+        return info
 
     @property
     def leader_idle(self) -> bool:
@@ -260,9 +286,11 @@ class Episode:
         self._overlay = None
 
     def render_rgb(self, width: int = 320, height: int = 240, look_at=None, distance: float = 2.6,
-                   yaw: float = 35.0, pitch: float = -35.0) -> np.ndarray:
+                   yaw: float = 35.0, pitch: float = -35.0, segmentation: bool = False):
         """An RGB frame (pybullet's software renderer) with the task's markers; the camera looks
-        at ``look_at`` (default the object) from ``distance``, ``yaw`` and ``pitch`` (degrees)."""
+        at ``look_at`` (default the object) from ``distance``, ``yaw`` and ``pitch`` (degrees).
+        ``segmentation``: also the body id seen at each pixel (height, width; -1: none), as
+        ``(rgb, ids)``: what a test reads to see that the robots are in view."""
         self.show_task()
         cid = self.sim.scene.world.client_id
         target = self.sim.scene.payload.state.p if look_at is None else np.asarray(look_at, dtype=float)
@@ -273,10 +301,15 @@ class Episode:
         proj = pb.computeProjectionMatrixFOV(
             fov=60.0, aspect=width / height, nearVal=0.05, farVal=20.0, physicsClientId=cid
         )
-        _, _, rgba, _, _ = pb.getCameraImage(
-            width, height, view, proj, renderer=pb.ER_TINY_RENDERER, physicsClientId=cid
+        _, _, rgba, _, seg = pb.getCameraImage(
+            width, height, view, proj, renderer=pb.ER_TINY_RENDERER, physicsClientId=cid,
+            flags=0 if segmentation else pb.ER_NO_SEGMENTATION_MASK,
         )
-        return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
+        if not segmentation:
+            return rgb
+        ids = np.asarray(seg, dtype=np.int64).reshape(height, width)
+        return rgb, np.where(ids >= 0, ids & ((1 << 24) - 1), -1)
 
     def release_scene(self) -> Scene | None:
         """Give the scene to the next episode (``Episode(config, rng, scene=...)``; None after a

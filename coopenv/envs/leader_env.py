@@ -18,7 +18,7 @@ from gymnasium import spaces
 
 from ..control import FollowerConfig
 from ..control.observation import LEADER_LAYOUT
-from ..stl.features import PREDICATE_SIZE
+from ..stl.features import predicate_block_bounds
 from ..stl.funnels import FragmentError
 from ..stl.planning import compile_plan
 from ..validation import check_number
@@ -49,7 +49,10 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
 
     ## Observation space
 
-    ``Box(-inf, inf, (36,), float64)``, :data:`coopenv.control.LEADER_LAYOUT`:
+    ``Box(low, high, (36,), float64)``, :data:`coopenv.control.LEADER_LAYOUT`, bounded where the
+    quantity has a bound (:data:`coopenv.control.observation.FIELD_BOUNDS`: time, angles,
+    funnel width, robustness), infinite elsewhere (positions and twists, which the model does not
+    bound):
 
     OBSERVATION_TABLE
 
@@ -73,9 +76,17 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
     ## Episode end
 
     Terminates when the object drops or leaves its height band, a grasp tears, the pitch nears the
-    J_or singularity or the physics fails (``info["termination_reason"]``, one of
+    J_or singularity or the physics fails (``info["termination"]``, a code:
+    :func:`coopenv.envs.termination_reason` gives its name, one of
     :data:`coopenv.envs.TERMINATION_REASONS`); truncates at the task's horizon (350 s for the
     paper, ~15-30 s for reach and sequence).
+
+    ## Info
+
+    Numbers only, the same keys at reset and at every step (:mod:`coopenv.envs.info`): INFO_KEYS
+    (time, termination code, robustness, the step's ``cost``: hard constraints broken, a torn
+    grasp), TEAM_INFO_KEYS (load shares, internal force, the object's speed and spin) and
+    ``mass_estimates``. The task's text is ``env.unwrapped.episode.task.text``.
 
     ## Arguments
 
@@ -140,8 +151,12 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
         self.config = config
         self.render_mode = render_mode
         self.follower_config = follower_config or config.follower_config()
-        size = LEADER_LAYOUT.size + config.predicate_features * PREDICATE_SIZE
-        self.observation_space = spaces.Box(-np.inf, np.inf, (size,), np.float64)
+        low, high = LEADER_LAYOUT.bounds(noisy_angles=config.perturbation.obs_noise_angle > 0)
+        if config.predicate_features:
+            block_low, block_high = predicate_block_bounds(config.predicate_features)
+            low, high = np.concatenate((low, block_low)), np.concatenate((high, block_high))
+        self._dtype = np.dtype(config.observation_dtype)
+        self.observation_space = spaces.Box(low.astype(self._dtype), high.astype(self._dtype), dtype=self._dtype)
         self.action_space = spaces.Box(-1.0, 1.0, (6,), np.float64)
         self._episode: Episode | None = None
         self._followers = []
@@ -154,7 +169,7 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
         self._episode.sim.attach_followers(self._followers)
         self._action_delay = self._episode.action_delay(np.zeros(6))
         self._over = False
-        return self._episode.observation(self.config.n_followers), self._episode.info()
+        return self._observation(), self._info()
 
     def step(self, action):
         if self._episode is None:
@@ -162,15 +177,22 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
         if self._over:
             raise RuntimeError("the episode is over (terminated or truncated): call reset() before step()")
         ep = self._episode
-        nf = self.config.n_followers
         u_leader = self._action_delay(action_to_wrench(action, ep.leader_limits, "leader_0"))
         ep.rollout(u_leader)
-        reward, terminated, truncated, info = ep.finish_step()
+        reward, terminated, truncated, _ = ep.finish_step()
         self._over = terminated or truncated
-        info["mass_estimates"] = [f.m_hat for f in self._followers]
+        info = self._info()
         if self.render_mode == "human":
             self.render()
-        return ep.observation(nf), reward, terminated, truncated, info
+        return self._observation(), reward, terminated, truncated, info
+
+    def _observation(self) -> np.ndarray:
+        """The leader's observation in the configured dtype (``observation_dtype``)."""
+        return self._episode.observation(self.config.n_followers).astype(self._dtype, copy=False)
+
+    def _info(self) -> dict:
+        """The step's info (:mod:`coopenv.envs.info`: INFO_KEYS, TEAM_INFO_KEYS, ESTIMATE_INFO_KEYS)."""
+        return self._episode.info(followers=True, estimates=True)
 
     def render(self):
         if self._episode is None:

@@ -9,7 +9,7 @@
 | action shape | (6,) for every agent |
 | action values | [-1, 1]: the end-effector wrench / the agent's force and moment limits |
 | observation shape | (28,) followers (FOLLOWER_LAYOUT), (36,) leaders (LEADER_LAYOUT) |
-| observation values | (-inf, inf), float64 |
+| observation values | float64, bounded where the quantity is (FIELD_BOUNDS: time, angles, funnel width, robustness) |
 | state shape | (1 + 12 + 16 N + 8,): time, object pose and twist, every robot's q and qd, the task features |
 
 A leader's action is its end-effector wrench normalised to [-1, 1]^6 (force components scaled by
@@ -26,7 +26,9 @@ Rewards are the STL team reward (every agent gets it); observations follow
 :data:`coopenv.control.FOLLOWER_LAYOUT` and, for leaders, :data:`coopenv.control.LEADER_LAYOUT`.
 ``state()`` is a global state for centralised critics. Episodes terminate when the team loses
 the object, a grasp breaks, the orientation nears the J_or singularity or the physics fails
-(``info["termination_reason"]``), and truncate at the task's horizon.
+(``info["termination"]``, a code: :func:`coopenv.envs.termination_reason` names it), and
+truncate at the task's horizon. Infos hold numbers only, the same keys at reset and at every step
+(:mod:`coopenv.envs.info`); every agent's info carries the step's ``cost`` (hard constraints broken).
 """
 
 from __future__ import annotations
@@ -74,8 +76,9 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
 
     ## Observation space
 
-    ``Box(-inf, inf, (28,))`` for followers (the first 28 rows below, FOLLOWER_LAYOUT) and
-    ``Box(-inf, inf, (36,))`` for leaders (LEADER_LAYOUT):
+    ``Box(low, high, (28,))`` for followers (the first 28 rows below, FOLLOWER_LAYOUT) and
+    ``Box(low, high, (36,))`` for leaders (LEADER_LAYOUT), bounded where the quantity has a bound
+    (:data:`coopenv.control.observation.FIELD_BOUNDS`), infinite elsewhere:
 
     OBSERVATION_TABLE
 
@@ -94,8 +97,14 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
     ## Starting state, episode end
 
     As :class:`~coopenv.envs.CoopManipEnv`: terminations (drop, torn grasp, orientation singularity,
-    physics failure) in ``infos[agent]["termination_reason"]``, truncation at the task's horizon;
-    all agents end together.
+    physics failure) in ``infos[agent]["termination"]`` (a code; ``termination_reason(info)``
+    names it), truncation at the task's horizon; all agents end together.
+
+    ## Info
+
+    Numbers only, the same keys at reset and at every step, the same dict for every agent
+    (:mod:`coopenv.envs.info`): INFO_KEYS (with ``cost``, the hard constraints broken at the
+    step), TEAM_INFO_KEYS with followers, ESTIMATE_INFO_KEYS where the followers' law runs inside.
 
     ## Arguments
 
@@ -160,13 +169,15 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
         self._residual_limits = np.array([config.residual_force_limit] * 3 + [config.residual_moment_limit] * 3)
         self._episode: Episode | None = None
         self._np_random, _ = seeding.np_random(None)
-        n_state = 1 + 12 + 16 * len(robots) + (LEADER_LAYOUT.size - FOLLOWER_LAYOUT.size)
-        self.state_space = spaces.Box(-np.inf, np.inf, (n_state,), np.float64)
+        self._dtype = np.dtype(config.observation_dtype)
+        self.state_space = spaces.Box(*(b.astype(self._dtype) for b in state_bounds(len(robots))), dtype=self._dtype)
         def layout(agent):
             return LEADER_LAYOUT if agent.startswith("leader") else FOLLOWER_LAYOUT
 
+        noisy_angles = config.perturbation.obs_noise_angle > 0
         self.observation_spaces = {
-            a: spaces.Box(-np.inf, np.inf, (layout(a).size,), np.float64) for a in self.possible_agents
+            a: spaces.Box(*(b.astype(self._dtype) for b in layout(a).bounds(noisy_angles)), dtype=self._dtype)
+            for a in self.possible_agents
         }
         #: leader agents act with a force alone (leader_action="force"): 3 entries, the moment held at zero
         self._leader_force_only = config.leader_action == "force"
@@ -211,8 +222,8 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
                                               ep.leader_tracking)
         self.agents = self.possible_agents[:]
         self._action_delay = ep.action_delay({a: np.zeros(self._action_size(a)) for a in self.agents})
-        obs = {a: self._episode.observation(self._index[a]) for a in self.agents}
-        info = self._episode.info()
+        obs = {a: self._observation(a) for a in self.agents}
+        info = self._info()
         return obs, {a: dict(info) for a in self.agents}
 
     def step(self, actions: dict):
@@ -256,14 +267,14 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
             wrenches = [w for a, w in zip(held, wrenches) if not a.startswith("leader")]
             wrenches += [np.zeros(6)] * cfg.n_leaders
         ep.rollout(np.array(wrenches).reshape(-1, 6), leader=inside_leader)
-        reward, terminated, truncated, info = ep.finish_step()
+        reward, terminated, truncated, _ = ep.finish_step()
+        info = self._info()
         agents = self.agents
-        obs = {a: ep.observation(self._index[a]) for a in agents}
+        obs = {a: self._observation(a) for a in agents}
         rewards = {a: reward for a in agents}
-        if cfg.n_followers and ep.termination_reason != "physics_failed":
+        roles = cfg.follower_role.weight > 0 or cfg.leader_role.weight > 0
+        if roles and cfg.n_followers and ep.termination_reason != "physics_failed":
             signals = ep.follower_signals()
-            info.update(load_share=signals.load_share.tolist(), internal_force_N=signals.internal_force_total,
-                        object_speed=signals.object_speed, object_spin=signals.object_spin)
             if cfg.follower_role.weight > 0:
                 for a in self._follower_agents:
                     rewards[a] = reward - cfg.follower_role.cost(signals, self._index[a], idle, cfg.control_dt)
@@ -275,17 +286,26 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
                                                                idle, handing_over, tilt, cfg.control_dt)
         terms = {a: terminated for a in agents}
         truncs = {a: truncated for a in agents}
-        infos = {a: dict(info) for a in agents}
+        infos = {a: {k: v.copy() if isinstance(v, np.ndarray) else v for k, v in info.items()} for a in agents}
         if terminated or truncated:
             self.agents = []
         if self.render_mode == "human":
             self.render()
         return obs, rewards, terms, truncs, infos
 
+    def _observation(self, agent: str) -> np.ndarray:
+        """``agent``'s observation in the configured dtype (``observation_dtype``)."""
+        return self._episode.observation(self._index[agent]).astype(self._dtype, copy=False)
+
+    def _info(self) -> dict:
+        """The step's info (:mod:`coopenv.envs.info`): INFO_KEYS, TEAM_INFO_KEYS with followers,
+        ESTIMATE_INFO_KEYS where the followers' law runs inside."""
+        return self._episode.info(followers=True, estimates=self._laws_inside)
+
     def state(self) -> np.ndarray:
         if self._episode is None:
             raise RuntimeError("call reset() before state()")
-        return self._episode.state()
+        return self._episode.state().astype(self._dtype, copy=False)
 
     def render(self, mode: str | None = None):
         """The frame for ``render_mode`` (``rgb_array``: an RGB array; ``human``: the GUI shows
@@ -334,6 +354,20 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
         return self._episode
 
 
+
+
+def state_bounds(n_robots: int) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) of :meth:`Episode.state` for ``n_robots`` robots: the time from 0, the object's
+    roll-pitch-yaw (the true ones), the leader's task features as its observation bounds them;
+    positions, twists and joint states unbounded."""
+    low, high = FOLLOWER_LAYOUT.bounds()
+    parts_low = [[0.0], np.full(3, -np.inf), low[FOLLOWER_LAYOUT.slice("eta_o")], np.full(6, -np.inf),
+                 np.full(16 * n_robots, -np.inf)]
+    parts_high = [[np.inf], np.full(3, np.inf), high[FOLLOWER_LAYOUT.slice("eta_o")], np.full(6, np.inf),
+                  np.full(16 * n_robots, np.inf)]
+    task_low, task_high = LEADER_LAYOUT.bounds()
+    tail = slice(FOLLOWER_LAYOUT.size, LEADER_LAYOUT.size)
+    return np.concatenate(parts_low + [task_low[tail]]), np.concatenate(parts_high + [task_high[tail]])
 
 
 def parallel_env(render_mode: str | None = None, **kwargs) -> CoopManipParallelEnv:

@@ -7,6 +7,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from ..control.observation import observation_table
+from ..sim.world import DisplayUnavailableError, display_problem
 from .config import EnvConfig
 from .episode import Episode
 
@@ -22,8 +23,12 @@ def resolve_config(config: EnvConfig | None, kwargs: dict, render_mode: str | No
     config = config if config is not None else EnvConfig(**kwargs)
     if render_mode not in (None, *metadata["render_modes"]):
         raise ValueError(f"render_mode must be one of {metadata['render_modes']} or None, got {render_mode!r}")
-    if render_mode == "human" and not config.world.gui:
-        config = replace(config, world=replace(config.world, gui=True))
+    if render_mode == "human":
+        problem = display_problem()
+        if problem is not None:  # refused here: pybullet's GUI connect would end the process
+            raise DisplayUnavailableError(f"render_mode='human': {problem}")
+        if not config.world.gui:
+            config = replace(config, world=replace(config.world, gui=True))
     return config, {**metadata, "render_fps": int(round(1.0 / config.control_dt))}
 
 

@@ -43,7 +43,8 @@ from gymnasium import spaces
 from ..control.observation import LEADER_LAYOUT
 from ..stl.features import PREDICATE_SIZE, PREDICATE_SLICES
 
-__all__ = ["TargetRelativeObservation", "PredicateObservation", "HorizonIsTerminal", "LeaderFeatures", "WRAPPERS"]
+__all__ = ["TargetRelativeObservation", "PredicateObservation", "HorizonIsTerminal", "LeaderFeatures", "WRAPPERS",
+           "SafetyGymnasiumStep", "CostPenalty"]
 
 _L = LEADER_LAYOUT
 
@@ -154,6 +155,43 @@ class HorizonIsTerminal(gym.Wrapper):
         if truncated and info.get("truncated_by_horizon"):
             terminated, truncated = True, False
         return obs, reward, terminated, truncated, info
+
+
+class CostPenalty(gym.Wrapper):
+    """The reward less ``multiplier`` times the step's cost (``info["cost"]``): the Lagrangian
+    relaxation r - lambda c that a Lagrangian learner maximises, ``multiplier`` set from outside
+    (:meth:`set_multiplier`; coopenv.lab's train-leader raises it while the episodes' cost is over
+    its limit). The info keeps the unpenalised reward as ``reward_unpenalised``."""
+
+    def __init__(self, env: gym.Env, multiplier: float = 0.0):
+        super().__init__(env)
+        self.set_multiplier(multiplier)
+
+    def set_multiplier(self, multiplier: float) -> None:
+        multiplier = float(multiplier)
+        if not (np.isfinite(multiplier) and multiplier >= 0):
+            raise ValueError(f"multiplier must be a finite number >= 0, got {multiplier!r}")
+        self.multiplier = multiplier
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        info["reward_unpenalised"] = float(reward)
+        return obs, float(reward) - self.multiplier * float(info["cost"]), terminated, truncated, info
+
+
+class SafetyGymnasiumStep(gym.Wrapper):
+    """Safety-Gymnasium's (and OmniSafe's) step: ``step(action)`` returns the six-tuple
+    ``(obs, reward, cost, terminated, truncated, info)``, the cost ``info["cost"]`` (the task's hard
+    constraints broken at the step and a torn grasp: :data:`coopenv.envs.info.INFO_KEYS`). Reset,
+    spaces, dynamics and rewards are the env's. The six-tuple is not Gymnasium's five: put this
+    wrapper outermost, after every Gymnasium wrapper."""
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if "cost" not in info:
+            raise KeyError("info['cost']: the wrapped env reports no cost (a coopenv env does; was it wrapped "
+                           "inside a wrapper that drops infos?)")
+        return obs, reward, float(info["cost"]), terminated, truncated, info
 
 
 class LeaderFeatures:

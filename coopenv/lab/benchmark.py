@@ -386,11 +386,12 @@ def run_leader_episode(env_id: str, seed: int, spec: PolicySpec, env_kwargs: dic
         if spec.kind != "builtin" or spec.target == "zeros":
             raise
         env.close()  # no sound plan: no PPC baseline for this task
-        return {"seed": seed, "task": info["task"], "no_baseline": str(err)}
+        return {"seed": seed, "task": episode.task.text, "no_baseline": str(err)}
     limits = episode.leader_limits
     upper, lower = _force_caps(policy, limits)
     p_o, target, gamma = (LEADER_LAYOUT.slice(name) for name in ("p_o", "target", "gamma"))
     positions, targets, widths, forces, times = [], [], [], [], []
+    episode_cost = 0.0
     t0 = time.perf_counter()
     done = False
     while not done:
@@ -401,6 +402,7 @@ def run_leader_episode(env_id: str, seed: int, spec: PolicySpec, env_kwargs: dic
         times.append(float(obs[0]))
         forces.append((np.clip(action, -1, 1) * limits)[:3])
         obs, _, terminated, truncated, info = env.step(action)
+        episode_cost += float(info["cost"])
         done = terminated or truncated
     wall = time.perf_counter() - t0
     env.close()
@@ -420,23 +422,26 @@ def run_leader_episode(env_id: str, seed: int, spec: PolicySpec, env_kwargs: dic
     margins = constraint_margins(episode.task.formula, t, P)
     margin = min(margins.values()) if margins else None
     rho = float(info["robustness"])
-    failure = info["termination_reason"]
+    failure = episode.termination_reason
     final = bool(info["robustness_final"]) and failure is None
     if failure is not None:
         rho = min(rho, 0.0)
     saturated = np.any((F >= upper * (1 - 1e-3)) | (F <= lower * (1 - 1e-3)), axis=1)
-    estimates = info.get("mass_estimates") or []
+    estimates = info["mass_estimates"]
     row = {
-        "seed": seed, "task": info["task"], "robustness": rho, "final": final, "satisfied": bool(final and rho > 0),
+        "seed": seed, "task": episode.task.text, "robustness": rho, "final": final,
+        "satisfied": bool(final and rho > 0),
         "termination": failure, "violation_rate": float(np.mean(ratio >= 1.0)),
         "effort_N": float(np.mean(np.linalg.norm(F, axis=1))), "reach_times": reach_times,
         # the least clearance kept from the task's obstacles / inside its corridors (m; None: it has none)
         "constraint_margin": margin, "constraint_cost": None if margin is None else float(margin < 0.0),
+        # the sum of info["cost"] over the episode: steps with a hard constraint broken, a torn grasp
+        "episode_cost": episode_cost,
         # the steps with a force component at the leader's limit (of them, those outside the funnel);
         # the team's weight estimate's error
         "saturation_rate": float(np.mean(saturated)),
         "saturated_outside_rate": float(np.mean(saturated & (ratio >= 1.0))),
-        "estimate_error": float(sum(estimates) / info["object_mass"] - 1.0) if estimates else None,
+        "estimate_error": float(np.sum(estimates) / info["object_mass"] - 1.0) if len(estimates) else None,
         "wall_seconds": wall, "trace": {"t": t, "p": P, "target": T, "gamma": G},
     }
     row["failure_reason"] = failure_reason(row)

@@ -44,6 +44,7 @@ import numpy as np
 
 from coopenv.cli import nonnegative_float, nonnegative_int, positive_int
 from coopenv.envs.config import ROLES
+from coopenv.envs.info import termination_reason
 from coopenv.extras import require
 from coopenv.spatial import wrap_angle
 
@@ -177,13 +178,13 @@ class _EpisodeTally:
 
     def row(self, seed: int, wall: float) -> dict:
         nf, task_info = self.sim.n_followers, self.task_info
-        failed = task_info["termination_reason"] is not None
+        failed = termination_reason(task_info) is not None
         rho = min(float(task_info["robustness"]), 0.0) if failed else float(task_info["robustness"])
         share = np.mean(self.shares, axis=0) if self.shares else np.full(nf, math.nan)
         row = {
             "seed": seed, "robustness": rho,
             "satisfied": bool(task_info["robustness_final"] and not failed and rho > 0),
-            "termination": task_info["termination_reason"],
+            "termination": termination_reason(task_info),
             "violation_rate": float(np.mean(np.array(self.ratios) >= 1.0)),
             "effort": float(np.mean(self.efforts)), "wall_seconds": wall,
             "leader_force": float(np.mean(self.leader_force)) if self.leader_force else math.nan,
@@ -198,7 +199,7 @@ class _EpisodeTally:
                        release_turn_deg=abs(math.degrees(self.turn)), release_spin_deg_s=self.spin_release,
                        release_base_speed=self.base_speed_release,
                        release_drift_m=float(np.linalg.norm(ps.p - self.p_release)),
-                       release_failure=self.info["termination_reason"])
+                       release_failure=termination_reason(self.info))
         return row
 
 

@@ -225,7 +225,7 @@ class _Segments:
                         seg["bootstrap"][t, i] = gamma * policy.value(terminal)[0]
             seg["raw_obs"][t] = raw
             seg["rewards"][t], seg["starts"][t], seg["dones"][t] = rewards, self.starts, dones
-            seg["infos"].append([{key: info[key] for key in ("episode", "is_success") if key in info}
+            seg["infos"].append([{key: info[key] for key in ("episode", "is_success", "cost") if key in info}
                                  for info in infos])
             self.obs, self.starts = new_obs, dones
         # values and log-probabilities after the segment, each env's steps as one batch: the

@@ -36,7 +36,7 @@ import numpy as np
 
 from coopenv.cli import nonnegative_int, positive_float
 from coopenv.control.observation import LEADER_LAYOUT
-from coopenv.envs import CoopManipEnv
+from coopenv.envs import CoopManipEnv, termination_reason
 from coopenv.extras import MissingExtra, require
 from coopenv.registration import FAMILY_ENV_IDS, FORMULA_ENV_ID, VARIANTS
 from coopenv.stl import make_task
@@ -141,7 +141,7 @@ def run(args) -> dict:
                 if lag > 0:
                     time.sleep(lag)
         else:
-            ended_by = info["termination_reason"] or "horizon"
+            ended_by = termination_reason(info) or "horizon"
     except KeyboardInterrupt:
         ended_by, message = "interrupted", "stopped by Ctrl-C"
     except ConnectionError as exc:
@@ -170,7 +170,7 @@ def write_outputs(args, env, rec, recorder, info, ended_by, wall) -> dict:
     arrays["m_hat"] = arrays["m_hat"].reshape(n, env.config.n_followers)
     gamma = arrays["gamma"]
     ratio = np.abs(arrays["e"]) / np.where(gamma > 0, gamma, np.inf)[:, None] if n else np.zeros((0, 3))
-    final = bool(info.get("robustness_final")) and info.get("termination_reason") is None
+    final = bool(info.get("robustness_final")) and termination_reason(info) is None
     robustness = float(info["robustness"]) if final else None
     sim_seconds = float(arrays["t"][-1]) if n else 0.0
     summary = {
@@ -187,7 +187,7 @@ def write_outputs(args, env, rec, recorder, info, ended_by, wall) -> dict:
         "n_followers": env.config.n_followers,
         "n_leaders": 1,
         "max_height_error": float(np.max(np.abs(arrays["p_o"][:, 2] - ep.task.start[2]))) if n else 0.0,
-        "terminated": info.get("termination_reason"),
+        "terminated": termination_reason(info),
         "sim_seconds": sim_seconds,
         "wall_seconds": wall,
         "real_time_factor": sim_seconds / wall if wall > 0 else math.inf,

@@ -21,9 +21,11 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from coopenv.cli import nonnegative_int, positive_float, positive_int
 from coopenv.sim import PHYSICS_RATES
-from coopenv.validation import check_int
+from coopenv.validation import check_int, check_number
 
 from .common import TASK_ENV_IDS, algo_class, append_clock, load_config, make_env_fn
 from .sampling import SegmentPPO, WorkerPool
@@ -128,6 +130,52 @@ def _callback_classes():
     return WallClockBudget, StopOnSignal, CheckpointClock
 
 
+def _lagrange_multiplier_class():
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class LagrangeMultiplier(BaseCallback):
+        """PPO-Lagrangian's multiplier (Ray, Achiam and Amodei 2019, "Benchmarking Safe Exploration
+        in Deep RL"): the envs train on r - lambda c (:class:`coopenv.envs.wrappers.CostPenalty`);
+        after each rollout, lambda <- max(0, lambda + multiplier_lr (J_c - cost_limit)), J_c the
+        mean cost of the episodes that ended in it, and the envs get the new lambda. Each update
+        is a row of ``path`` (timesteps, episodes, J_c, lambda)."""
+
+        def __init__(self, path: Path, cost_limit: float, multiplier_lr: float, multiplier_init: float):
+            super().__init__()
+            self.path, self.cost_limit, self.lr = Path(path), float(cost_limit), float(multiplier_lr)
+            self.value = float(multiplier_init)
+            self._running: np.ndarray | None = None
+            self._ended: list[float] = []
+
+        def _on_training_start(self) -> None:
+            self.training_env.env_method("set_multiplier", self.value)
+            if not self.path.exists():
+                self.path.write_text("timesteps,episodes,episode_cost,multiplier\n")
+
+        def _on_step(self) -> bool:
+            infos, dones = self.locals["infos"], self.locals["dones"]
+            if self._running is None:
+                self._running = np.zeros(len(infos))
+            for i, info in enumerate(infos):
+                self._running[i] += float(info.get("cost", 0.0))
+                if dones[i]:
+                    self._ended.append(float(self._running[i]))
+                    self._running[i] = 0.0
+            return True
+
+        def _on_rollout_end(self) -> None:
+            if not self._ended:
+                return
+            mean_cost = float(np.mean(self._ended))
+            self.value = max(0.0, self.value + self.lr * (mean_cost - self.cost_limit))
+            self.training_env.env_method("set_multiplier", self.value)
+            with self.path.open("a") as f:
+                f.write(f"{self.num_timesteps},{len(self._ended)},{mean_cost:.4f},{self.value:.6f}\n")
+            self._ended = []
+
+    return LagrangeMultiplier
+
+
 def _latest_checkpoint(out: Path):
     """(model path, vecnormalize path or None, steps) of the most advanced save in ``out``."""
     found = []
@@ -160,6 +208,7 @@ class Plan:
     hyperparameters: dict
     after: dict  # warmup.after: the hyperparameters that change once the main env takes over
     horizon_terminal: bool = False  # the end at the formula's horizon is terminal (no bootstrap)
+    lagrangian: dict | None = None  # PPO-Lagrangian: cost_limit, multiplier_lr, multiplier_init (LagrangeMultiplier)
 
     @classmethod
     def from_config(cls, cfg: dict) -> Plan:
@@ -184,13 +233,23 @@ class Plan:
                 raise ValueError(f"warmup.after: only learning_rate can change after the warm-up, got {key!r}")
             if not (isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0):
                 raise ValueError(f"warmup.after.learning_rate must be a positive number, got {value!r}")
+        lagrangian = cfg.pop("lagrangian", None)
+        if lagrangian is not None:
+            lagrangian = {"cost_limit": 0.0, "multiplier_lr": 0.01, "multiplier_init": 0.0, **lagrangian}
+            unknown = set(lagrangian) - {"cost_limit", "multiplier_lr", "multiplier_init"}
+            if unknown:
+                raise ValueError(f"lagrangian: unknown keys {sorted(unknown)} (cost_limit, multiplier_lr, "
+                                 "multiplier_init)")
+            check_number("lagrangian.cost_limit", lagrangian["cost_limit"], low=0.0)
+            check_number("lagrangian.multiplier_lr", lagrangian["multiplier_lr"], low=0.0, low_open=True)
+            check_number("lagrangian.multiplier_init", lagrangian["multiplier_init"], low=0.0)
         horizon_terminal = cfg.pop("horizon_terminal", False)
         if not isinstance(horizon_terminal, bool):
             raise ValueError(f"horizon_terminal must be true or false, got {horizon_terminal!r}")
         return cls(env_id=cfg.pop("env_id"), env_kwargs=cfg.pop("env_kwargs", None) or {}, timesteps=timesteps,
                    warmup=warmup, wrapper=cfg.pop("wrapper", None), normalize=cfg.pop("normalize", None),
                    sampling=sampling, policy=cfg.pop("policy", "MlpPolicy"), hyperparameters=cfg, after=after,
-                   horizon_terminal=horizon_terminal)
+                   horizon_terminal=horizon_terminal, lagrangian=lagrangian)
 
 
 
@@ -242,7 +301,8 @@ class Run:
         from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
         args = self.args
-        fns = [make_env_fn(env_id, env_kwargs, self.plan.wrapper, self.plan.horizon_terminal)
+        fns = [make_env_fn(env_id, env_kwargs, self.plan.wrapper, self.plan.horizon_terminal,
+                           cost_penalty=self.plan.lagrangian is not None)
                for _ in range(args.n_envs)]
         if self.plan.sampling is not None:
             k = self.plan.sampling.get("envs_per_worker", 1)
@@ -304,6 +364,10 @@ class Run:
         ]
         if args.eval_freq > 0:
             self.callbacks.append(self.make_eval_callback())
+        self.multiplier = None
+        if plan.lagrangian is not None:
+            self.multiplier = _lagrange_multiplier_class()(self.out / "lagrangian.csv", **plan.lagrangian)
+            self.callbacks.append(self.multiplier)
         algo = algo_class(args.algo)
         extra = {}
         if plan.sampling is not None:
@@ -385,7 +449,8 @@ class Run:
             "wall_seconds": total_wall, "steps_per_second": steps / total_wall if total_wall > 0 else 0.0,
             "raw_step_us": self.raw_step_us,
             "hyperparameters": plan.hyperparameters, "normalize": plan.normalize, "sampling": plan.sampling,
-            "evaluation_env_id": self.eval_env_id,
+            "evaluation_env_id": self.eval_env_id, "lagrangian": plan.lagrangian,
+            "lagrange_multiplier": None if self.multiplier is None else self.multiplier.value,
             "interrupted_by": interrupted,
             "stopped_by_max_minutes": bool(self.budget is not None and self.budget.fired),
             "steps_missing": max(args.timesteps - steps, 0),

@@ -6,7 +6,7 @@ from .kinematics import ChainModel
 from .payload import Payload, PayloadState
 from .robot import BASE_JOINT_NAMES, Robot, RobotState
 from .scene import DEFAULT_ARM_POSTURE, Scene, SceneConfig, TeamState, build_scene
-from .world import PHYSICS_RATES, World, WorldConfig
+from .world import PHYSICS_RATES, DisplayUnavailableError, World, WorldConfig, display_problem
 
 __all__ = [
     "ChainModel",
@@ -22,6 +22,8 @@ __all__ = [
     "SceneConfig",
     "World",
     "WorldConfig",
+    "DisplayUnavailableError",
+    "display_problem",
     "PHYSICS_RATES",
     "build_scene",
     "urdf_path",

@@ -6,6 +6,8 @@ Every pybullet call in coopenv passes this world's ``client_id`` explicitly, so 
 
 from __future__ import annotations
 
+import os
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -15,7 +17,8 @@ import pybullet_data
 
 from ..validation import check_int, check_non_negative, check_number
 
-__all__ = ["WorldConfig", "World", "PHYSICS_RATES", "SOLVER_ITERATIONS", "COLLISION_GROUP_ROBOT",
+__all__ = ["WorldConfig", "World", "DisplayUnavailableError", "display_problem", "PHYSICS_RATES", "SOLVER_ITERATIONS",
+           "COLLISION_GROUP_ROBOT",
            "COLLISION_GROUP_OBJECT", "COLLISION_GROUP_FLOOR"]
 
 #: The physics rates (Hz) the environments and scripts offer, each with its fidelity measured
@@ -81,11 +84,41 @@ class WorldConfig:
         return cls(time_step=1.0 / physics_hz, **kwargs)
 
 
+class DisplayUnavailableError(RuntimeError):
+    """pybullet's GUI was asked for where it cannot open a window. Raised before connecting: on
+    Linux, pybullet's GUI connect ends the whole process (``exit()``) when no X server answers."""
+
+
+def display_problem(environ=None, platform: str | None = None) -> str | None:
+    """Why pybullet's GUI cannot open a window here (None: it can, as far as can be told without
+    connecting). On Linux the GUI needs an X display: ``DISPLAY`` set and, for a local display
+    (``:N``), its socket present. Other platforms are not checked."""
+    environ = os.environ if environ is None else environ
+    platform = sys.platform if platform is None else platform
+    if not platform.startswith("linux"):
+        return None
+    display = environ.get("DISPLAY", "")
+    if not display:
+        return ("DISPLAY is not set: there is no X display for pybullet's GUI (run under a virtual display, "
+                "e.g. `xvfb-run -a python ...`, or use render_mode='rgb_array')")
+    host, _, number = display.partition(":")
+    number = number.split(".")[0]
+    if host in ("", "unix") and number.isdigit() and not os.path.exists(f"/tmp/.X11-unix/X{number}"):
+        return (f"DISPLAY={display!r} names a local X display whose socket /tmp/.X11-unix/X{number} does not "
+                "exist: no X server answers there (start one, e.g. `xvfb-run -a python ...`, or use "
+                "render_mode='rgb_array')")
+    return None
+
+
 class World:
     """One physics client: create, step, close. Usable as a context manager."""
 
     def __init__(self, config: WorldConfig | None = None):
         self.config = config if config is not None else WorldConfig()
+        if self.config.gui:
+            problem = display_problem()
+            if problem is not None:
+                raise DisplayUnavailableError(f"world.gui: {problem}")
         mode = pb.GUI if self.config.gui else pb.DIRECT
         self.client_id: int = pb.connect(mode)
         if self.client_id < 0:

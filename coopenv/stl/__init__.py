@@ -4,6 +4,7 @@ monitor and rewards, named tasks, and the compiler from STL to the leader's funn
 Pure numpy; no simulator inside.
 """
 
+from .cost import ConstraintCost, hard_constraints
 from .formula import (
     SIGNALS,
     Always,
@@ -39,5 +40,6 @@ __all__ = [
     "Predicate", "TrueFormula", "U", "Until", "norm_ball", "FragmentError", "FunnelSchedule", "FunnelSegment",
     "compile_funnels", "fragment_tasks", "paper_funnel_schedule", "REWARD_MODES", "OnlineMonitor", "RobustnessReward",
     "WindowedValue",
-    "STLParseError", "parse", "EVAL_SEED_START", "LIFT_HEIGHTS", "PAPER_FORMULA", "TASK_FAMILIES", "Task", "make_task",
+    "ConstraintCost", "hard_constraints", "STLParseError", "parse", "EVAL_SEED_START", "LIFT_HEIGHTS",
+    "PAPER_FORMULA", "TASK_FAMILIES", "Task", "make_task",
 ]

@@ -24,7 +24,8 @@ import numpy as np
 
 from .formula import SIGNALS, Always, Component, Eventually, Formula, NormBall, Not, Predicate, TrueFormula, Until
 
-__all__ = ["PREDICATE_FIELDS", "PREDICATE_SLICES", "PREDICATE_SIZE", "PREDICATE_KINDS", "PREDICATE_ROLES",
+__all__ = ["PREDICATE_BOUNDS", "predicate_block_bounds", "PREDICATE_FIELDS", "PREDICATE_SLICES", "PREDICATE_SIZE",
+           "PREDICATE_KINDS", "PREDICATE_ROLES",
            "PredicateEntry", "predicate_entries", "PredicateFeatures"]
 
 #: (name, size) of one predicate's row.
@@ -48,6 +49,18 @@ for _name, _size in PREDICATE_FIELDS:
     PREDICATE_SLICES[_name] = slice(_start, _start + _size)
     _start += _size
 _OFFSETS = {name: sl.start for name, sl in PREDICATE_SLICES.items()}
+#: (low, high) of the row's bounded fields: the mask and the one-hots in [0, 1], the gradient's
+#: components in [-1, 1] (a unit vector or a unit axis); margins and times are unbounded.
+PREDICATE_BOUNDS = {"mask": (0.0, 1.0), "gradient": (-1.0, 1.0), "kind": (0.0, 1.0), "role": (0.0, 1.0),
+                    "signal": (0.0, 1.0)}
+
+
+def predicate_block_bounds(max_predicates: int) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) of a block of ``max_predicates`` rows (:data:`PREDICATE_BOUNDS`)."""
+    low, high = np.full(PREDICATE_SIZE, -math.inf), np.full(PREDICATE_SIZE, math.inf)
+    for name, (lo, hi) in PREDICATE_BOUNDS.items():
+        low[PREDICATE_SLICES[name]], high[PREDICATE_SLICES[name]] = lo, hi
+    return np.tile(low, max_predicates), np.tile(high, max_predicates)
 
 
 @dataclass(frozen=True)

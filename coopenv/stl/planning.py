@@ -55,7 +55,7 @@ from .formula import Always, And, Component, Eventually, Formula, NormBall, Or, 
 from .funnels import FragmentError, FunnelSchedule, FunnelSegment, compile_funnels, group_by_centre
 
 __all__ = ["NoSoundPlanError", "MarginError", "TeamLimits", "PlanConfig", "KeepOut", "StayIn", "Plan", "compile_plan",
-           "branch_constraints", "past_violations", "constraint_margins", "box_distance", "box_of"]
+           "branch_constraints", "hard_constraint", "past_violations", "constraint_margins", "box_distance", "box_of"]
 
 
 class NoSoundPlanError(FragmentError):
@@ -202,6 +202,8 @@ class StayIn:
     until: float
     boxes: tuple[tuple[tuple[float, float, float], tuple[float, float, float]], ...]
     text: str
+    #: the right side's ball (centre, radius): once the object is in it, the corridor no longer binds
+    goal: tuple[tuple[float, float, float], float] | None = None
 
 
 @dataclass(frozen=True)
@@ -239,6 +241,27 @@ def _inside_ball(f: Formula) -> bool:
     return isinstance(f, NormBall) and f.signal == "p" and f.inside
 
 
+def hard_constraint(c: Formula) -> KeepOut | StayIn | None:
+    """A conjunct as the hard constraint it states: a keep-out ball ``G[a,b](norm(p - c) >= r)``,
+    the corridor (left side) of ``box-union U[a,b] ball``; None for any other conjunct (a goal, or
+    a shape the compiler does not take). NoSoundPlanError for an until whose left side is not a
+    union of boxes."""
+    if isinstance(c, Always) and isinstance(c.operand, NormBall) and c.operand.signal == "p" and not c.operand.inside:
+        ball = c.operand
+        return KeepOut(c.a, c.b, ball.center, ball.radius, str(c))
+    if isinstance(c, Until) and _inside_ball(c.right):
+        options = c.left.operands if isinstance(c.left, Or) else (c.left,)
+        boxes = [box_of(o) for o in options]
+        if any(b is None for b in boxes):
+            raise NoSoundPlanError(
+                f"compile_plan: the left side of an until must be a box or a union of boxes "
+                f"(p[i] <= c, p[i] >= c); this conjunct is not: {c}"
+            )
+        return StayIn(c.b, tuple((tuple(lo), tuple(hi)) for lo, hi in boxes), str(c),
+                      goal=(tuple(c.right.center), float(c.right.radius)))
+    return None
+
+
 def branch_constraints(branch: Formula):
     """A branch's conjuncts sorted into (goals, keep-outs, stay-ins); goals are
     (need, end, centre, radius, text) as :func:`coopenv.stl.fragment_tasks` gives them.
@@ -248,19 +271,13 @@ def branch_constraints(branch: Formula):
         if isinstance(c, (Eventually, Always)) and _inside_ball(c.operand):
             need = c.b if isinstance(c, Eventually) else c.a
             goals.append((need, c.b, np.array(c.operand.center), c.operand.radius, str(c)))
-        elif isinstance(c, Always) and isinstance(c.operand, NormBall) and c.operand.signal == "p":
-            ball = c.operand
-            keep_outs.append(KeepOut(c.a, c.b, ball.center, ball.radius, str(c)))
-        elif isinstance(c, Until) and _inside_ball(c.right):
-            options = c.left.operands if isinstance(c.left, Or) else (c.left,)
-            boxes = [box_of(o) for o in options]
-            if any(b is None for b in boxes):
-                raise NoSoundPlanError(
-                    f"compile_plan: the left side of an until must be a box or a union of boxes "
-                    f"(p[i] <= c, p[i] >= c); this conjunct is not: {c}"
-                )
+            continue
+        constraint = hard_constraint(c)
+        if isinstance(constraint, KeepOut):
+            keep_outs.append(constraint)
+        elif isinstance(constraint, StayIn):
             goals.append((c.b, c.b, np.array(c.right.center), c.right.radius, str(c)))
-            stay_ins.append(StayIn(c.b, tuple((tuple(lo), tuple(hi)) for lo, hi in boxes), str(c)))
+            stay_ins.append(constraint)
         else:
             raise NoSoundPlanError(
                 "compile_plan: no sound funnel plan for this conjunct (the compiler takes F/G over "

@@ -52,7 +52,7 @@ STATUS_SINGULAR_JACOBIAN = 16
 STATUS_REASONS = {STATUS_DROPPED: "object_dropped", STATUS_GRASP: "grasp_broken",
                   STATUS_ORIENTATION: "orientation_singular", STATUS_PHYSICS: "physics_failed"}
 JACOBIAN_REASON = "jacobian_singular"
-#: Why an episode ended early (``info["termination_reason"]`` in the environments): every value
+#: Why an episode ended early (coded as ``info["termination"]`` in the environments): every value
 #: :func:`status_reason` can return.
 TERMINATION_REASONS = (*STATUS_REASONS.values(), JACOBIAN_REASON)
 

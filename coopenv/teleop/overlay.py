@@ -7,6 +7,9 @@ object: the task, the active deadline and the time left, the online monitor's ro
 and the key help. It moves the GUI camera to frame the team and follow the object. Every pybullet
 call goes through the world's own client. The spheres are visual-only bodies (no collision, no
 mass): they show in ``rgb_array`` frames too; the text and the camera exist only in a GUI window.
+A region wider than :attr:`TaskOverlay.SOLID_RADIUS` (the paper's 3 m target spheres) would
+enclose the camera, and pybullet's software renderer draws no translucency: it is drawn as a ring
+of beads on its equator around a marker at its centre, so the scene stays visible.
 """
 
 from __future__ import annotations
@@ -83,6 +86,11 @@ class TaskOverlay:
     OBSTACLE, CORRIDOR = (0.9, 0.15, 0.1, 0.45), (1.0, 0.8, 0.2, 0.2)
     #: height (m) and half-thickness of the plate that shows a corridor box free in z
     CORRIDOR_PLATE = (0.33, 0.005)
+    #: the largest region (radius, m) drawn as a solid sphere; a wider one is a ring and a centre
+    #: marker (the renderers' cameras sit 1.8-2.6 m from the object, inside a 3 m sphere)
+    SOLID_RADIUS = 0.6
+    #: beads on a wide region's ring, their radius and the centre marker's (m)
+    RING_BEADS, BEAD_RADIUS, CENTRE_RADIUS = 72, 0.03, 0.05
 
     def __init__(self, world, formula: Formula, help_text: str = "", camera_distance: float = 1.8,
                  text_period: float = 0.25):
@@ -105,9 +113,20 @@ class TaskOverlay:
         self._active = None
 
     def _sphere(self, centre, radius: float, rgba) -> int:
-        shape = pb.createVisualShape(pb.GEOM_SPHERE, radius=radius, rgbaColor=rgba, physicsClientId=self.cid)
-        return pb.createMultiBody(baseMass=0.0, baseVisualShapeIndex=shape, basePosition=list(centre),
+        if radius <= self.SOLID_RADIUS:
+            shape = pb.createVisualShape(pb.GEOM_SPHERE, radius=radius, rgbaColor=rgba, physicsClientId=self.cid)
+        else:  # a ring on the equator and a centre marker: a solid one would enclose the camera
+            angles = np.linspace(0.0, 2.0 * math.pi, self.RING_BEADS, endpoint=False)
+            beads = np.stack([radius * np.cos(angles), radius * np.sin(angles), np.zeros_like(angles)], axis=1)
+            positions = [[0.0, 0.0, 0.0], *beads.tolist()]
+            radii = [self.CENTRE_RADIUS] + [self.BEAD_RADIUS] * self.RING_BEADS
+            shape = pb.createVisualShapeArray(shapeTypes=[pb.GEOM_SPHERE] * len(radii), radii=radii,
+                                              visualFramePositions=positions, physicsClientId=self.cid)
+        body = pb.createMultiBody(baseMass=0.0, baseVisualShapeIndex=shape, basePosition=list(centre),
                                   physicsClientId=self.cid)
+        if radius > self.SOLID_RADIUS:  # a shape array takes its colour afterwards (every bead)
+            pb.changeVisualShape(body, -1, rgbaColor=rgba, physicsClientId=self.cid)
+        return body
 
     def _box(self, lo, hi) -> int:
         z, half_z = self.CORRIDOR_PLATE

@@ -9,7 +9,14 @@ import pytest
 
 import coopenv
 from coopenv.control.leader import TRACKING_REFERENCE_WIDTH
-from coopenv.envs import TERMINATION_REASONS, VARIANTS, baseline_leader, baseline_policies, parallel_env
+from coopenv.envs import (
+    TERMINATION_REASONS,
+    VARIANTS,
+    baseline_leader,
+    baseline_policies,
+    parallel_env,
+    termination_reason,
+)
 
 SHORT_TASK = "F[0,12](norm(p - [0.5,0.3,0.4]) <= 0.2) & G[12,15](norm(p - [0.5,0.3,0.4]) <= 0.2)"
 ROOT = Path(__file__).resolve().parents[2]
@@ -80,7 +87,7 @@ def test_baselines_through_the_envs_reproduce_the_script(tmp_path):
         obs, rew, term, trunc, info = penv.step({a: policies[a](obs[a]) for a in penv.agents})
     par = info["leader_0"]
     penv.close()
-    assert par["robustness_final"] and par["termination_reason"] is None
+    assert par["robustness_final"] and termination_reason(par) is None
     assert par["robustness"] == pytest.approx(summary["stl_robustness"], abs=1e-6)
 
     # CoopManip-v0 with the PPC leader, followers inside
@@ -135,7 +142,7 @@ def test_termination_is_reported():
             break
     g.close()
     assert te and not tr
-    assert info["termination_reason"] in TERMINATION_REASONS
+    assert termination_reason(info) in TERMINATION_REASONS
 
 
 def _rollout(env, seed, steps=8):
@@ -145,7 +152,7 @@ def _rollout(env, seed, steps=8):
     for _ in range(steps):
         obs, r, te, tr, info = env.step(rng.uniform(-0.3, 0.3, 6))
         out.append(np.append(obs, r))
-    return np.concatenate(out), info["task"]
+    return np.concatenate(out), env.unwrapped.episode.task.text
 
 
 def test_seeding_is_bitwise_reproducible():
@@ -247,7 +254,7 @@ def test_a_reset_reuses_the_scene_and_gives_the_episode_a_new_env_gives():
     for _ in range(400):
         _, _, te, tr, info = env.step(np.ones(6))
         if te or tr:
-            reason = info["termination_reason"]
+            reason = termination_reason(info)
             break
     assert reason == "grasp_broken"
     for seed in (5, 8):
@@ -307,7 +314,7 @@ def test_the_new_families_run_with_ppc_and_draw_their_markers(family):
     while not done:
         obs, reward, terminated, truncated, info = env.step(ppc(obs))
         done = terminated or truncated
-    assert info["termination_reason"] is None and info["robustness"] > 0.02
+    assert termination_reason(info) is None and info["robustness"] > 0.02
     client = env.unwrapped.episode.sim.scene.world.client_id
     n_bodies = pb.getNumBodies(physicsClientId=client)
     n_markers = len(markers.bodies) + len(markers.obstacles) + len(markers.corridors)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import coopenv
-from coopenv.envs import FollowerRoleConfig, LeaderRoleConfig, ReleaseConfig, baseline_policies
+from coopenv.envs import FollowerRoleConfig, LeaderRoleConfig, ReleaseConfig, baseline_policies, termination_reason
 from coopenv.spatial import internal_wrenches
 
 ROLE = {"weight": 0.5}
@@ -93,7 +93,7 @@ def test_a_release_phase_idles_the_leader_after_the_horizon():
     r1, t1, info1 = run(np.ones(6))
     np.testing.assert_array_equal(t0, t1)
     assert len(r0) == 60 and np.all(r0 == 0.0)
-    assert info0["leader_idle"] and info0["robustness_final"] and info0["termination_reason"] is None
+    assert info0["leader_idle"] and info0["robustness_final"] and termination_reason(info0) is None
     assert info0["object_speed"] < 0.01
     penv.close()
 
@@ -102,7 +102,7 @@ def test_release_inside_ppc_and_configs_are_checked():
     penv = coopenv.parallel_env(task="reach", baseline_roles=("leader",),
                                 release=ReleaseConfig(probability=1.0, seconds=(2.0, 2.0)))
     returns, infos = _episode(penv, 10000)
-    assert infos["follower_0"]["leader_idle"] and infos["follower_0"]["termination_reason"] is None
+    assert infos["follower_0"]["leader_idle"] and termination_reason(infos["follower_0"]) is None
     assert infos["follower_0"]["object_speed"] < 0.01
     penv.close()
     # off by default, and the draw is made only when asked for: the episode is the one it was

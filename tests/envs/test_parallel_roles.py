@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import coopenv
-from coopenv.envs import baseline_leader, baseline_policies
+from coopenv.envs import baseline_leader, baseline_policies, termination_reason
 
 
 def _run(penv, seed, policies=None):
@@ -41,7 +41,7 @@ def test_papers_baselines_meet_reach_tasks_through_the_parallel_env(kwargs):
     penv = coopenv.parallel_env(task="reach", **kwargs)
     for seed in (10000, 10001, 10002):
         info, _ = _run(penv, seed)
-        assert info["termination_reason"] is None and info["robustness"] > 0, (seed, info)
+        assert termination_reason(info) is None and info["robustness"] > 0, (seed, info)
     penv.close()
 
 
@@ -110,7 +110,7 @@ def _release_run(follower_action, act, seed=10000, seconds=3.0, **kwargs):
         if penv.episode.leader_idle or infos["follower_0"]["leader_idle"]:
             p.append(obs["follower_0"][1:4].copy())
             speed.append(infos["follower_0"]["object_speed"])
-        assert infos["follower_0"]["termination_reason"] is None, infos["follower_0"]
+        assert termination_reason(infos["follower_0"]) is None, infos["follower_0"]
     penv.close()
     return np.array(p), np.array(speed)
 
@@ -230,4 +230,4 @@ def test_the_ppc_baseline_of_a_force_only_leader_is_its_force_part():
     penv.close()
     assert np.shape(forces)[1] == 3 and np.abs(forces).max() > 0.05
     info = infos["leader_0"]
-    assert info["termination_reason"] is None and info["robustness"] > 0, info
+    assert termination_reason(info) is None and info["robustness"] > 0, info

@@ -34,6 +34,7 @@ def ppc_digest(steps: int, seed: int = 10003, **kwargs) -> tuple[str, dict]:
         digest.update(np.float64(reward).tobytes())
         if terminated or truncated:
             break
+    info = {**info, "task": env.unwrapped.episode.task.text}
     env.close()
     return digest.hexdigest()[:16], info
 

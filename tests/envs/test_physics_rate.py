@@ -6,7 +6,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from coopenv.envs import EnvConfig, baseline_leader
+from coopenv.envs import EnvConfig, baseline_leader, termination_reason
 from coopenv.sim import PHYSICS_RATES, WorldConfig
 
 
@@ -45,7 +45,7 @@ def test_ppc_meets_a_reach_task_at_120_hz_with_the_same_env_clock():
             times.append(float(obs[0]))
             done = terminated or truncated
         assert np.allclose(np.diff(times[:-1]), 0.05)
-        assert info["termination_reason"] is None and info["robustness"] > 0.05
+        assert termination_reason(info) is None and info["robustness"] > 0.05
     finally:
         env.close()
 

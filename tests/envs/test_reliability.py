@@ -7,7 +7,7 @@ import pytest
 
 import coopenv
 from coopenv.actuation import ActuationConfig
-from coopenv.envs import TERMINATION_REASONS, parallel_env
+from coopenv.envs import TERMINATION_REASONS, parallel_env, termination_reason
 
 
 def _sim(env):
@@ -59,7 +59,8 @@ def test_each_injected_fault_terminates_with_its_reason_and_reset_works(reason):
         if terminated or truncated:
             break
     assert terminated and not truncated
-    assert info["termination_reason"] == reason and reason in TERMINATION_REASONS
+    assert termination_reason(info) == reason and reason in TERMINATION_REASONS
+    assert info["cost"] == (1.0 if reason == "grasp_broken" else 0.0)  # reach has no constraint: a tear is the cost
     assert np.isfinite(reward) and reward <= -env.unwrapped.config.failure_penalty + 1.0
     obs, _ = env.reset(seed=4)  # the environment is usable again
     obs, reward, terminated, truncated, info = env.step(np.zeros(6))
@@ -73,7 +74,7 @@ def test_a_singular_arm_is_harmless_with_the_default_damping():
     _candle(_sim(env), 2)
     obs, reward, terminated, truncated, info = env.step(np.zeros(6))
     assert np.all(np.isfinite(obs)) and np.isfinite(reward)
-    assert info["termination_reason"] != "jacobian_singular"
+    assert termination_reason(info) != "jacobian_singular"
     env.close()
 
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from coopenv.control.observation import ROBUSTNESS_CLIP
+from coopenv.envs import termination_reason
 from coopenv.stl.shaping import ConjunctPotential
 
 
@@ -64,6 +65,6 @@ def test_horizon_is_terminal_for_a_learner_and_failures_stay_terminations():
     while not done:
         _, _, terminated, truncated, info = env.step(np.zeros(6))
         done, steps = terminated or truncated, steps + 1
-    assert terminated and not truncated and info["truncated_by_horizon"] and info["termination_reason"] is None
+    assert terminated and not truncated and info["truncated_by_horizon"] and termination_reason(info) is None
     assert steps == env.unwrapped.episode.horizon_steps
     env.close()

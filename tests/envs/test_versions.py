@@ -16,7 +16,7 @@ FINGERPRINTS = Path(__file__).with_name("env_defaults.json")
 #: fields added after the ids were registered whose default leaves every episode as it was, bit for
 #: bit (each has a test saying so: tests/envs/test_perturbation.py for ``perturbation``); at their
 #: default they are not part of an id's fingerprint, set to anything else they are
-NEUTRAL_AT_DEFAULT = {"perturbation": EnvConfig().perturbation}
+NEUTRAL_AT_DEFAULT = {"perturbation": EnvConfig().perturbation, "observation_dtype": EnvConfig().observation_dtype}
 
 
 def fingerprint(kwargs: dict) -> str:

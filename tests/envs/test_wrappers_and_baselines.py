@@ -6,7 +6,7 @@ import pytest
 
 import coopenv  # noqa: F401
 from coopenv.control import LEADER_LAYOUT
-from coopenv.envs import baseline_leader
+from coopenv.envs import baseline_leader, termination_reason
 from coopenv.envs.wrappers import TargetRelativeObservation
 
 
@@ -41,7 +41,7 @@ def test_ppc_keeps_its_funnels_on_held_out_tasks(env_id):
             obs, _, terminated, truncated, info = env.step(leader(obs))
             done = terminated or truncated
         env.close()
-        assert info["termination_reason"] is None, (seed, info["termination_reason"])
+        assert termination_reason(info) is None, (seed, termination_reason(info))
         assert info["robustness"] > 0.0 and worst < 1.0, (seed, info["robustness"], worst)
 
 
