@@ -35,8 +35,8 @@ INFO_KEYS = {
 TEAM_INFO_KEYS = {
     "load_share": "each follower's vertical force over m_o g / N_f, float (N_f,)",
     "internal_force_N": "the norm of the robots' internal forces stacked (N), float",
-    "object_speed": "|pdot_o| (m/s), float",
-    "object_spin": "|omega_o| (rad/s), float",
+    "object_speed": "the object's speed, norm(pdot_o) (m/s), float",
+    "object_spin": "its angular speed, norm(omega_o) (rad/s), float",
 }
 #: Keys of an env whose followers run the paper's law inside (every CoopManip-v* env; the
 #: ParallelEnv with residual or damping follower actions, or followers as a baseline role).

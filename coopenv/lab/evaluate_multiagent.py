@@ -141,6 +141,7 @@ class _EpisodeTally:
         self.leaders = [a for a in penv.possible_agents if a.startswith("leader")]
         self.ratios, self.shares, self.efforts, self.squeeze, self.leader_force, self.handover = [], [], [], [], [], []
         self.task_info, self.p_release, self.info = None, None, {}
+        self.cost = 0.0  # the sum of info["cost"] over the episode (release included)
         self.yaw_start = float(self.sim.scene.payload.state.eta[2])
 
     def before_step(self, actions: dict, idle: bool) -> None:
@@ -163,6 +164,7 @@ class _EpisodeTally:
 
     def after_step(self, info: dict, idle: bool) -> None:
         self.info = info
+        self.cost += float(info["cost"])
         if idle:
             return
         self.task_info = info
@@ -186,7 +188,7 @@ class _EpisodeTally:
             "satisfied": bool(task_info["robustness_final"] and not failed and rho > 0),
             "termination": termination_reason(task_info),
             "violation_rate": float(np.mean(np.array(self.ratios) >= 1.0)),
-            "effort": float(np.mean(self.efforts)), "wall_seconds": wall,
+            "effort": float(np.mean(self.efforts)), "wall_seconds": wall, "episode_cost": self.cost,
             "leader_force": float(np.mean(self.leader_force)) if self.leader_force else math.nan,
             "handover_force_N": float(np.mean(self.handover)) if self.handover else math.nan,
             "load_share": float(np.sum(share) / nf) if nf else math.nan,

@@ -48,6 +48,7 @@ COLUMNS = {
     "effort": ("effort (N; team: of the limit)", lambda r: _number(r["summary"].get("effort_mean"), 2)),
     "failures": ("failures", lambda r: str(r["summary"].get("failures", "-"))),
     "constraints": ("constraint violations", lambda r: str(r["summary"].get("constraint_violations", "-"))),
+    "cost": ("episode cost (mean)", lambda r: _number(r["summary"].get("episode_cost_mean"), 2)),
     "load_share": ("load share", lambda r: _number(r["summary"].get("load_share_mean"), 2)),
     "release_speed": ("release speed (m/s)", lambda r: _sig(r["summary"].get("release_speed_mean"))),
     "release_drift": ("release drift (m)", lambda r: _sig(r["summary"].get("release_drift_m_mean"))),

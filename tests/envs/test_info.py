@@ -106,3 +106,10 @@ def test_the_lagrangian_penalty_subtracts_the_multiplier_times_the_cost():
     with pytest.raises(ValueError, match="multiplier"):
         env.set_multiplier(-1.0)
     env.close()
+
+
+def test_the_docs_show_the_table_as_the_code_documents_it():
+    from pathlib import Path
+
+    page = (Path(__file__).parents[2] / "docs" / "ecosystem.md").read_text()
+    assert info_table() in page  # regenerate: the block after "the table of coopenv.envs.info.info_table()"
