@@ -160,8 +160,9 @@ class HorizonIsTerminal(gym.Wrapper):
 class CostPenalty(gym.Wrapper):
     """The reward less ``multiplier`` times the step's cost (``info["cost"]``): the Lagrangian
     relaxation r - lambda c that a Lagrangian learner maximises, ``multiplier`` set from outside
-    (:meth:`set_multiplier`; coopenv.lab's train-leader raises it while the episodes' cost is over
-    its limit). The info keeps the unpenalised reward as ``reward_unpenalised``."""
+    (:meth:`set_multiplier`), for a learner that takes its reward from the env (coopenv's own
+    PPO-Lagrangian applies the penalty in the learner instead). The info keeps the unpenalised
+    reward as ``reward_unpenalised``."""
 
     def __init__(self, env: gym.Env, multiplier: float = 0.0):
         super().__init__(env)

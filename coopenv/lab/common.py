@@ -44,11 +44,10 @@ def append_clock(path: Path, timesteps: int, wall_seconds: float) -> None:
 
 
 def make_env_fn(env_id: str, env_kwargs: dict | None = None, wrapper: str | None = None,
-                horizon_terminal: bool = False, cost_penalty: bool = False):
+                horizon_terminal: bool = False):
     """A factory of Monitor-wrapped envs (SubprocVecEnv takes factories), with an optional
     observation wrapper from :data:`coopenv.envs.wrappers.WRAPPERS` and, with
-    ``horizon_terminal``, :class:`~coopenv.envs.wrappers.HorizonIsTerminal`; with ``cost_penalty``,
-    :class:`~coopenv.envs.wrappers.CostPenalty` (a Lagrangian learner's r - lambda c)."""
+    ``horizon_terminal``, :class:`~coopenv.envs.wrappers.HorizonIsTerminal`."""
 
     def make():
         import signal
@@ -68,10 +67,6 @@ def make_env_fn(env_id: str, env_kwargs: dict | None = None, wrapper: str | None
             from coopenv.envs.wrappers import HorizonIsTerminal
 
             env = HorizonIsTerminal(env)
-        if cost_penalty:
-            from coopenv.envs.wrappers import CostPenalty
-
-            env = CostPenalty(env)
         return Monitor(env)
 
     return make

@@ -14,9 +14,9 @@ __all__ = ["MEANS", "summarise", "finite_mean"]
 #: per-episode metrics whose mean over the episodes that report them finite the summary carries
 #: (as ``KEY_mean``): the funnel-violation rate, the episode's cost (info["cost"] summed: steps with
 #: a hard constraint broken, a torn grasp), the team suites' follower and release metrics, wall time
-MEANS = ("violation_rate", "episode_cost", "leader_force", "handover_force_N", "load_share", "internal_force_N", "release_speed",
-         "release_drift_m", "release_tilt_deg", "release_turn_deg", "release_spin_deg_s", "release_base_speed",
-         "wall_seconds")
+MEANS = ("violation_rate", "episode_cost", "leader_force", "handover_force_N", "load_share", "internal_force_N",
+         "release_speed", "release_drift_m", "release_tilt_deg", "release_turn_deg", "release_spin_deg_s",
+         "release_base_speed", "wall_seconds")
 
 
 def summarise(rows: list[dict]) -> dict:

@@ -135,10 +135,12 @@ def _lagrange_multiplier_class():
 
     class LagrangeMultiplier(BaseCallback):
         """PPO-Lagrangian's multiplier (Ray, Achiam and Amodei 2019, "Benchmarking Safe Exploration
-        in Deep RL"): the envs train on r - lambda c (:class:`coopenv.envs.wrappers.CostPenalty`);
-        after each rollout, lambda <- max(0, lambda + multiplier_lr (J_c - cost_limit)), J_c the
-        mean cost of the episodes that ended in it, and the envs get the new lambda. Each update
-        is a row of ``path`` (timesteps, episodes, J_c, lambda)."""
+        in Deep RL"): PPO trains on r - lambda c, the step's cost ``info["cost"]`` taken off the
+        (normalised) reward in the rollout as it is collected, before the rollout buffer stores it
+        (the penalty is applied here, in the learner, so that the worker pool's envs need no
+        message: one would stall the collection that overlaps training). After each rollout,
+        lambda <- max(0, lambda + multiplier_lr (J_c - cost_limit)), J_c the mean cost of the
+        episodes that ended in it. Each update is a row of ``path`` (timesteps, episodes, J_c, lambda)."""
 
         def __init__(self, path: Path, cost_limit: float, multiplier_lr: float, multiplier_init: float):
             super().__init__()
@@ -148,16 +150,17 @@ def _lagrange_multiplier_class():
             self._ended: list[float] = []
 
         def _on_training_start(self) -> None:
-            self.training_env.env_method("set_multiplier", self.value)
             if not self.path.exists():
                 self.path.write_text("timesteps,episodes,episode_cost,multiplier\n")
 
         def _on_step(self) -> bool:
-            infos, dones = self.locals["infos"], self.locals["dones"]
+            infos, dones, rewards = self.locals["infos"], self.locals["dones"], self.locals["rewards"]
+            costs = np.array([float(info.get("cost", 0.0)) for info in infos])
+            rewards -= (self.value * costs).astype(rewards.dtype)  # in place: the array the buffer stores
             if self._running is None:
                 self._running = np.zeros(len(infos))
-            for i, info in enumerate(infos):
-                self._running[i] += float(info.get("cost", 0.0))
+            for i in range(len(infos)):
+                self._running[i] += costs[i]
                 if dones[i]:
                     self._ended.append(float(self._running[i]))
                     self._running[i] = 0.0
@@ -168,7 +171,6 @@ def _lagrange_multiplier_class():
                 return
             mean_cost = float(np.mean(self._ended))
             self.value = max(0.0, self.value + self.lr * (mean_cost - self.cost_limit))
-            self.training_env.env_method("set_multiplier", self.value)
             with self.path.open("a") as f:
                 f.write(f"{self.num_timesteps},{len(self._ended)},{mean_cost:.4f},{self.value:.6f}\n")
             self._ended = []
@@ -301,8 +303,7 @@ class Run:
         from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
         args = self.args
-        fns = [make_env_fn(env_id, env_kwargs, self.plan.wrapper, self.plan.horizon_terminal,
-                           cost_penalty=self.plan.lagrangian is not None)
+        fns = [make_env_fn(env_id, env_kwargs, self.plan.wrapper, self.plan.horizon_terminal)
                for _ in range(args.n_envs)]
         if self.plan.sampling is not None:
             k = self.plan.sampling.get("envs_per_worker", 1)

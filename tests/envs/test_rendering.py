@@ -65,3 +65,12 @@ def test_record_video_writes_the_frames(tmp_path):
     env.close()
     videos = list(tmp_path.glob("*.mp4"))
     assert videos and videos[0].stat().st_size > 1000
+
+
+def test_the_parallel_env_frames_show_the_robots_on_the_paper_task():
+    penv = coopenv.parallel_env(render_mode="rgb_array", task="paper")
+    penv.reset(seed=0)
+    assert penv.render().shape == (240, 320, 3)
+    robot_fraction, robots_seen, largest_colour = _robot_pixels(penv)
+    assert robots_seen == 3 and robot_fraction > 0.03 and largest_colour < 0.6
+    penv.close()

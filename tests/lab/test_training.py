@@ -195,6 +195,9 @@ def test_a_bad_warmup_after_is_a_clear_error(tmp_path, after, match):
     ("sampling:\n  envs_per_worker: 0\n", "envs_per_worker"),
     ("sampling:\n  workers: 2\n", "unknown keys"),
     ("sampling:\n  overlap: 1\n", "overlap must be true or false"),
+    ("lagrangian:\n  cost_limit: -1\n", "lagrangian.cost_limit"),
+    ("lagrangian:\n  multiplier_lr: 0\n", "lagrangian.multiplier_lr"),
+    ("lagrangian:\n  step: 1\n", "unknown keys"),
 ])
 def test_a_bad_step_budget_or_sampling_is_a_clear_error(text, match):
     import yaml
@@ -279,3 +282,27 @@ def test_evaluate_reports_the_obstacle_contrast_and_a_task_with_no_baseline(tmp_
     assert "no sound funnel plan" in none["no_baseline"]
     row = summarise("ppc", [none], None)
     assert row["satisfaction_rate"] == "no baseline"
+
+
+def test_the_lagrange_multiplier_penalises_the_rollout_in_place_and_follows_the_episodes_cost(tmp_path):
+    from coopenv.lab.train_leader import _lagrange_multiplier_class
+
+    multiplier = _lagrange_multiplier_class()(tmp_path / "lagrangian.csv", cost_limit=1.0, multiplier_lr=0.1,
+                                              multiplier_init=0.5)
+    multiplier.num_timesteps = 0
+    multiplier._on_training_start()
+    rewards = np.array([1.0, 1.0], dtype=np.float32)
+    for step in range(4):  # env 0 pays a cost at every step, env 1 none; both episodes end at the fourth
+        rewards[:] = 1.0
+        multiplier.locals = {"infos": [{"cost": 1.0}, {"cost": 0.0}], "dones": np.array([step == 3, step == 3]),
+                             "rewards": rewards}
+        multiplier._on_step()
+        np.testing.assert_allclose(rewards, [0.5, 1.0])  # r - lambda c, in the array the buffer stores
+    multiplier._on_rollout_end()  # J_c = (4 + 0) / 2 = 2 > 1: lambda rises by 0.1 x (2 - 1)
+    assert multiplier.value == pytest.approx(0.6)
+    multiplier.locals = {"infos": [{"cost": 0.0}] * 2, "dones": np.array([True, True]), "rewards": rewards}
+    multiplier._on_step()
+    multiplier._on_rollout_end()  # J_c = 0 < 1: lambda falls, never below zero
+    assert multiplier.value == pytest.approx(0.5)
+    rows = (tmp_path / "lagrangian.csv").read_text().splitlines()
+    assert rows[0] == "timesteps,episodes,episode_cost,multiplier" and len(rows) == 3
