@@ -28,13 +28,15 @@ def main(argv=None) -> int:
 
     config = {"baseline_roles": ["leader"]} if args.followers_only else None
     start = time.perf_counter()
-    train_mappo(args.out, args.task, args.frames, args.seed, args.envs, lr=args.lr, config=config)
+    experiment = train_mappo(args.out, args.task, args.frames, args.seed, args.envs, lr=args.lr, config=config)
     wall = time.perf_counter() - start
-    record = {"algorithm": "mappo (BenchMARL)", "task": args.task, "frames": args.frames, "seed": args.seed,
+    record = {"algorithm": "mappo (BenchMARL)", "task": args.task, "frames": args.frames,
+              "frames_done": int(experiment.total_frames), "interrupted": getattr(experiment, "interrupted", False),
+              "seed": args.seed,
               "envs": args.envs, "lr": args.lr, "config": config, "wall_seconds": wall,
               "command": "python train/benchmarl_mappo.py " + " ".join(argv if argv is not None else sys.argv[1:])}
     (Path(args.out) / "run.json").write_text(json.dumps(record, indent=1) + "\n")
-    print(f"MAPPO: {args.frames} frames in {wall:.0f} s; the actors in {args.out}/policy")
+    print(f"MAPPO: {experiment.total_frames} frames in {wall:.0f} s; the actors in {args.out}/policy")
     return 0
 
 

@@ -181,7 +181,8 @@ def train_mappo(out, task: str = "team_reach", frames: int = 200_000, seed: int 
                 lr: float = 3e-4, config: dict | None = None):
     """BenchMARL's MAPPO (a centralised critic on the global state, decentralised actors sharing
     parameters) on ``task`` (a :class:`CoopManipTask` member's name, lower case) for ``frames``
-    env steps; the run's actors exported to ``out/policy`` (:func:`export_policy`). Returns the
+    env steps; the run's actors exported to ``out/policy`` (:func:`export_policy`), also when
+    it is interrupted (Ctrl-C: the experiment's ``interrupted`` is then True). Returns the
     experiment. ``config``: task fields replacing :data:`TASK_CONFIGS`'s."""
     from benchmarl.algorithms import MappoConfig
     from benchmarl.experiment import Experiment, ExperimentConfig
@@ -207,6 +208,9 @@ def train_mappo(out, task: str = "team_reach", frames: int = 200_000, seed: int 
     experiment = Experiment(task=members[task].get_task(config=config),
                             algorithm_config=MappoConfig.get_from_yaml(), model_config=MlpConfig.get_from_yaml(),
                             critic_model_config=MlpConfig.get_from_yaml(), seed=seed, config=experiment_config)
-    experiment.run()
+    try:
+        experiment.run()
+    except KeyboardInterrupt:  # BenchMARL closes the experiment, then re-raises: keep what was learned
+        experiment.interrupted = True
     export_policy(experiment, out / "policy")
     return experiment
