@@ -39,6 +39,8 @@ SUBCOMMANDS = {
     "teleop": Subcommand("coopenv.lab.teleop_leader", "lead the team from the keyboard and record demonstrations"),
     "train-leader": Subcommand("coopenv.lab.train_leader", "train a leader with Stable-Baselines3 (PPO or SAC)",
                                ("stable_baselines3", "yaml")),
+    "train-mappo": Subcommand("coopenv.lab.benchmarl_task", "BenchMARL's MAPPO on a team task, actors exported",
+                              ("benchmarl", "torchrl")),
     "train-team": Subcommand("coopenv.lab.train_multiagent", "train followers and/or a leader with RLlib",
                              ("ray", "torch", "yaml")),
     "benchmark": Subcommand("coopenv.lab.benchmark", "any policy on a named suite of held-out tasks (JSON results)"),

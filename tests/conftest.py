@@ -1,6 +1,15 @@
 import numpy as np
 import pytest
 
+
+def pytest_collection_modifyitems(config, items):
+    """The modules that hold long tests (marked slow) first, each module's tests together and in
+    their collected order (its module fixtures are built once): with ``-n 2`` a long test handed
+    out last keeps one worker busy while the other has nothing left (a minute of the suite's wall
+    time on two cores)."""
+    slow_modules = {item.nodeid.split("::")[0] for item in items if item.get_closest_marker("slow")}
+    items.sort(key=lambda item: item.nodeid.split("::")[0] not in slow_modules)
+
 from coopenv.sim import SceneConfig, build_scene
 
 

@@ -17,9 +17,9 @@ def _hide(monkeypatch, *modules):
 
 
 def test_every_extra_has_a_subcommand_or_entry_point_that_names_it():
-    assert set(extras.EXTRAS.values()) == {"train", "rllib", "datasets", "plot"}
+    assert set(extras.EXTRAS.values()) == {"train", "rllib", "datasets", "plot", "marl"}
     needed = {extras.EXTRAS[m] for sub in NEEDING.values() for m in sub.needs}
-    assert needed == {"train", "rllib", "datasets", "plot"}
+    assert needed == {"train", "rllib", "datasets", "plot", "marl"}
 
 
 @pytest.mark.parametrize("name", sorted(NEEDING))

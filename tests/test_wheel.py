@@ -87,6 +87,7 @@ def test_the_wheel_carries_the_models_the_configs_and_the_command_line(installed
     assert "coopenv = coopenv.__main__:main" in entry.read_text()
 
 
+@pytest.mark.slow
 def test_the_installed_envs_reset_and_step_from_another_folder(installed):
     site, env, elsewhere, cache = installed
     out = subprocess.run([sys.executable, "-c", CHECK, str(site)], cwd=elsewhere, env=env, capture_output=True,

@@ -74,24 +74,7 @@ class Episode:
             for line in targets_outside_workspace(self.task.formula, self.sim.config.scene):
                 warnings.warn(f"task: {line}", stacklevel=3)
         self._compile_funnels(config)
-        self.reward = RobustnessReward(self.task.formula, config.control_dt, config.reward_mode)
-        self.reward.reset(self.sample())
-        #: the task's hard constraints, checked at each step's sample (``info["cost"]``)
-        self.constraint_cost = ConstraintCost(self.task.formula)
-        self.cost = 0.0
-        self.potential: TargetPotential | None = None
-        if config.target_potential > 0:
-            if self.schedule is None:
-                raise ValueError(f"target_potential needs a task with a sound plan, got {self.task.text!r}: "
-                                 f"{self.schedule_error}")
-            self.potential = TargetPotential(self.schedule, float(config.target_potential), config.potential_discount)
-            self.potential.reset(self.sim.time, self.sim.scene.payload.state.p)
-        self.conjunct_potential: ConjunctPotential | None = None
-        if config.conjunct_potential > 0:
-            self.conjunct_potential = ConjunctPotential(self.task.formula, config.control_dt,
-                                                        float(config.conjunct_potential),
-                                                        config.potential_discount, ROBUSTNESS_CLIP)
-            self.conjunct_potential.reset(self.sample())
+        self._make_rewards(config)
         #: the formula-generic task block of the leader's observation (None: not asked for)
         self.predicate_features = (PredicateFeatures(self.task.formula, config.predicate_features)
                                    if config.predicate_features else None)
@@ -112,6 +95,27 @@ class Episode:
         self.mass = mass
         self.leader_limits = np.array(config.leader_limits)
         self.follower_limits = np.array(config.follower_limits)
+
+    def _make_rewards(self, config: EnvConfig) -> None:
+        """The reward (the task's robustness and the optional shaping potentials) and the cost."""
+        self.reward = RobustnessReward(self.task.formula, config.control_dt, config.reward_mode)
+        self.reward.reset(self.sample())
+        #: the task's hard constraints, checked at each step's sample (``info["cost"]``)
+        self.constraint_cost = ConstraintCost(self.task.formula)
+        self.cost = 0.0
+        self.potential: TargetPotential | None = None
+        if config.target_potential > 0:
+            if self.schedule is None:
+                raise ValueError(f"target_potential needs a task with a sound plan, got {self.task.text!r}: "
+                                 f"{self.schedule_error}")
+            self.potential = TargetPotential(self.schedule, float(config.target_potential), config.potential_discount)
+            self.potential.reset(self.sim.time, self.sim.scene.payload.state.p)
+        self.conjunct_potential: ConjunctPotential | None = None
+        if config.conjunct_potential > 0:
+            self.conjunct_potential = ConjunctPotential(self.task.formula, config.control_dt,
+                                                        float(config.conjunct_potential),
+                                                        config.potential_discount, ROBUSTNESS_CLIP)
+            self.conjunct_potential.reset(self.sample())
 
     def plan_config(self, **overrides) -> PlanConfig:
         """The planner's settings for this episode: the env's margin and what this team can do

@@ -363,6 +363,26 @@ def _force_caps(policy, limits: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 # ---------------------------------------------------------------------------------------------- episodes
 
+def _reach_times(episode, P: np.ndarray, t: np.ndarray) -> list[float]:
+    """When the trajectory ``P`` (at times ``t``) first entered each goal of the episode's plan (or
+    of its formula's fragment tasks; NaN: never)."""
+    from coopenv.stl import fragment_tasks
+    from coopenv.stl.funnels import FragmentError
+
+    if episode.plan is not None:
+        goals = episode.plan.goals
+    else:
+        try:
+            goals = fragment_tasks(episode.task.formula)
+        except FragmentError:
+            goals = []
+    reach_times = []
+    for _, _, center, radius, _ in goals:
+        inside = np.linalg.norm(P - center, axis=1) <= radius
+        reach_times.append(float(t[np.argmax(inside)]) if inside.any() else math.nan)
+    return reach_times
+
+
 def run_leader_episode(env_id: str, seed: int, spec: PolicySpec, env_kwargs: dict | None = None) -> dict:
     """One episode of a leader suite: the row of :data:`SCHEMA` (seed, task, satisfied, robustness,
     effort, failure, the funnel-violation rate, when each goal was first reached, the least clearance
@@ -372,8 +392,6 @@ def run_leader_episode(env_id: str, seed: int, spec: PolicySpec, env_kwargs: dic
 
     import coopenv  # noqa: F401  (registers the environments)
     from coopenv.control.observation import LEADER_LAYOUT
-    from coopenv.stl import fragment_tasks
-    from coopenv.stl.funnels import FragmentError
     from coopenv.stl.planning import constraint_margins
 
     env = gym.make(env_id, task_seed=seed, **(env_kwargs or {}))
@@ -408,17 +426,7 @@ def run_leader_episode(env_id: str, seed: int, spec: PolicySpec, env_kwargs: dic
     env.close()
     P, T, G, F, t = map(np.asarray, (positions, targets, widths, forces, times))
     ratio = np.max(np.abs(P - T), axis=1) / np.where(G > 0, G, np.inf)
-    if episode.plan is not None:
-        goals = episode.plan.goals
-    else:
-        try:
-            goals = fragment_tasks(episode.task.formula)
-        except FragmentError:
-            goals = []
-    reach_times = []
-    for _, _, center, radius, _ in goals:
-        inside = np.linalg.norm(P - center, axis=1) <= radius
-        reach_times.append(float(t[np.argmax(inside)]) if inside.any() else math.nan)
+    reach_times = _reach_times(episode, P, t)
     margins = constraint_margins(episode.task.formula, t, P)
     margin = min(margins.values()) if margins else None
     rho = float(info["robustness"])

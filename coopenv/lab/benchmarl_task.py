@@ -32,7 +32,11 @@ followers are the only group (how ``train/benchmarl_mappo.py`` trains them).
 
 from __future__ import annotations
 
+import argparse
 import copy
+import json
+import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -43,7 +47,7 @@ require("benchmarl", purpose="BenchMARL tasks")
 from benchmarl.environments.common import Task  # noqa: E402
 from benchmarl.environments.pettingzoo.common import PettingZooClass  # noqa: E402
 
-__all__ = ["TASK_CONFIGS", "CoopManipTask", "CoopManipTaskClass", "torchrl_env", "export_policy"]
+__all__ = ["TASK_CONFIGS", "CoopManipTask", "CoopManipTaskClass", "torchrl_env", "export_policy", "train_mappo", "main"]
 
 #: each task's default configuration: the ParallelEnv's keywords (the team suite's) and
 #: ``max_steps``, the longest episode of the task's suite in env steps (reach tasks: at most 30 s
@@ -214,3 +218,29 @@ def train_mappo(out, task: str = "team_reach", frames: int = 200_000, seed: int 
         experiment.interrupted = True
     export_policy(experiment, out / "policy")
     return experiment
+
+
+def main(argv=None) -> int:
+    """``coopenv train-mappo`` (``python train/benchmarl_mappo.py``): :func:`train_mappo`, the
+    run's settings and wall time in ``OUT/run.json``."""
+    ap = argparse.ArgumentParser(prog="coopenv train-mappo", description=main.__doc__)
+    ap.add_argument("--out", required=True, help="the run's folder")
+    ap.add_argument("--task", default="team_reach", help="a CoopManipTask member, lower case (default team_reach)")
+    ap.add_argument("--frames", type=int, default=200_000, help="env steps to train for (default 200000)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--envs", type=int, default=4, help="envs per collector (default 4)")
+    ap.add_argument("--lr", type=float, default=3e-4)
+    ap.add_argument("--followers-only", action="store_true",
+                    help="the PPC leader runs inside (baseline_roles=['leader']): the followers are the one group")
+    args = ap.parse_args(argv)
+    config = {"baseline_roles": ["leader"]} if args.followers_only else None
+    start = time.perf_counter()
+    experiment = train_mappo(args.out, args.task, args.frames, args.seed, args.envs, lr=args.lr, config=config)
+    wall = time.perf_counter() - start
+    record = {"algorithm": "mappo (BenchMARL)", "task": args.task, "frames": args.frames,
+              "frames_done": int(experiment.total_frames), "interrupted": getattr(experiment, "interrupted", False),
+              "seed": args.seed, "envs": args.envs, "lr": args.lr, "config": config, "wall_seconds": wall,
+              "command": "coopenv train-mappo " + " ".join(argv if argv is not None else sys.argv[1:])}
+    (Path(args.out) / "run.json").write_text(json.dumps(record, indent=1) + "\n")
+    print(f"MAPPO: {experiment.total_frames} frames in {wall:.0f} s; the actors in {args.out}/policy")
+    return 0

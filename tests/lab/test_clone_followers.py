@@ -185,6 +185,7 @@ def test_role_training_overrides_one_learning_roles_training_and_refuses_the_res
         train_multiagent.role_training({"role_training": {"leader": {"learning_rate": 1e-5}}}, ["leader"])
 
 
+@pytest.mark.slow
 def test_the_reference_team_with_no_analytic_controller_meets_the_targets_on_held_out_tasks():
     """train/reference/rllib_team_cloned (raw-wrench followers cloned from the paper's, a leader
     learned by PPO beside them; policies and filter only) on held-out seeds 30000-30009: no law

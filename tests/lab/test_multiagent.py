@@ -25,6 +25,7 @@ def test_rllibs_own_check_passes_on_the_wrapped_parallel_env():
         env.close()
 
 
+@pytest.mark.slow
 def test_one_iteration_checkpoint_restore_and_act(tmp_path):
     cfg = read_config(train_multiagent.CONFIG_DIR / "rllib_reach.yml", "training")
     cfg["training"].update(train_batch_size_per_learner=256, minibatch_size=128, num_epochs=1)
@@ -173,6 +174,7 @@ def test_rllibs_wrapper_renders_the_parallel_env():
     env.close()
 
 
+@pytest.mark.slow
 def test_observation_filter_and_initial_log_std_travel_in_the_checkpoint(tmp_path):
     """``observation_filter``: RLlib's MeanStdFilter on the env runner, its statistics in the
     checkpoint, and load_policies standardising as the connector does; ``log_std_init``: a free
@@ -277,6 +279,7 @@ def test_initial_log_stds_serve_every_learning_role_from_a_number_or_name_each_i
         initial({"log_std_init": True}, ["follower"])
 
 
+@pytest.mark.slow
 def test_the_reference_rllib_leader_meets_most_held_out_tasks():
     """train/reference/rllib_leader (the RLlib leader of the multi-agent record, docs/experiments, policies only: its
     RLModule and observation filter) beside the paper's followers: >= 8 of 10 held-out seeds
@@ -292,6 +295,7 @@ def test_the_reference_rllib_leader_meets_most_held_out_tasks():
     assert satisfied >= 8, [(e["seed"], round(e["robustness"], 3), e["termination"]) for e in episodes]
 
 
+@pytest.mark.slow
 def test_the_reference_rllib_followers_keep_the_followers_promises():
     """train/reference/rllib_followers (the damping-action followers of the multi-agent record, docs/experiments,
     policies only) beside the PPC leader on held-out seeds 30000-30009, each episode followed by
@@ -364,6 +368,7 @@ def test_the_two_reference_teams_leaders_act_as_their_configs_say():
         assert action.shape == (size,) and np.all(np.abs(action) <= 1.0), (name, action)
 
 
+@pytest.mark.slow
 def test_the_reference_rllib_team_meets_the_targets_on_held_out_tasks_with_no_ppc_leader():
     """train/reference/rllib_team (both roles learned: the damping-action followers and a
     force-only leader, ``leader_action="force"``, on the target-relative features with its cost,
@@ -461,6 +466,7 @@ def test_validation_scores_by_targets_met_and_a_torn_episode_never_passes():
         evaluate_multiagent.validation_score([], ["leader"])
 
 
+@pytest.mark.slow
 def test_validation_runs_a_checkpoint_in_fresh_processes_and_keeps_the_validation_seeds_below_the_held_out(capsys):
     """validate() spawns its workers (the Ray driver is never forked) and leaves the driver's torch
     threads as they were; a validation range that reaches seed 10000 is refused by name."""
