@@ -1,6 +1,8 @@
 import numpy as np
 import pytest
 
+from coopenv.sim import SceneConfig, build_scene
+
 
 def pytest_collection_modifyitems(config, items):
     """The modules that hold long tests (marked slow) first, each module's tests together and in
@@ -9,8 +11,6 @@ def pytest_collection_modifyitems(config, items):
     time on two cores)."""
     slow_modules = {item.nodeid.split("::")[0] for item in items if item.get_closest_marker("slow")}
     items.sort(key=lambda item: item.nodeid.split("::")[0] not in slow_modules)
-
-from coopenv.sim import SceneConfig, build_scene
 
 
 @pytest.fixture
