@@ -29,9 +29,9 @@ INFO_KEYS = {
             "an until's corridor before its goal: coopenv.stl.ConstraintCost) plus 1 on the step a "
             "grasp tears; 0 at reset, float",
 }
-#: Keys of a team with followers (n_followers > 0), from the wrenches the robots computed for the
-#: last step (at reset, for the start state): :func:`coopenv.team.roles.follower_signals`; zero
-#: after a physics failure.
+#: Keys of the ParallelEnv's infos with followers (n_followers > 0), from the wrenches the robots
+#: computed for the last step (at reset, for the start state): :func:`coopenv.team.roles.follower_signals`;
+#: zero after a physics failure.
 TEAM_INFO_KEYS = {
     "load_share": "each follower's vertical force over m_o g / N_f, float (N_f,)",
     "internal_force_N": "the norm of the robots' internal forces stacked (N), float",
@@ -67,7 +67,8 @@ def termination_reason(info: Mapping | int) -> str | None:
 def info_table() -> str:
     """The Markdown table of every key (docs/environments.md shows it)."""
     rows = ["| key | when | meaning |", "|---|---|---|"]
-    groups = (("always", INFO_KEYS), ("followers", TEAM_INFO_KEYS), ("followers' law inside", ESTIMATE_INFO_KEYS))
+    groups = (("always", INFO_KEYS), ("ParallelEnv, with followers", TEAM_INFO_KEYS),
+              ("followers' law inside (every CoopManip id)", ESTIMATE_INFO_KEYS))
     for when, keys in groups:
         rows += [f"| `{k}` | {when} | {v} |" for k, v in keys.items()]
     return "\n".join(rows)

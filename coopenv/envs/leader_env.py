@@ -85,8 +85,8 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
 
     Numbers only, the same keys at reset and at every step (:mod:`coopenv.envs.info`): INFO_KEYS
     (time, termination code, robustness, the step's ``cost``: hard constraints broken, a torn
-    grasp), TEAM_INFO_KEYS (load shares, internal force, the object's speed and spin) and
-    ``mass_estimates``. The task's text is ``env.unwrapped.episode.task.text``.
+    grasp) and ``mass_estimates``; ``episode.follower_signals()`` gives the load shares and the
+    internal force. The task's text is ``env.unwrapped.episode.task.text``.
 
     ## Arguments
 
@@ -191,8 +191,9 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
         return self._episode.observation(self.config.n_followers).astype(self._dtype, copy=False)
 
     def _info(self) -> dict:
-        """The step's info (:mod:`coopenv.envs.info`: INFO_KEYS, TEAM_INFO_KEYS, ESTIMATE_INFO_KEYS)."""
-        return self._episode.info(followers=True, estimates=True)
+        """The step's info (:mod:`coopenv.envs.info`: INFO_KEYS and ESTIMATE_INFO_KEYS; the follower
+        signals, TEAM_INFO_KEYS, are the ParallelEnv's: 45 us a step, 2 % of this env's)."""
+        return self._episode.info(estimates=True)
 
     def render(self):
         if self._episode is None:

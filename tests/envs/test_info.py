@@ -26,7 +26,7 @@ def _check(info: dict, keys: set) -> None:
 def test_the_leader_env_infos_are_numbers_with_one_key_set_at_reset_and_every_step():
     env = gym.make("CoopManipAvoid-v0")
     obs, info = env.reset(seed=10001)
-    keys = set(INFO_KEYS) | set(TEAM_INFO_KEYS) | set(ESTIMATE_INFO_KEYS)
+    keys = set(INFO_KEYS) | set(ESTIMATE_INFO_KEYS)  # the follower signals are the ParallelEnv's
     _check(info, keys)
     shapes = {k: np.shape(v) for k, v in info.items()}
     policy = baseline_leader(env)
@@ -34,7 +34,7 @@ def test_the_leader_env_infos_are_numbers_with_one_key_set_at_reset_and_every_st
         obs, _, _, _, info = env.step(policy(obs))
         _check(info, keys)
         assert {k: np.shape(v) for k, v in info.items()} == shapes  # stackable: the same shapes too
-    assert info["mass_estimates"].shape == info["load_share"].shape == (2,)
+    assert info["mass_estimates"].shape == (2,)
     env.close()
 
 
