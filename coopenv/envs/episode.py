@@ -230,9 +230,10 @@ class Episode:
         cost = self.constraint_cost.step(self.sim.time, self.sim.scene.payload.state.p)
         return cost + (1.0 if reason == "grasp_broken" else 0.0)
 
-    def info(self, followers: bool = False, estimates: bool = False) -> dict:
+    def info(self, followers: bool = False, estimates: bool = False, signals: FollowerSignals | None = None) -> dict:
         """The step's info (:mod:`coopenv.envs.info`): numbers only, the same keys at reset and at
-        every step; ``followers`` adds TEAM_INFO_KEYS, ``estimates`` ESTIMATE_INFO_KEYS."""
+        every step; ``followers`` adds TEAM_INFO_KEYS (from ``signals`` when the caller has this
+        step's already, else computed), ``estimates`` ESTIMATE_INFO_KEYS."""
         mon = self.reward.monitor
         info = {
             "t": self.sim.time,
@@ -250,7 +251,7 @@ class Episode:
             if self.termination_reason == "physics_failed":
                 info.update(load_share=np.zeros(nf), internal_force_N=0.0, object_speed=0.0, object_spin=0.0)
             else:
-                signals = self.follower_signals()
+                signals = signals if signals is not None else self.follower_signals()
                 info.update(load_share=signals.load_share, internal_force_N=signals.internal_force_total,
                             object_speed=signals.object_speed, object_spin=signals.object_spin)
         if estimates:

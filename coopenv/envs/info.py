@@ -65,7 +65,7 @@ def termination_reason(info: Mapping | int) -> str | None:
 
 
 def info_table() -> str:
-    """The Markdown table of every key (docs/environments.md shows it)."""
+    """The Markdown table of every key (docs/ecosystem.md shows it)."""
     rows = ["| key | when | meaning |", "|---|---|---|"]
     groups = (("always", INFO_KEYS), ("ParallelEnv, with followers", TEAM_INFO_KEYS),
               ("followers' law inside (every CoopManip id)", ESTIMATE_INFO_KEYS))

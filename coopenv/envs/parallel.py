@@ -268,13 +268,12 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
             wrenches += [np.zeros(6)] * cfg.n_leaders
         ep.rollout(np.array(wrenches).reshape(-1, 6), leader=inside_leader)
         reward, terminated, truncated, _ = ep.finish_step()
-        info = self._info()
+        signals = ep.follower_signals() if cfg.n_followers and ep.termination_reason != "physics_failed" else None
+        info = self._info(signals)
         agents = self.agents
         obs = {a: self._observation(a) for a in agents}
         rewards = {a: reward for a in agents}
-        roles = cfg.follower_role.weight > 0 or cfg.leader_role.weight > 0
-        if roles and cfg.n_followers and ep.termination_reason != "physics_failed":
-            signals = ep.follower_signals()
+        if signals is not None:
             if cfg.follower_role.weight > 0:
                 for a in self._follower_agents:
                     rewards[a] = reward - cfg.follower_role.cost(signals, self._index[a], idle, cfg.control_dt)
@@ -297,10 +296,11 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
         """``agent``'s observation in the configured dtype (``observation_dtype``)."""
         return self._episode.observation(self._index[agent]).astype(self._dtype, copy=False)
 
-    def _info(self) -> dict:
-        """The step's info (:mod:`coopenv.envs.info`): INFO_KEYS, TEAM_INFO_KEYS with followers,
-        ESTIMATE_INFO_KEYS where the followers' law runs inside."""
-        return self._episode.info(followers=True, estimates=self._laws_inside)
+    def _info(self, signals=None) -> dict:
+        """The step's info (:mod:`coopenv.envs.info`): INFO_KEYS, TEAM_INFO_KEYS with followers
+        (``signals``: this step's, when the step has them already), ESTIMATE_INFO_KEYS where the
+        followers' law runs inside."""
+        return self._episode.info(followers=True, estimates=self._laws_inside, signals=signals)
 
     def state(self) -> np.ndarray:
         if self._episode is None:
