@@ -271,6 +271,23 @@ def checkpoint_role(checkpoint: str | Path, role: str) -> tuple[dict, dict]:
         return pickle.load(fh), stats
 
 
+def check_role_start(start: tuple[dict, dict], role: str, penv) -> None:
+    """A role's starting policy (``(module_state, stats)`` of :func:`checkpoint_role`) checked against
+    the env the run trains on: the observation it standardises and the action its log std sizes;
+    ValueError names the flag and the two sizes."""
+    state, stats = start
+    agent = f"{role}_0"
+    size, actions = penv.observation_space(agent).shape[0], penv.action_space(agent).shape[0]
+    knob = {"leader": "leader_wrapper", "follower": "follower_action"}[role]
+    if stats["mean"].shape != (size,):
+        raise ValueError(f"{INIT_FLAGS[role]}: the checkpoint's {role} observes {stats['mean'].shape[0]} entries, "
+                         f"this config's {size} (its {knob} must match)")
+    if "pi.log_std" in state and tuple(state["pi.log_std"].shape) != (actions,):
+        knob = {"leader": "leader_action", "follower": "follower_action"}[role]
+        raise ValueError(f"{INIT_FLAGS[role]}: the checkpoint's {role} acts with {state['pi.log_std'].shape[0]} "
+                         f"entries, this config's {actions} (its {knob} must match)")
+
+
 def build_config(args, cfg: dict):
     """The PPOConfig for these arguments and hyperparameters (new API stack)."""
     from ray.rllib.algorithms.ppo import PPOConfig
@@ -311,11 +328,19 @@ def build_config(args, cfg: dict):
     )
 
 
-def fresh_roles(roles, init_leader, previous) -> list[str]:
-    """The learning roles whose log std ``log_std_init`` starts: all but a leader that
-    ``--init-leader`` (or the run resumed) started from a checkpoint, which keeps that one's."""
-    from_checkpoint = init_leader is not None or bool((previous or {}).get("init_leader"))
-    return [r for r in dict.fromkeys(roles) if not (r == "leader" and from_checkpoint)]
+def fresh_roles(roles, from_checkpoint) -> list[str]:
+    """The learning roles whose log std ``log_std_init`` starts: all but those in
+    ``from_checkpoint`` (the roles started from a trained run's checkpoint, which keep its log std;
+    :meth:`TeamExperiment.checkpoint_started`)."""
+    return [r for r in dict.fromkeys(roles) if r not in set(from_checkpoint)]
+
+
+def is_clone_folder(folder: str | Path) -> bool:
+    """Whether ``--init-followers`` names a clone (:mod:`coopenv.lab.clone_followers`'s folder) rather
+    than a checkpoint of this script."""
+    from .clone_followers import MODULE_FILE
+
+    return (Path(folder) / MODULE_FILE).is_file()
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -345,7 +370,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "as the run would have")
     ap.add_argument("--init-followers", metavar="DIR", default=None,
                     help="start the follower policy from a clone of the paper's raw-wrench followers "
-                         "(train/clone_followers.py's folder): its network and observation statistics")
+                         "(train/clone_followers.py's folder) or from a checkpoint of this script (a trained "
+                         "follower run, e.g. to fine-tune it under perturbations): its network and observation "
+                         "statistics")
     ap.add_argument("--init-leader", metavar="CHECKPOINT", default=None,
                     help="start the leader policy from a checkpoint of this script (its network and observation "
                          "statistics), e.g. a finished team run's checkpoints/best")
@@ -430,7 +457,7 @@ class TeamExperiment:
         if unstarted and args.resume is None:
             raise ValueError(f"frozen_roles {cfg['frozen_roles']}: a frozen role starts from "
                              f"{' or '.join(INIT_FLAGS[r] for r in unstarted)} (none for {unstarted})")
-        initial_log_stds(cfg, fresh_roles(args.roles, args.init_leader, previous))
+        initial_log_stds(cfg, fresh_roles(args.roles, TeamExperiment.checkpoint_started(args, previous)))
         role_training(cfg, args.roles)
         critic_warmup(cfg, args.roles)
 
@@ -441,7 +468,10 @@ class TeamExperiment:
         penv = parallel_env_for(env_config_for(args.task, args.n_followers, args.roles, cfg.get("env_kwargs")))
         penv.close()
         clone = leader_start = None
-        if args.init_followers is not None:
+        if args.init_followers is not None and not is_clone_folder(args.init_followers):
+            clone = checkpoint_role(Path(args.init_followers).resolve(), "follower")
+            check_role_start(clone, "follower", penv)
+        elif args.init_followers is not None:
             from .clone_followers import load_clone
 
             if penv.follower_laws_inside:
@@ -454,15 +484,22 @@ class TeamExperiment:
                                  f"the followers {size}")
         if args.init_leader is not None:
             leader_start = checkpoint_role(Path(args.init_leader).resolve(), "leader")
-            state, stats = leader_start
-            size, actions = penv.observation_space("leader_0").shape[0], penv.action_space("leader_0").shape[0]
-            if stats["mean"].shape != (size,):
-                raise ValueError(f"--init-leader: the checkpoint's leader observes {stats['mean'].shape[0]} entries, "
-                                 f"this config's {size} (its leader_wrapper must match)")
-            if "pi.log_std" in state and tuple(state["pi.log_std"].shape) != (actions,):
-                raise ValueError(f"--init-leader: the checkpoint's leader acts with {state['pi.log_std'].shape[0]} "
-                                 f"entries, this config's {actions} (its leader_action must match)")
+            check_role_start(leader_start, "leader", penv)
         return clone, leader_start
+
+    @staticmethod
+    def checkpoint_started(args, previous: dict | None) -> list[str]:
+        """The roles this run starts (or a resumed run started) from a trained run's checkpoint:
+        the leader with ``--init-leader``, the followers with ``--init-followers`` naming a checkpoint
+        (a clone's followers start a fresh log std)."""
+        if previous is not None:  # a resumed run: what its record says (runs before 0.6 name only the leader's)
+            return list(previous.get("started_from_checkpoint", ["leader"] if previous.get("init_leader") else []))
+        started = []
+        if args.init_followers is not None and not is_clone_folder(args.init_followers):
+            started.append("follower")
+        if args.init_leader is not None:
+            started.append("leader")
+        return started
 
     # ------------------------------------------------------------------ build
     def build(self, command: str) -> dict:
@@ -499,7 +536,8 @@ class TeamExperiment:
         if self.leader_start is not None:
             init_role(self.algo, "leader", *self.leader_start)
             self.meta["init_leader"] = str(args.init_leader)
-        log_stds = initial_log_stds(self.cfg, fresh_roles(args.roles, args.init_leader, None))
+        self.meta["started_from_checkpoint"] = self.checkpoint_started(args, None)
+        log_stds = initial_log_stds(self.cfg, fresh_roles(args.roles, self.checkpoint_started(args, None)))
         if log_stds is not None:
             set_log_std(self.algo, log_stds)
         return fresh

@@ -340,3 +340,51 @@ def test_compare_followers_measures_a_checkpoints_followers_against_the_clone(ti
     with pytest.raises(ValueError, match="has no follower module"):
         compare_followers.main(["--clone", str(tiny_clone), "--checkpoints", str(leader_only), "--seeds", "9000",
                                 "--release-seconds", "2", "--jobs", "1"])
+
+
+REFERENCE_FOLLOWERS = ROOT / "train" / "reference" / "rllib_followers"
+FOLLOWER_DR = train_multiagent.CONFIG_DIR / "rllib_reach_follower_dr.yml"
+
+
+def test_init_followers_from_a_trained_run_keeps_its_network_log_std_and_statistics(tmp_path):
+    """``--init-followers CHECKPOINT`` (the fine-tune of the domain-randomised followers): the trained
+    run's actor and log std, not ``log_std_init``, and its filter's statistics before this run's steps."""
+    from ray.rllib.utils.filter import RunningStat
+
+    state, stats = train_multiagent.checkpoint_role(REFERENCE_FOLLOWERS, "follower")
+    cfg = read_config(FOLLOWER_DR, "training")
+    cfg["critic_warmup"] = {"follower": 2}  # the actor held through the run: what it started from is what it saved
+    out = tmp_path / "run"
+    assert train_multiagent.main(["--roles", "follower", "--iterations", "1", "--num-env-runners", "0",
+                                  "--num-cpus", "1", "--checkpoint-every", "1", "--init-followers",
+                                  str(REFERENCE_FOLLOWERS), "--config", _tiny(cfg, tmp_path / "tiny.yml"),
+                                  "--out", str(out)]) == 0
+    held = _module_state(out / "checkpoints" / "iter_1")
+    actor = [k for k in state if k.startswith(("encoder.actor_encoder.", "pi."))]
+    assert "pi.log_std" in actor and float(np.max(state["pi.log_std"])) != cfg["log_std_init"]
+    for key in actor:
+        np.testing.assert_array_equal(held[key], state[key])
+    connectors = out / "checkpoints" / "iter_1" / "env_runner" / "env_to_module_connector"
+    filters = pickle.load(open(connectors / "PerAgentMeanStdFilter" / "state.pkl", "rb"))
+    seen = RunningStat.from_state(filters["follower_0"]["running_stats"][0]).n
+    assert seen > stats["count"]
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["started_from_checkpoint"] == ["follower"] and meta["init_followers"] == str(REFERENCE_FOLLOWERS)
+    assert meta["env_config"]["perturbation"]["randomize_levels"] is True
+
+
+def test_a_follower_start_must_match_the_envs_observation_and_action():
+    class Env:
+        def observation_space(self, agent):
+            return np.zeros(28)[:, None]  # shape (28, 1): only shape[0] is read
+
+        def action_space(self, agent):
+            return np.zeros(6)[:, None]
+
+    stats = {"mean": np.zeros(28), "std": np.ones(28), "count": 5}
+    train_multiagent.check_role_start(({"pi.log_std": np.zeros(6)}, stats), "follower", Env())
+    with pytest.raises(ValueError, match="--init-followers: the checkpoint's follower observes 27 entries, "
+                                         "this config's 28"):
+        train_multiagent.check_role_start(({}, {**stats, "mean": np.zeros(27)}), "follower", Env())
+    with pytest.raises(ValueError, match="acts with 2 entries, this config's 6 .its follower_action must match"):
+        train_multiagent.check_role_start(({"pi.log_std": np.zeros(2)}, stats), "follower", Env())

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # The robustness sweeps of docs/robustness.md: PPC, the committed references and the domain-randomised
 # leader on held-out seeds (coopenv sweep): PPC at five levels of each perturbation, 20 episodes a level;
-# the learned leaders at three of them (20 episodes a level, the references 10); ``team`` (not in the
-# default) PPC and the learned followers on team-reach. Run from the repository root:
+# the learned leaders at three of them (20 episodes a level, the references 10); not in the default:
+# ``team`` PPC and the learned followers (the domain-randomised ones beside) on team-reach, ``teams``
+# the RLlib references that learn the leader there, ``leaders`` the other families' references beside
+# PPC on their suites (5 episodes a level). Run from the repository root:
 # bash docs/results/sweeps/run.sh [POLICY...]   (default: every policy below; ~2 h on 2 cores)
 set -euo pipefail
 out=docs/results/sweeps
@@ -38,11 +40,18 @@ for p in $policies; do
     ppc) grid reach ppc ppc 20; grid sequence ppc ppc 20 ;;
     dr) short reach train/reference/dagger_reach_dr dagger_reach_dr 20 ;;
     dr2) short reach train/reference/dagger_reach_dr2 dagger_reach_dr2 20 ;;
-    team) for policy in ppc follower=train/reference/rllib_followers; do
+    team) for policy in ppc follower=train/reference/rllib_followers follower=train/reference/rllib_followers_dr; do
             name=${policy##*/}; name=${name#follower=}
-            sweep team-reach "$policy" "$name" 10 slab_force 4,8
-            sweep team-reach "$policy" "$name" 10 obs_noise 0.016,0.064
+            short team-reach "$policy" "$name" 10
           done ;;
+    teams) for run in rllib_leader rllib_team rllib_team_cloned rllib_team_wrench; do
+             short team-reach train/reference/$run $run 5
+           done ;;
+    leaders) for pair in avoid:dagger_avoid until:dagger_until either:ppo_either mix:dagger_mix; do
+               suite=${pair%%:*} run=${pair#*:}
+               short "$suite" ppc ppc 5
+               short "$suite" train/reference/$run $run 5
+             done ;;
     ppo) short reach train/reference/ppo_reach ppo_reach 10; short sequence train/reference/ppo_sequence ppo_sequence 10 ;;
   esac
 done
