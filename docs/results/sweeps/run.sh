@@ -5,14 +5,16 @@
 # ``team`` PPC and the learned followers (the domain-randomised ones beside) on team-reach, ``teams``
 # the RLlib references that learn the leader there, ``leaders`` the other families' references beside
 # PPC on their suites (5 episodes a level). Run from the repository root:
-# bash docs/results/sweeps/run.sh [POLICY...]   (default: every policy below; ~2 h on 2 cores)
+# [JOBS=N] [RESUME=1] bash docs/results/sweeps/run.sh [POLICY...]   (default: every policy below; ~2 h on 2 cores)
 set -euo pipefail
 out=docs/results/sweeps
 jobs=${JOBS:-2}
 sweep() {  # suite policy name episodes perturbation levels [--set KEY=VALUE]
   local suite=$1 policy=$2 name=$3 episodes=$4 perturbation=$5 levels=$6; shift 6
+  local file="$out/${suite}_${name}_${perturbation}.json"
+  if [[ -n ${RESUME:-} && -f $file ]]; then return; fi  # RESUME=1: keep the sweeps already written
   python -m coopenv sweep --suite "$suite" --policy "$policy" --perturb "$perturbation" --levels "$levels" "$@" \
-    --episodes "$episodes" --jobs "$jobs" --out "$out/${suite}_${name}_${perturbation}.json"
+    --episodes "$episodes" --jobs "$jobs" --out "$file"
 }
 grid() {  # suite policy name episodes: every perturbation at its five levels
   sweep "$@" slab_force 4,8,12,16,24
