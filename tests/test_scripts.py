@@ -14,6 +14,8 @@ CASES = [
     ("baselines/ppc_leader.py", ["--seed", "-1"], "--seed"),
     ("baselines/ppc_leader.py", ["--task", "reach", "--margin", "5"], "margin 5.0 is not below the radius"),
     ("baselines/ppc_leader.py", ["--followers", "9"], "largest team that fits is 5 robots"),
+    ("baselines/ppc_leader.py", ["--followers", "10", "--object", "1x1x0.02"], "largest team that fits is 10 robots"),
+    ("baselines/ppc_leader.py", ["--object", "1.5x0.5"], "--object: expected three positive lengths"),
     ("baselines/ppc_leader.py", ["--task", "reech"], "unknown task 'reech'"),
     ("baselines/ppc_leader.py", ["--task", "F[0,20](norm(p - [0,0,0.7]) <= 0.1)"], "outside the team's vertical"),
     ("train/train_leader.py", ["--timesteps", "0"], "--timesteps"),

@@ -7,7 +7,8 @@ from typing import ClassVar
 
 from ..actuation import ActuationConfig
 from ..control import FollowerConfig
-from ..sim import PHYSICS_RATES, WorldConfig
+from ..sim import PHYSICS_RATES, SceneConfig, WorldConfig
+from ..sim.objects import PAPER_OBJECT_SIZE
 from ..stl.monitor import REWARD_MODES
 from ..team import TerminationConfig
 from ..team.capacity import check_payload
@@ -40,7 +41,8 @@ class RandomizationConfig:
         mass_range: (low, high) kg of a uniform draw of the object mass, or None (use ``object_mass``).
         position_noise: half-width (m) of a uniform offset of the object's start position in x and y.
         yaw_noise: half-width (rad) of a uniform draw of the object's start yaw.
-        grasp_radius_noise: half-width (m) of a uniform change of the grasp radius.
+        grasp_radius_noise: half-width (m) of a uniform change of the grasp radius (the radial
+            layout; in the perimeter layout the grasps move out from the edges' inset by the draw).
     """
 
     mass_range: tuple[float, float] | None = None
@@ -262,6 +264,12 @@ class EnvConfig:
         reward_mode: ``dense`` (telescoping robustness, the default) or ``sparse``.
         object_mass: slab mass in kg (default 0.05).
         n_followers, n_leaders: team size (default 2 and 1).
+        object_size: the carried box (length, width, thickness; m; default the paper's 0.5 x 0.5 x
+            0.02 m slab); object_com: its centre of mass's offset from the box's centre (m, default
+            none); grasp_layout: ``"radial"``, ``"perimeter"`` or None (default: radial on the
+            paper's slab, perimeter on any other box). :class:`coopenv.sim.SceneConfig` says what
+            each means; a team too large for the object is refused at the first reset, naming the
+            largest that fits.
         control_substeps: physics steps per environment step (default None: ``physics_hz / 20``, a
             20 Hz env step: 12 at 240 Hz, 6 at 120 Hz).
         physics_hz: the physics rate, one of :data:`PHYSICS_RATES` (default 240). 120 is the fast
@@ -379,6 +387,9 @@ class EnvConfig:
     object_mass: float = 0.05
     n_followers: int = 2
     n_leaders: int = 1
+    object_size: tuple[float, float, float] = PAPER_OBJECT_SIZE
+    object_com: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    grasp_layout: str | None = None
     control_substeps: int | None = None
     physics_hz: int = 240
     follower_force_limit: float = 16.0
@@ -463,6 +474,13 @@ class EnvConfig:
             check_int(name, getattr(self, name), low=0)
         if self.n_followers + self.n_leaders < 2:
             raise ValueError("an environment needs at least two robots")
+        for name in ("object_size", "object_com"):  # lists from YAML or JSON configs
+            if isinstance(getattr(self, name), list):
+                object.__setattr__(self, name, tuple(getattr(self, name)))
+        scene = self.scene_config()  # the object and layout checked here, where they enter
+        if scene.layout == "perimeter" and self.randomization.grasp_radius_noise >= scene.grasp_inset:
+            raise ValueError(f"randomization.grasp_radius_noise {self.randomization.grasp_radius_noise!r} would put "
+                             f"grasps off the object: below the perimeter layout's inset {scene.grasp_inset!r} m")
         if self.n_followers > 0:
             check_payload(self.object_mass, self.n_followers, "object_mass")
             if self.randomization.mass_range is not None:
@@ -473,6 +491,13 @@ class EnvConfig:
                              f"{self.randomization.mass_range!r}: both draw the object's mass, give one")
         if self.task_seed is not None and (not isinstance(self.task_seed, int) or isinstance(self.task_seed, bool)):
             raise TypeError(f"task_seed must be an int or None, got {self.task_seed!r}")
+
+    def scene_config(self, **start) -> SceneConfig:
+        """The scene of this config's team, object and layout; ``start`` the episode's draws
+        (``object_mass``, ``object_pose``, ``grasp_radius``, ``grasp_inset``)."""
+        fields = dict(n_followers=self.n_followers, n_leaders=self.n_leaders, object_mass=self.object_mass,
+                      object_size=self.object_size, object_com=self.object_com, grasp_layout=self.grasp_layout)
+        return SceneConfig(**{**fields, **start})
 
     def follower_config(self) -> FollowerConfig:
         """The FollowerConfig of ``follower_law`` (the default gains)."""

@@ -54,13 +54,9 @@ class Episode:
         self.task: Task = make_task(config.task, seed=task_seed, start=start) if np.any(dxy) else base_task
         self.sim = CoopSimulation(
             SimulationConfig(
-                scene=SceneConfig(
-                    n_followers=config.n_followers,
-                    n_leaders=config.n_leaders,
-                    object_mass=mass,
-                    object_pose=(*start, 0.0, 0.0, yaw),
-                    grasp_radius=SceneConfig().grasp_radius + dr,
-                ),
+                scene=config.scene_config(object_mass=mass, object_pose=(*start, 0.0, 0.0, yaw),
+                                          grasp_radius=SceneConfig().grasp_radius + dr,
+                                          grasp_inset=SceneConfig().grasp_inset - dr),
                 world=config.world,
                 actuation=config.actuation,
                 termination=config.termination,

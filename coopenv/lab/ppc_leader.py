@@ -31,6 +31,7 @@ from coopenv.control import (
 )
 from coopenv.extras import require
 from coopenv.sim import PHYSICS_RATES, SceneConfig, WorldConfig
+from coopenv.sim.objects import PAPER_OBJECT_SIZE
 from coopenv.stl import OnlineMonitor, make_task, paper_funnel_schedule
 from coopenv.stl.planning import PlanConfig
 from coopenv.team import (
@@ -59,6 +60,9 @@ def parse_args(argv=None):
     ap.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the task family draw (default 0)")
     ap.add_argument("--mass", type=positive_float, default=0.05, help="object mass in kg (default 0.05)")
     ap.add_argument("--followers", type=positive_int, default=2, help="number of followers (default 2)")
+    ap.add_argument("--object", type=object_size, default=PAPER_OBJECT_SIZE, metavar="LxWxH",
+                    help="the carried box in m, e.g. 1.5x0.5x0.02 (default the paper's 0.5x0.5x0.02 slab; any "
+                         "other size is grasped along its edges, coopenv.sim.objects)")
     ap.add_argument("--task", default="paper", help="a task family (paper, reach, sequence, lift, avoid, either, "
                     "until, mix) or an STL formula (default paper)")
     ap.add_argument(
@@ -91,6 +95,19 @@ def parse_args(argv=None):
     return args
 
 
+def object_size(text: str) -> tuple[float, float, float]:
+    """``--object LxWxH``: three positive lengths in m."""
+    parts = text.lower().split("x")
+    try:
+        size = tuple(float(v) for v in parts)
+    except ValueError:
+        size = ()
+    if len(size) != 3 or not all(math.isfinite(v) and v > 0 for v in size):
+        raise argparse.ArgumentTypeError(f"expected three positive lengths LxWxH in m (e.g. 1.5x0.5x0.02), "
+                                         f"got {text!r}")
+    return size
+
+
 def plan_config(args, scene: SceneConfig) -> PlanConfig:
     """The planner's settings for this run: ``--margin`` and what the team can do (its masses, the
     compiled-funnel PPC leader's force, the followers' damping; :func:`coopenv.team.team_limits`)."""
@@ -106,7 +123,8 @@ def setup(args):
     use_paper = args.funnels == "paper" or (args.funnels == "auto" and task.name == "paper")
     config = SimulationConfig(
         scene=SceneConfig(
-            n_followers=args.followers, n_leaders=1, object_mass=args.mass, object_pose=(*task.start, 0.0, 0.0, 0.0)
+            n_followers=args.followers, n_leaders=1, object_mass=args.mass, object_pose=(*task.start, 0.0, 0.0, 0.0),
+            object_size=args.object,
         ),
         world=WorldConfig.for_rate(args.physics_hz, gui=args.gui),
         actuation=ActuationConfig(effort_scale=args.effort_scale),
@@ -159,6 +177,7 @@ def summarise(args, task, use_paper: bool, leader, rec: dict, trace: np.ndarray,
         "mass_share": args.mass / nf,
         "n_followers": nf,
         "n_leaders": 1,
+        "object_size": list(args.object),
         "max_height_error": float(np.max(np.abs(trace[:, 2] - task.start[2]))),
         "max_grasp_error": float(np.max(rec["grasp_error"])),
         "terminated": reason,

@@ -14,9 +14,11 @@ from coopenv.registration import VARIANTS, VERSION_HISTORY
 
 FINGERPRINTS = Path(__file__).with_name("env_defaults.json")
 #: fields added after the ids were registered whose default leaves every episode as it was, bit for
-#: bit (each has a test saying so: tests/envs/test_perturbation.py for ``perturbation``); at their
-#: default they are not part of an id's fingerprint, set to anything else they are
-NEUTRAL_AT_DEFAULT = {"perturbation": EnvConfig().perturbation, "observation_dtype": EnvConfig().observation_dtype}
+#: bit (each has a test saying so: tests/envs/test_perturbation.py for ``perturbation``,
+#: tests/sim/test_objects.py for the object's fields); at their default they are not part of an id's
+#: fingerprint, set to anything else they are
+NEUTRAL_AT_DEFAULT = {name: getattr(EnvConfig(), name) for name in (
+    "perturbation", "observation_dtype", "object_size", "object_com", "grasp_layout")}
 
 
 def fingerprint(kwargs: dict) -> str:
