@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import math
 
-__all__ = ["positive_float", "nonnegative_float", "positive_int", "nonnegative_int"]
+__all__ = ["positive_float", "nonnegative_float", "positive_int", "nonnegative_int", "box_size"]
 
 
 def _number(text: str, kind):
@@ -26,6 +26,18 @@ def positive_float(text: str) -> float:
     if not value > 0:
         raise argparse.ArgumentTypeError(f"must be positive, got {text!r}")
     return value
+
+
+def box_size(text: str) -> tuple[float, float, float]:
+    """``LxWxH``: a box's three positive lengths in m (``--object 1.5x0.5x0.02``)."""
+    try:
+        size = tuple(float(v) for v in text.lower().split("x"))
+    except ValueError:
+        size = ()
+    if len(size) != 3 or not all(math.isfinite(v) and v > 0 for v in size):
+        raise argparse.ArgumentTypeError(f"expected three positive lengths LxWxH in m (e.g. 1.5x0.5x0.02), "
+                                         f"got {text!r}")
+    return size
 
 
 def nonnegative_float(text: str) -> float:

@@ -22,7 +22,7 @@ import numpy as np
 from tqdm import tqdm
 
 from coopenv.actuation import ActuationConfig
-from coopenv.cli import nonnegative_int, positive_float, positive_int
+from coopenv.cli import box_size, nonnegative_int, positive_float, positive_int
 from coopenv.control import (
     AdaptiveStiffnessFollower,
     FollowerConfig,
@@ -60,7 +60,7 @@ def parse_args(argv=None):
     ap.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the task family draw (default 0)")
     ap.add_argument("--mass", type=positive_float, default=0.05, help="object mass in kg (default 0.05)")
     ap.add_argument("--followers", type=positive_int, default=2, help="number of followers (default 2)")
-    ap.add_argument("--object", type=object_size, default=PAPER_OBJECT_SIZE, metavar="LxWxH",
+    ap.add_argument("--object", type=box_size, default=PAPER_OBJECT_SIZE, metavar="LxWxH",
                     help="the carried box in m, e.g. 1.5x0.5x0.02 (default the paper's 0.5x0.5x0.02 slab; any "
                          "other size is grasped along its edges, coopenv.sim.objects)")
     ap.add_argument("--task", default="paper", help="a task family (paper, reach, sequence, lift, avoid, either, "
@@ -93,19 +93,6 @@ def parse_args(argv=None):
     except ValueError as exc:  # the task, its funnels or the scene refused these arguments
         ap.error(str(exc))
     return args
-
-
-def object_size(text: str) -> tuple[float, float, float]:
-    """``--object LxWxH``: three positive lengths in m."""
-    parts = text.lower().split("x")
-    try:
-        size = tuple(float(v) for v in parts)
-    except ValueError:
-        size = ()
-    if len(size) != 3 or not all(math.isfinite(v) and v > 0 for v in size):
-        raise argparse.ArgumentTypeError(f"expected three positive lengths LxWxH in m (e.g. 1.5x0.5x0.02), "
-                                         f"got {text!r}")
-    return size
 
 
 def plan_config(args, scene: SceneConfig) -> PlanConfig:

@@ -26,12 +26,13 @@ import numpy as np
 from ..control import AdaptiveStiffnessFollower, FollowerConfig, PrescribedPerformanceLeader
 from ..control.leader import default_leader_config
 from ..sim import SceneConfig
+from ..sim.objects import PAPER_OBJECT_SIZE
 from ..stl import compile_funnels, parse
 from ..validation import check_int, check_positive
 from .config import SimulationConfig
 from .loop import CoopSimulation
 
-__all__ = ["HoldResult", "hold_test", "payload_capacity", "PAYLOAD_CAPACITY_KG", "check_payload"]
+__all__ = ["HoldResult", "hold_team", "hold_test", "payload_capacity", "PAYLOAD_CAPACITY_KG", "check_payload"]
 
 #: The heaviest slab (kg) held for 60 s at rated efforts by N followers and one leader, the
 #: default followers and the compiled-funnel leader at 16 N (``python -m coopenv.team.capacity``,
@@ -50,13 +51,16 @@ class HoldResult:
     estimate_error: float  # mean m_hat over m_o / N_f, minus 1, at the end
 
 
-def hold_test(n_followers: int, mass: float, duration: float = 60.0,
-              follower_config: FollowerConfig | None = None) -> HoldResult:
-    """Hold a slab of ``mass`` kg at its start pose for ``duration`` s (see the module docstring)."""
+def hold_team(n_followers: int, mass: float, duration: float = 60.0, follower_config: FollowerConfig | None = None,
+              object_size=PAPER_OBJECT_SIZE) -> tuple[CoopSimulation, PrescribedPerformanceLeader]:
+    """The team of a hold test, built: ``n_followers`` default followers and one leader around the
+    box of ``object_size`` (of ``mass`` kg), and the compiled-funnel PPC leader (16 N) of
+    ``F[0,1](B) & G[1,duration](B)``, B the 5 cm ball around the object's start. The caller closes
+    the simulation."""
     check_int("n_followers", n_followers, low=1)
     check_positive("mass", mass)
     check_positive("duration", duration)
-    scene = SceneConfig(n_followers=n_followers, n_leaders=1, object_mass=mass)
+    scene = SceneConfig(n_followers=n_followers, n_leaders=1, object_mass=mass, object_size=tuple(object_size))
     fcfg = follower_config if follower_config is not None else FollowerConfig()
     sim = CoopSimulation(SimulationConfig(scene=scene), followers=[AdaptiveStiffnessFollower(fcfg)
                                                                     for _ in range(n_followers)])
@@ -65,7 +69,18 @@ def hold_test(n_followers: int, mass: float, duration: float = 60.0,
         ball = f"(norm(p - [{p0[0]:.6f},{p0[1]:.6f},{p0[2]:.6f}]) <= 0.05)"
         formula = parse(f"F[0,1]{ball} & G[1,{duration:g}]{ball}")
         gains = default_leader_config(False, 16.0)
-        leader = PrescribedPerformanceLeader(compile_funnels(formula, tuple(p0)), gains)
+        return sim, PrescribedPerformanceLeader(compile_funnels(formula, tuple(p0)), gains)
+    except Exception:
+        sim.close()
+        raise
+
+
+def hold_test(n_followers: int, mass: float, duration: float = 60.0,
+              follower_config: FollowerConfig | None = None, object_size=PAPER_OBJECT_SIZE) -> HoldResult:
+    """Hold a box of ``mass`` kg (the paper's slab unless ``object_size``) at its start pose for
+    ``duration`` s (see the module docstring)."""
+    sim, leader = hold_team(n_followers, mass, duration, follower_config, object_size)
+    try:
         effort = np.array([a.effort for a in sim.actuators])
         worst = np.zeros_like(effort)
 
@@ -84,16 +99,20 @@ def hold_test(n_followers: int, mass: float, duration: float = 60.0,
 
 
 def payload_capacity(n_followers: int, low: float = 0.02, high: float = 2.0, resolution: float = 0.005,
-                     duration: float = 60.0) -> float:
-    """The heaviest mass in [low, high] the team holds (:func:`hold_test`), by bisection to
-    ``resolution`` kg, rounded down to it. Raises ValueError if even ``low`` is not held."""
-    if not hold_test(n_followers, low, duration).held:
+                     duration: float = 60.0, object_size=PAPER_OBJECT_SIZE) -> float:
+    """The heaviest mass in [low, high] the team holds (:func:`hold_test`) around the box of
+    ``object_size``, by bisection to ``resolution`` kg, rounded down to it. Raises ValueError if even
+    ``low`` is not held."""
+    def held(mass: float) -> bool:
+        return hold_test(n_followers, mass, duration, object_size=object_size).held
+
+    if not held(low):
         raise ValueError(f"n_followers={n_followers}: the team cannot hold even {low} kg")
-    if hold_test(n_followers, high, duration).held:
+    if held(high):
         return high
     while high - low > resolution:
         mid = 0.5 * (low + high)
-        if hold_test(n_followers, mid, duration).held:
+        if held(mid):
             low = mid
         else:
             high = mid
@@ -115,23 +134,25 @@ def check_payload(mass: float, n_followers: int, field: str = "object_mass") -> 
 
 
 def main(argv=None) -> int:
-    from ..cli import positive_float, positive_int
+    from ..cli import box_size, positive_float, positive_int
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--followers", type=positive_int, nargs="+", default=[2, 3, 4], help="team sizes (default 2 3 4)")
     ap.add_argument("--duration", type=positive_float, default=60.0,
                     help="seconds each payload is held, after the first second's settling (default 60)")
     ap.add_argument("--resolution", type=positive_float, default=0.005, help="the search's step in kg (default 0.005)")
+    ap.add_argument("--object", type=box_size, default=PAPER_OBJECT_SIZE, metavar="LxWxH",
+                    help="the carried box in m (default the paper's 0.5x0.5x0.02 slab)")
     args = ap.parse_args(argv)
     if args.duration <= 1.0:
         ap.error(f"--duration must be longer than the first second's settling, got {args.duration:g}")
     table = {}
     for nf in args.followers:
-        cap = payload_capacity(nf, resolution=args.resolution, duration=args.duration)
-        above = hold_test(nf, cap + args.resolution, args.duration)
-        at = hold_test(nf, cap, args.duration)
+        cap = payload_capacity(nf, resolution=args.resolution, duration=args.duration, object_size=args.object)
+        above = hold_test(nf, cap + args.resolution, args.duration, object_size=args.object)
+        at = hold_test(nf, cap, args.duration, object_size=args.object)
         table[nf] = cap
-        print(json.dumps({"followers": nf, "capacity_kg": round(cap, 6),
+        print(json.dumps({"object": list(args.object), "followers": nf, "capacity_kg": round(cap, 6),
                           "at_capacity": at.__dict__, "one_step_above": above.__dict__}), flush=True)
     print(json.dumps({"PAYLOAD_CAPACITY_KG": table}))
     return 0
