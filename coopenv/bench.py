@@ -108,6 +108,86 @@ def paper_real_time_factor(duration: float = 350.0) -> dict:
             "fast_physics_speedup": fast / default}
 
 
+#: the team sizes of team_size_scaling, every one around the 1 m table
+SCALING_FOLLOWERS = (2, 4, 6, 8)
+
+
+def _linear_fit(n_robots, values) -> tuple[float, float, float]:
+    """``(slope, intercept, residual)`` of a least-squares line through ``values`` against the
+    robot count; the residual is the largest deviation from the line relative to the value."""
+    x, y = np.asarray(n_robots, dtype=float), np.asarray(values, dtype=float)
+    slope, intercept = np.polyfit(x, y, 1)
+    return float(slope), float(intercept), float(np.max(np.abs(y - (slope * x + intercept)) / y))
+
+
+def _env_step_us(n_followers: int, size, steps: int = 200) -> float:
+    """One ParallelEnv step (20 Hz control, 240 Hz physics, zero actions: the followers' law and
+    a still leader) of a team around ``size``, the best of three runs."""
+    from .envs import CoopManipParallelEnv
+
+    env = CoopManipParallelEnv(n_followers=n_followers, object_size=size)
+    try:
+        actions = {a: np.zeros(env.action_space(a).shape) for a in env.possible_agents}
+        best = np.inf
+        for repeat in range(3):
+            env.reset(seed=repeat)
+            t = time.perf_counter()
+            for _ in range(steps):
+                env.step(actions)
+                if not env.agents:
+                    env.reset()
+            best = min(best, (time.perf_counter() - t) / steps * 1e6)
+        return best
+    finally:
+        env.close()
+
+
+@bench("team_size_scaling", "us", "closed-loop and raw physics steps, and the ParallelEnv step, at 2, 4, 6 and 8 "
+       "followers around the 1 m table; per-robot costs fitted", default=False)
+def team_size_scaling() -> dict:
+    """For each size in :data:`SCALING_FOLLOWERS` (one leader, the 1 m table,
+    :data:`coopenv.sim.objects.TABLE_SIZE`): the closed-loop physics step of the hold test's team
+    (:func:`coopenv.team.capacity.hold_team`: the followers' law and PPC each step) and the raw
+    ``stepSimulation`` of the same scene held still, interleaved repeats in one run, their ratio
+    (``team_N_overhead``), and the ParallelEnv step. The per-robot marginal costs are the slopes of
+    lines fitted through them against the robot count (``*_per_robot_us``, with the intercept and
+    the largest relative residual)."""
+    from .sim import SceneConfig
+    from .sim.objects import TABLE_SIZE
+    from .team.capacity import hold_team
+
+    out: dict = {}
+    loop_us, raw_us, env_us = [], [], []
+    for nf in SCALING_FOLLOWERS:
+        sim, leader = hold_team(nf, 0.05, 60.0, object_size=TABLE_SIZE)
+        scene, acts, wrenches = _hold_scene(SceneConfig(n_followers=nf, object_size=TABLE_SIZE))
+        n = 600
+        loop, raw = [], []
+        try:
+            for _ in range(5):
+                t = time.perf_counter()
+                result = sim.rollout(n, leader=leader)
+                loop.append((time.perf_counter() - t) / n * 1e6)
+                if result.reason is not None:
+                    raise RuntimeError(f"the hold of {nf} followers failed: {result.reason}")
+                raw.append(_raw_step_once(scene, acts, wrenches, n=300))
+        finally:
+            sim.close()
+            scene.close()
+        loop_us.append(min(loop))
+        raw_us.append(min(raw))
+        env_us.append(_env_step_us(nf, TABLE_SIZE))
+        out.update({f"team_{nf}_closed_loop_step_us": loop_us[-1], f"team_{nf}_raw_step_us": raw_us[-1],
+                    f"team_{nf}_overhead": loop_us[-1] / raw_us[-1], f"team_{nf}_env_step_us": env_us[-1]})
+    robots = [nf + 1 for nf in SCALING_FOLLOWERS]
+    for name, values in (("closed_loop", loop_us), ("raw", raw_us), ("env", env_us)):
+        slope, intercept, residual = _linear_fit(robots, values)
+        out.update({f"team_{name}_per_robot_us": slope, f"team_{name}_intercept_us": intercept,
+                    f"team_{name}_fit_residual": residual})
+    out["team_size_scaling"] = out[f"team_{SCALING_FOLLOWERS[-1]}_overhead"] / out[f"team_{SCALING_FOLLOWERS[0]}_overhead"]
+    return out
+
+
 # ------------------------------------------------------------------------------ environments
 
 

@@ -25,11 +25,13 @@ def bench(key: str, unit: str, description: str, default: bool = True):
     return register
 
 
-def _hold_scene():
+def _hold_scene(config=None):
+    """A built scene (``config``, default the paper's) with an Actuator a robot and the wrenches
+    that hold it still: each follower lifting its share of the weight."""
     from ..actuation import Actuator
     from ..sim import build_scene
 
-    scene = build_scene()
+    scene = build_scene(config)
     acts = [Actuator(r) for r in scene.robots]
     nf = scene.config.n_followers
     wrenches = [np.zeros(6) for _ in scene.robots]

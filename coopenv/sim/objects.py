@@ -29,11 +29,15 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["PAPER_OBJECT_SIZE", "GRASP_LAYOUTS", "box_inertia", "object_urdf_text", "object_urdf",
+__all__ = ["PAPER_OBJECT_SIZE", "BEAM_SIZE", "TABLE_SIZE", "GRASP_LAYOUTS", "box_inertia", "object_urdf_text", "object_urdf",
            "perimeter_arcs", "perimeter_grasps", "perimeter_slots", "radial_grasps"]
 
 #: The paper's slab (length x, width y, thickness z; m), the bundled urdf/slab.urdf.
 PAPER_OBJECT_SIZE = (0.5, 0.5, 0.02)
+#: Two boxes for larger teams: a 1.5 x 0.5 m beam and a 1 m square table top (each holds up to nine
+#: followers beside one leader in the perimeter layout, :func:`coopenv.sim.largest_team`).
+BEAM_SIZE = (1.5, 0.5, 0.02)
+TABLE_SIZE = (1.0, 1.0, 0.02)
 GRASP_LAYOUTS = ("radial", "perimeter")
 
 
