@@ -184,7 +184,8 @@ def team_size_scaling() -> dict:
         slope, intercept, residual = _linear_fit(robots, values)
         out.update({f"team_{name}_per_robot_us": slope, f"team_{name}_intercept_us": intercept,
                     f"team_{name}_fit_residual": residual})
-    out["team_size_scaling"] = out[f"team_{SCALING_FOLLOWERS[-1]}_overhead"] / out[f"team_{SCALING_FOLLOWERS[0]}_overhead"]
+    smallest, largest = SCALING_FOLLOWERS[0], SCALING_FOLLOWERS[-1]
+    out["team_size_scaling"] = out[f"team_{largest}_overhead"] / out[f"team_{smallest}_overhead"]
     return out
 
 

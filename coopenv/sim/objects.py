@@ -14,9 +14,9 @@ Grasp layouts (:data:`GRASP_LAYOUTS`, ``SceneConfig.grasp_layout``):
   along it (:func:`perimeter_slots`), each approached along its edge's inward normal: every
   follower's grasp has its opposite one through the centre when there is an even number of
   them, so equal lifting forces put no moment on the object (the radial layout's reason for
-  evenly spaced followers). The whole arrangement is slid along the perimeter to keep the
-  grasps as far from the corners as it can (:func:`perimeter_grasps`); the default for every
-  other size.
+  evenly spaced followers). The whole arrangement is slid along the perimeter to put the leader
+  at an edge's middle where that keeps every grasp clear of the corners, else as far from them
+  as it can (:func:`perimeter_grasps`); the default for every other size.
 """
 
 from __future__ import annotations
@@ -29,8 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["PAPER_OBJECT_SIZE", "BEAM_SIZE", "TABLE_SIZE", "GRASP_LAYOUTS", "box_inertia", "object_urdf_text", "object_urdf",
-           "perimeter_arcs", "perimeter_grasps", "perimeter_slots", "radial_grasps"]
+__all__ = ["PAPER_OBJECT_SIZE", "BEAM_SIZE", "TABLE_SIZE", "GRASP_LAYOUTS", "CORNER_CLEARANCE", "box_inertia",
+           "object_urdf_text", "object_urdf", "perimeter_arcs", "perimeter_grasps", "perimeter_slots", "radial_grasps"]
 
 #: The paper's slab (length x, width y, thickness z; m), the bundled urdf/slab.urdf.
 PAPER_OBJECT_SIZE = (0.5, 0.5, 0.02)
@@ -159,13 +159,22 @@ def perimeter_slots(n_followers: int, n_leaders: int) -> tuple[int, np.ndarray]:
     return slots, np.concatenate((followers, leaders)).astype(int)
 
 
+#: a grasp this far (m, along the edges) from every corner is clear of it: the robots of two grasps
+#: beside one corner stand apart (a youBot's base is 0.36 m wide)
+CORNER_CLEARANCE = 0.2
+
+
 def perimeter_grasps(size, inset: float, n_followers: int, n_leaders: int) -> tuple[np.ndarray, np.ndarray]:
     """``(points, normals)`` of the perimeter layout for a box of ``size``: (N, 2) grasp points on
     the rectangle ``inset`` in from the edges and their edges' outward normals, followers first.
 
-    The robots take the slots of :func:`perimeter_slots`, equal arcs of the rectangle; the whole
-    arrangement is slid along it to keep every grasp as far from a corner as it can be: to the
-    middle of the longest run of offsets between two at which some grasp sits on a corner."""
+    The robots take the slots of :func:`perimeter_slots`, equal arcs of the rectangle, slid along it
+    by one of these offsets: the first leader (the first robot without one) at the middle of a long
+    edge, then of a short edge (the paper's slab has its leader at an edge's middle, and followers at
+    a beam's ends carry it best), then the offset that keeps the grasp nearest a corner farthest
+    from it (the middle of the longest run of offsets between two that put a grasp on a corner).
+    The first offset whose grasps all keep :data:`CORNER_CLEARANCE` wins, else the one whose
+    nearest grasp is farthest from a corner."""
     a, b = float(size[0]) / 2.0 - inset, float(size[1]) / 2.0 - inset
     perimeter = 4.0 * (a + b)
     slots, taken = perimeter_slots(n_followers, n_leaders)
@@ -174,5 +183,16 @@ def perimeter_grasps(size, inset: float, n_followers: int, n_leaders: int) -> tu
     on_corner = np.sort(np.mod(corners[None, :] - arcs[:, None], perimeter).ravel())
     gaps = np.diff(np.append(on_corner, on_corner[0] + perimeter))
     widest = int(np.argmax(gaps > gaps.max() - 1e-9))
-    offset = on_corner[widest] + gaps[widest] / 2.0
-    return _rectangle_point(arcs + offset, a, b)
+    first = arcs[n_followers] if n_leaders else arcs[0]
+    middles = {"right": 0.0, "top": b + a, "left": 2 * b + 2 * a, "bottom": 3 * b + 3 * a}  # arc of each middle
+    edges = ("top", "bottom", "right", "left") if a >= b else ("right", "left", "top", "bottom")  # long ones first
+    candidates = [middles[edge] - first for edge in edges]
+    candidates.append(on_corner[widest] + gaps[widest] / 2.0)
+
+    def clearance(offset: float) -> float:
+        gap = np.abs(np.mod(arcs + offset, perimeter)[:, None] - corners[None, :])
+        return float(np.minimum(gap, perimeter - gap).min())
+
+    scores = [min(clearance(o), CORNER_CLEARANCE) for o in candidates]
+    best = candidates[int(np.argmax(np.asarray(scores) > max(scores) - 1e-9))]
+    return _rectangle_point(arcs + best, a, b)
