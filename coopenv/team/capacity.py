@@ -141,6 +141,8 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=positive_float, default=60.0,
                     help="seconds each payload is held, after the first second's settling (default 60)")
     ap.add_argument("--resolution", type=positive_float, default=0.005, help="the search's step in kg (default 0.005)")
+    ap.add_argument("--low", type=positive_float, default=0.02,
+                    help="the lightest mass tried, which must be held (default 0.02 kg)")
     ap.add_argument("--object", type=box_size, default=PAPER_OBJECT_SIZE, metavar="LxWxH",
                     help="the carried box in m (default the paper's 0.5x0.5x0.02 slab)")
     args = ap.parse_args(argv)
@@ -148,7 +150,8 @@ def main(argv=None) -> int:
         ap.error(f"--duration must be longer than the first second's settling, got {args.duration:g}")
     table = {}
     for nf in args.followers:
-        cap = payload_capacity(nf, resolution=args.resolution, duration=args.duration, object_size=args.object)
+        cap = payload_capacity(nf, low=args.low, resolution=args.resolution, duration=args.duration,
+                               object_size=args.object)
         above = hold_test(nf, cap + args.resolution, args.duration, object_size=args.object)
         at = hold_test(nf, cap, args.duration, object_size=args.object)
         table[nf] = cap

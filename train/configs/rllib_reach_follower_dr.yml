@@ -16,3 +16,7 @@ env_kwargs:
     mass_range: [0.05, 0.29]   # kg: the paper's slab to the team's capacity
     com_offset: 0.15           # m
     base_friction: 0.015       # the bases' floor friction coefficient
+env_runners:
+  sample_timeout_s: 600.0      # a perturbed batch on a loaded machine can take minutes (RLlib's default 60 s)
+training:
+  lr: 0.0001                   # a third of the base run's: a fine-tune, not a new policy
