@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from coopenv.cli import nonnegative_float, nonnegative_int, positive_int
+from coopenv.cli import box_size, nonnegative_float, nonnegative_int, positive_int
 from coopenv.envs.config import ROLES
 from coopenv.envs.info import termination_reason
 from coopenv.extras import require
@@ -68,6 +68,9 @@ def parse_args(argv=None):
     ap.add_argument("--n-followers", type=positive_int, default=None,
                     help="evaluate with this many followers (default the run's; a follower's observation does "
                          "not depend on the team size, so a follower policy runs on any)")
+    ap.add_argument("--object", type=box_size, default=None, metavar="LxWxH",
+                    help="the carried box in m (default the run's; a larger team needs a larger one, e.g. "
+                         "1.5x0.5x0.02 for four followers, coopenv.sim.objects)")
     ap.add_argument("--no-baseline", action="store_true", help="leave the paper's controllers' row out")
     ap.add_argument("--learned", nargs="+", choices=ROLES, default=None, metavar="ROLE",
                     help="the checkpoint's roles that act (default all it holds); the rest of the team are the "
@@ -333,12 +336,14 @@ def summarise(name: str, eps: list[dict]) -> dict:
     }
 
 
-def episode_env_config(run_env_config: dict, n_followers: int | None = None) -> dict:
+def episode_env_config(run_env_config: dict, n_followers: int | None = None, object_size=None) -> dict:
     """A run's env config for evaluation episodes: its fixed training task seed dropped (each
-    episode sets its own), the team size replaced where ``n_followers`` is given."""
+    episode sets its own), the team size and the carried box replaced where given."""
     env_config = {k: v for k, v in run_env_config.items() if k != "task_seed"}
     if n_followers is not None:
         env_config["n_followers"] = n_followers
+    if object_size is not None:
+        env_config["object_size"] = tuple(object_size)
     return env_config
 
 
@@ -349,7 +354,7 @@ def saved_checkpoints(run: Path) -> list[tuple[int, Path]]:
 
 
 def _env_config(args) -> dict:
-    return episode_env_config(args.meta["env_config"], args.n_followers)
+    return episode_env_config(args.meta["env_config"], args.n_followers, args.object)
 
 
 def learning_curve(args) -> dict:

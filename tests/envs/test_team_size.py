@@ -63,3 +63,15 @@ def test_ppc_and_four_default_followers_carry_the_beam_to_a_reach_goal():
     estimate is not asserted: on the beam it drifts as the beam tilts, docs/teams.md.)"""
     row = run_leader_episode("CoopManipReach-v0", 10001, parse_policy("ppc"), {"n_followers": 4, "object_size": BEAM})
     assert row["satisfied"] and row["termination"] is None and row["violation_rate"] == 0.0, row
+
+
+def test_a_follower_run_is_evaluated_at_another_size_around_another_object():
+    from coopenv.lab.evaluate_multiagent import episode_env_config, parse_args
+
+    run = {"task": "reach", "n_followers": 2, "task_seed": 7, "follower_action": "damping"}
+    config = episode_env_config(run, 8, TABLE)
+    assert config == {"task": "reach", "n_followers": 8, "object_size": TABLE, "follower_action": "damping"}
+    assert episode_env_config(run) == {"task": "reach", "n_followers": 2, "follower_action": "damping"}
+    args = parse_args(["--run", "train/reference/rllib_followers", "--checkpoint", "train/reference/rllib_followers",
+                       "--n-followers", "6", "--object", "1x1x0.02"])
+    assert args.object == TABLE and args.n_followers == 6
