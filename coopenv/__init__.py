@@ -6,7 +6,7 @@ Gymnasium ids (``CoopManip-v0`` and its variants) by string entry points (see
 environments when first used.
 """
 
-__version__ = "0.5.0"
+__version__ = "0.6.0"
 
 from .registration import register_when_gymnasium_loads as _register  # noqa: E402
 

@@ -482,10 +482,11 @@ class EnvConfig:
             raise ValueError(f"randomization.grasp_radius_noise {self.randomization.grasp_radius_noise!r} would put "
                              f"grasps off the object: below the perimeter layout's inset {scene.grasp_inset!r} m")
         if self.n_followers > 0:
-            check_payload(self.object_mass, self.n_followers, "object_mass")
+            size = self.object_size
+            check_payload(self.object_mass, self.n_followers, "object_mass", size)
             if self.randomization.mass_range is not None:
-                check_payload(self.randomization.mass_range[1], self.n_followers, "randomization.mass_range")
-            self.perturbation.check_payload(self.n_followers)
+                check_payload(self.randomization.mass_range[1], self.n_followers, "randomization.mass_range", size)
+            self.perturbation.check_payload(self.n_followers, size)
         if self.perturbation.mass_range is not None and self.randomization.mass_range is not None:
             raise ValueError(f"perturbation.mass_range {self.perturbation.mass_range!r} and randomization.mass_range "
                              f"{self.randomization.mass_range!r}: both draw the object's mass, give one")

@@ -26,18 +26,26 @@ import numpy as np
 from ..control import AdaptiveStiffnessFollower, FollowerConfig, PrescribedPerformanceLeader
 from ..control.leader import default_leader_config
 from ..sim import SceneConfig
-from ..sim.objects import PAPER_OBJECT_SIZE
+from ..sim.objects import BEAM_SIZE, PAPER_OBJECT_SIZE, TABLE_SIZE
 from ..stl import compile_funnels, parse
 from ..validation import check_int, check_positive
 from .config import SimulationConfig
 from .loop import CoopSimulation
 
-__all__ = ["HoldResult", "hold_team", "hold_test", "payload_capacity", "PAYLOAD_CAPACITY_KG", "check_payload"]
+__all__ = ["HoldResult", "hold_team", "hold_test", "payload_capacity", "PAYLOAD_CAPACITY_KG", "OBJECT_CAPACITY_KG",
+           "check_payload"]
 
 #: The heaviest slab (kg) held for 60 s at rated efforts by N followers and one leader, the
 #: default followers and the compiled-funnel leader at 16 N (``python -m coopenv.team.capacity``,
 #: bisection to 5 g, then rounded down to it).
 PAYLOAD_CAPACITY_KG = {2: 0.29, 3: 0.445, 4: 0.59}
+#: The same around the beam and the table (:data:`coopenv.sim.objects.BEAM_SIZE`, ``TABLE_SIZE``; the
+#: perimeter layout), 60 s holds from 0.05 kg (``python -m coopenv capacity --object 1.5x0.5x0.02 --low 0.05
+#: --followers 2 4 6 8``; docs/capacity_objects.json). A follower's wrist pitch limits every entry.
+OBJECT_CAPACITY_KG = {
+    BEAM_SIZE: {2: 0.135, 4: 0.585, 6: 0.415, 8: 1.18},
+    TABLE_SIZE: {2: 0.18, 4: 0.37, 6: 0.56, 8: 0.75},
+}
 
 
 @dataclass(frozen=True)
@@ -119,17 +127,21 @@ def payload_capacity(n_followers: int, low: float = 0.02, high: float = 2.0, res
     return math.floor(low / resolution + 1e-9) * resolution
 
 
-def check_payload(mass: float, n_followers: int, field: str = "object_mass") -> None:
+def check_payload(mass: float, n_followers: int, field: str = "object_mass", object_size=PAPER_OBJECT_SIZE) -> None:
     """Raise ValueError, in one line naming ``field``, if ``mass`` exceeds what ``n_followers``
-    followers and one leader can hold (:data:`PAYLOAD_CAPACITY_KG`; team sizes beyond the table
-    are checked against its largest entry's capacity per follower, scaled)."""
-    if n_followers in PAYLOAD_CAPACITY_KG:
-        capacity = PAYLOAD_CAPACITY_KG[n_followers]
+    followers and one leader can hold around ``object_size`` (:data:`PAYLOAD_CAPACITY_KG` for the
+    paper's slab, :data:`OBJECT_CAPACITY_KG` for the boxes measured; team sizes beyond a table are
+    checked against its largest entry's capacity per follower, scaled; a box not measured against
+    the slab's table)."""
+    table = OBJECT_CAPACITY_KG.get(tuple(float(v) for v in object_size), PAYLOAD_CAPACITY_KG)
+    if n_followers in table:
+        capacity = table[n_followers]
     else:
-        largest = max(PAYLOAD_CAPACITY_KG)
-        capacity = PAYLOAD_CAPACITY_KG[largest] * min(n_followers, largest) / largest
+        largest = max(table)
+        capacity = table[largest] * min(n_followers, largest) / largest
     if mass > capacity:
-        raise ValueError(f"{field}={mass:g} kg is more than {n_followers} followers and one leader can hold "
+        around = "" if table is PAYLOAD_CAPACITY_KG else f" around the {'x'.join(f'{v:g}' for v in object_size)} m box"
+        raise ValueError(f"{field}={mass:g} kg is more than {n_followers} followers and one leader can hold{around} "
                          f"({capacity:g} kg at rated efforts, coopenv.team.capacity)")
 
 

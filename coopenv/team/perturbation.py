@@ -33,6 +33,7 @@ import numpy as np
 import pybullet as pb
 
 from ..control.observation import FOLLOWER_LAYOUT
+from ..sim.objects import PAPER_OBJECT_SIZE
 from ..validation import check_int, check_non_negative, check_number, is_number
 from .capacity import check_payload
 
@@ -155,10 +156,11 @@ class PerturbationConfig:
         """Whether a force or moment acts on the object from outside (the disturbance or the offset's)."""
         return self.slab_force > 0 or self.slab_torque > 0 or self.com_offset > 0
 
-    def check_payload(self, n_followers: int) -> None:
-        """ValueError naming ``perturbation.mass_range`` if its upper end is more than the team holds."""
+    def check_payload(self, n_followers: int, object_size=PAPER_OBJECT_SIZE) -> None:
+        """ValueError naming ``perturbation.mass_range`` if its upper end is more than the team holds
+        around ``object_size``."""
         if self.mass_range is not None and n_followers > 0:
-            check_payload(self.mass_range[1], n_followers, "perturbation.mass_range")
+            check_payload(self.mass_range[1], n_followers, "perturbation.mass_range", object_size)
 
     def summary(self) -> dict:
         """The fields that differ from the defaults (what a results file records)."""

@@ -75,3 +75,13 @@ def test_a_follower_run_is_evaluated_at_another_size_around_another_object():
     args = parse_args(["--run", "train/reference/rllib_followers", "--checkpoint", "train/reference/rllib_followers",
                        "--n-followers", "6", "--object", "1x1x0.02"])
     assert args.object == TABLE and args.n_followers == 6
+
+
+def test_the_payload_check_reads_the_capacity_measured_around_the_box():
+    from coopenv.team.capacity import OBJECT_CAPACITY_KG
+
+    EnvConfig(n_followers=8, object_size=TABLE, object_mass=OBJECT_CAPACITY_KG[TABLE][8])
+    with pytest.raises(ValueError, match=r"object_mass=0.2 kg is more than 2 followers and one leader can hold "
+                                         r"around the 1.5x0.5x0.02 m box \(0.135 kg"):
+        EnvConfig(object_size=BEAM, object_mass=0.2)
+    EnvConfig(object_mass=0.2)  # the paper's slab holds 0.29 kg with two followers
