@@ -154,7 +154,8 @@ def levels_table(documents: list[dict]) -> str:
 def curves_figure(documents: list[dict], path: Path, columns: int = 4) -> Path:
     """Robustness curves: one panel a (suite, perturbation), ``columns`` a row; in each, satisfaction
     with its Wilson interval (above) and the robustness mean with its bootstrap interval (below)
-    against the level, one line a policy."""
+    against the level, one line a policy, each policy in one colour in every panel (PPC first) and
+    named in the first panel of each row. Saved as a 64-colour palette PNG (a quarter of the size)."""
     from coopenv.extras import require
 
     require("matplotlib", purpose="the figures of coopenv sweep")
@@ -164,6 +165,8 @@ def curves_figure(documents: list[dict], path: Path, columns: int = 4) -> Path:
     import matplotlib.pyplot as plt
 
     panels = list(dict.fromkeys((d["suite"], d["perturbation"]) for d in documents))
+    policies = sorted(dict.fromkeys(_policy(d) for d in documents), key=lambda name: (name != "ppc", name))
+    colours = {name: f"C{i % 10}" for i, name in enumerate(policies)}
     cols = min(columns, len(panels))
     rows = -(-len(panels) // cols)
     fig, axes = plt.subplots(2 * rows, cols, figsize=(2.7 * cols, 3.6 * rows), squeeze=False)
@@ -173,7 +176,7 @@ def curves_figure(documents: list[dict], path: Path, columns: int = 4) -> Path:
             x = [e["level"] for e in d["levels"]]
             s = [e["summary"] for e in d["levels"]]
             line, = top.plot(x, [v.get("satisfaction_rate", float("nan")) for v in s], marker="o", ms=3,
-                             label=_policy(d))
+                             label=_policy(d), color=colours[_policy(d)])
             top.fill_between(x, [v["satisfaction_ci95"][0] for v in s], [v["satisfaction_ci95"][1] for v in s],
                              color=line.get_color(), alpha=0.15)
             bottom.plot(x, [v["robustness_mean"] for v in s], marker="o", ms=3, color=line.get_color())
@@ -190,7 +193,7 @@ def curves_figure(documents: list[dict], path: Path, columns: int = 4) -> Path:
         if k % cols == 0:
             top.set_ylabel("satisfied", fontsize=7)
             bottom.set_ylabel("robustness", fontsize=7)
-        if k == 0:
+        if k % cols == 0:
             top.legend(fontsize=5)
     for k in range(len(panels), rows * cols):
         axes[2 * (k // cols), k % cols].axis("off")
@@ -199,6 +202,11 @@ def curves_figure(documents: list[dict], path: Path, columns: int = 4) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=72)
     plt.close(fig)
+    from PIL import Image  # matplotlib's own dependency
+
+    with Image.open(path) as image:
+        palette = image.convert("RGB").quantize(colors=64)
+    palette.save(path, optimize=True)
     return path
 
 
