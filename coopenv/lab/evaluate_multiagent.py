@@ -71,6 +71,8 @@ def parse_args(argv=None):
     ap.add_argument("--object", type=box_size, default=None, metavar="LxWxH",
                     help="the carried box in m (default the run's; a larger team needs a larger one, e.g. "
                          "1.5x0.5x0.02 for four followers, coopenv.sim.objects)")
+    ap.add_argument("--env", type=env_setting, action="append", default=[], metavar="KEY=VALUE",
+                    help="an env config field over the run's (repeatable), e.g. leader_force_limit=16")
     ap.add_argument("--no-baseline", action="store_true", help="leave the paper's controllers' row out")
     ap.add_argument("--learned", nargs="+", choices=ROLES, default=None, metavar="ROLE",
                     help="the checkpoint's roles that act (default all it holds); the rest of the team are the "
@@ -93,6 +95,7 @@ def parse_args(argv=None):
     if not (run / "run.json").is_file():
         ap.error(f"--run: no run.json in {run}")
     args.meta = json.loads((run / "run.json").read_text())
+    args.env = dict(args.env)
     if args.best and args.checkpoint:
         ap.error("--best and --checkpoint: give one")
     if args.best and "best" not in args.meta:
@@ -354,7 +357,19 @@ def saved_checkpoints(run: Path) -> list[tuple[int, Path]]:
 
 
 def _env_config(args) -> dict:
-    return episode_env_config(args.meta["env_config"], args.n_followers, args.object)
+    return {**episode_env_config(args.meta["env_config"], args.n_followers, args.object), **args.env}
+
+
+def env_setting(text: str) -> tuple[str, object]:
+    """``--env KEY=VALUE``: an env config field and its value, read as JSON where it parses (numbers,
+    booleans, lists), else as the text."""
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
+    try:
+        return key, json.loads(value)
+    except json.JSONDecodeError:
+        return key, value
 
 
 def learning_curve(args) -> dict:

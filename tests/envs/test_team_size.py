@@ -73,8 +73,8 @@ def test_a_follower_run_is_evaluated_at_another_size_around_another_object():
     assert config == {"task": "reach", "n_followers": 8, "object_size": TABLE, "follower_action": "damping"}
     assert episode_env_config(run) == {"task": "reach", "n_followers": 2, "follower_action": "damping"}
     args = parse_args(["--run", "train/reference/rllib_followers", "--checkpoint", "train/reference/rllib_followers",
-                       "--n-followers", "6", "--object", "1x1x0.02"])
-    assert args.object == TABLE and args.n_followers == 6
+                       "--n-followers", "6", "--object", "1x1x0.02", "--env", "leader_force_limit=16"])
+    assert args.object == TABLE and args.n_followers == 6 and args.env == {"leader_force_limit": 16}
 
 
 def test_the_payload_check_reads_the_capacity_measured_around_the_box():
