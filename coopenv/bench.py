@@ -65,9 +65,15 @@ def _paper_team(physics_hz: int = 240):
 def closed_loop_step_us() -> dict:
     """Measured together with raw_step_us (interleaved repeats in one run): also gives
     closed_loop_overhead = closed_loop_step_us / raw_step_us."""
-    sim, leader = _paper_team()
-    scene, acts, wrenches = _hold_scene()
-    n = 1200
+    step, base = _closed_and_raw_steps(*_paper_team(), _hold_scene(), "the paper run")
+    return {"closed_loop_step_us": step, "closed_loop_raw_step_us": base, "closed_loop_overhead": step / base}
+
+
+def _closed_and_raw_steps(sim, leader, held, what: str, n: int = 1200, raw_n: int = 500) -> tuple[float, float]:
+    """``(closed-loop step, raw step)`` in us, the best of five interleaved repeats: ``n`` steps of
+    ``sim``'s closed loop under ``leader``, then ``raw_n`` raw steps of the ``held`` scene
+    (:func:`~coopenv.lab.speed._hold_scene`'s triple); both closed at the end."""
+    scene, acts, wrenches = held
     loop, raw = [], []
     try:
         for _ in range(5):
@@ -75,13 +81,12 @@ def closed_loop_step_us() -> dict:
             result = sim.rollout(n, leader=leader)
             loop.append((time.perf_counter() - t) / n * 1e6)
             if result.reason is not None:
-                raise RuntimeError(f"the paper run failed: {result.reason}")
-            raw.append(_raw_step_once(scene, acts, wrenches))
+                raise RuntimeError(f"{what} failed: {result.reason}")
+            raw.append(_raw_step_once(scene, acts, wrenches, n=raw_n))
     finally:
         sim.close()
         scene.close()
-    step, base = min(loop), min(raw)
-    return {"closed_loop_step_us": step, "closed_loop_raw_step_us": base, "closed_loop_overhead": step / base}
+    return min(loop), min(raw)
 
 
 def _paper_run_rate(duration: float, physics_hz: int) -> float:
@@ -159,23 +164,11 @@ def team_size_scaling() -> dict:
     out: dict = {}
     loop_us, raw_us, env_us = [], [], []
     for nf in SCALING_FOLLOWERS:
-        sim, leader = hold_team(nf, 0.05, 60.0, object_size=TABLE_SIZE)
-        scene, acts, wrenches = _hold_scene(SceneConfig(n_followers=nf, object_size=TABLE_SIZE))
-        n = 600
-        loop, raw = [], []
-        try:
-            for _ in range(5):
-                t = time.perf_counter()
-                result = sim.rollout(n, leader=leader)
-                loop.append((time.perf_counter() - t) / n * 1e6)
-                if result.reason is not None:
-                    raise RuntimeError(f"the hold of {nf} followers failed: {result.reason}")
-                raw.append(_raw_step_once(scene, acts, wrenches, n=300))
-        finally:
-            sim.close()
-            scene.close()
-        loop_us.append(min(loop))
-        raw_us.append(min(raw))
+        step, base = _closed_and_raw_steps(*hold_team(nf, 0.05, 60.0, object_size=TABLE_SIZE),
+                                           _hold_scene(SceneConfig(n_followers=nf, object_size=TABLE_SIZE)),
+                                           f"the hold of {nf} followers", n=600, raw_n=300)
+        loop_us.append(step)
+        raw_us.append(base)
         env_us.append(_env_step_us(nf, TABLE_SIZE))
         out.update({f"team_{nf}_closed_loop_step_us": loop_us[-1], f"team_{nf}_raw_step_us": raw_us[-1],
                     f"team_{nf}_overhead": loop_us[-1] / raw_us[-1], f"team_{nf}_env_step_us": env_us[-1]})

@@ -42,7 +42,7 @@ PAYLOAD_CAPACITY_KG = {2: 0.29, 3: 0.445, 4: 0.59}
 #: The same around the beam and the table (:data:`coopenv.sim.objects.BEAM_SIZE`, ``TABLE_SIZE``; the
 #: perimeter layout), 60 s holds from 0.05 kg (``python -m coopenv capacity --object 1.5x0.5x0.02 --low 0.05
 #: --followers 2 4 6 8``; docs/capacity_objects.json). A follower's wrist pitch limits every entry.
-OBJECT_CAPACITY_KG = {
+OBJECT_CAPACITY_KG: dict[tuple[float, ...], dict[int, float]] = {
     BEAM_SIZE: {2: 0.135, 4: 0.585, 6: 0.415, 8: 1.18},
     TABLE_SIZE: {2: 0.18, 4: 0.37, 6: 0.56, 8: 0.75},
 }
