@@ -9,6 +9,7 @@ base footprint (0.57 x 0.36 m, at its solved pose) and its grasp point: follower
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -56,7 +57,8 @@ def draw(ax, n_followers: int, size, title: str) -> None:
     ax.tick_params(labelsize=7)
 
 
-def main() -> int:
+def main(argv=None) -> int:
+    argparse.ArgumentParser(description=__doc__.split("\n")[0]).parse_args(argv)
     fig, axes = plt.subplots(1, len(PANELS), figsize=(3.0 * len(PANELS), 2.8))
     for ax, (n_followers, size, title) in zip(axes, PANELS):
         draw(ax, n_followers, size, title)

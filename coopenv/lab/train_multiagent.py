@@ -337,10 +337,15 @@ def fresh_roles(roles, from_checkpoint) -> list[str]:
 
 def is_clone_folder(folder: str | Path) -> bool:
     """Whether ``--init-followers`` names a clone (:mod:`coopenv.lab.clone_followers`'s folder) rather
-    than a checkpoint of this script."""
-    from .clone_followers import MODULE_FILE
+    than a checkpoint of this script; ValueError for a folder that is neither."""
+    from .clone_followers import MODULE_FILE, STATS_FILE
 
-    return (Path(folder) / MODULE_FILE).is_file()
+    if (Path(folder) / MODULE_FILE).is_file():
+        return True
+    if (rl_module_dir(folder) / "follower" / "module_state.pkl").is_file():
+        return False
+    raise ValueError(f"--init-followers: {str(folder)!r} is neither a clone ({MODULE_FILE} and {STATS_FILE}) nor a "
+                     "checkpoint of this script with a follower module")
 
 
 def build_parser() -> argparse.ArgumentParser:

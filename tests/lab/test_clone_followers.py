@@ -159,7 +159,7 @@ def test_a_run_starts_from_the_clone_its_network_and_its_observation_statistics(
     with pytest.raises(SystemExit):
         train_multiagent.experiment_from_argv(["--roles", "follower", "leader", "--config", str(WRENCH_TEAM),
                                      "--init-followers", str(tmp_path)])
-    assert "module_state.pkl" in capsys.readouterr().err
+    assert "is neither a clone (module_state.pkl and observation_stats.npz) nor a checkpoint" in capsys.readouterr().err
 
 
 def test_frozen_roles_are_learned_roles_started_from_a_clone_and_leave_one_to_train(tmp_path, capsys):
