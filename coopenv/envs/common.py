@@ -57,16 +57,18 @@ def make_follower(config: FollowerConfig | None = None) -> AdaptiveStiffnessFoll
 
 
 def make_leader(
-    schedule, config: LeaderConfig | None = None, paper_funnels: bool = False, limits=None, tracking: bool = False
+    schedule, config: LeaderConfig | None = None, paper_funnels: bool = False, limits=None, tracking: bool = False,
+    why: str | None = None,
 ) -> PrescribedPerformanceLeader:
     """The PPC leader for an episode's funnels; ``limits`` (the env's leader limits, 6 values) and
     ``tracking`` (the funnels are a plan's via-points) shape its default gains (see
-    :func:`coopenv.control.default_leader_config`)."""
+    :func:`coopenv.control.default_leader_config`). Without funnels, ValueError saying ``why`` (the
+    episode's ``schedule_error``: the planner's refusal) or, without one, that the task is outside
+    the compiler's reach."""
     if schedule is None:
-        raise ValueError(
+        raise ValueError(f"no PPC baseline: {why}" if why else (
             "the PPC baseline needs funnels, and this task is outside the paper's fragment "
-            "(a conjunction of F/G over norm(p - c) <= r)"
-        )
+            "(a conjunction of F/G over norm(p - c) <= r)"))
     if config is None:
         force, moment = (None, None) if limits is None else (float(limits[0]), float(limits[3]))
         config = default_leader_config(paper_funnels, force, moment, tracking)

@@ -219,7 +219,7 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
         self._inside_leader = None
         if "leader" in cfg.baseline_roles:
             self._inside_leader = make_leader(ep.schedule, None, ep.uses_paper_funnels, ep.leader_limits,
-                                              ep.leader_tracking)
+                                              ep.leader_tracking, ep.schedule_error)
         self.agents = self.possible_agents[:]
         self._action_delay = ep.action_delay({a: np.zeros(self._action_size(a)) for a in self.agents})
         obs = {a: self._observation(a) for a in self.agents}
@@ -392,7 +392,7 @@ def baseline_policies(penv: CoopManipParallelEnv, follower_config=None, leader_c
     for a in penv.possible_agents:
         if a.startswith("leader"):
             leader = make_leader(ep.schedule, leader_config, ep.uses_paper_funnels, ep.leader_limits,
-                                 ep.leader_tracking)
+                                 ep.leader_tracking, ep.schedule_error)
             out[a] = BaselineAgent(leader, ep.leader_limits, force_only=penv.config.leader_action == "force")
         elif penv.follower_laws_inside:
             if follower_config is not None:

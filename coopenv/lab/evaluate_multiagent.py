@@ -231,7 +231,13 @@ def run_episode(env_config: dict, seed: int, learned: dict | None, leader_quiet:
     leader_wrapper = config.pop("leader_wrapper", None)  # the features a learned leader was trained on
     penv = coopenv.parallel_env(task_seed=seed, **config)
     obs, _ = penv.reset(seed=seed)
-    base = baseline_policies(penv)
+    try:
+        base = baseline_policies(penv)
+    except ValueError as err:  # the planner refuses the task for this team: no PPC leader, no episode
+        if not penv.episode.schedule_error:
+            raise
+        penv.close()
+        return {"seed": seed, "no_baseline": str(err)}
     # a role's policy that needs the episode (a benchmark factory) is made from it now
     learned = {r: (p.for_episode(penv) if hasattr(p, "for_episode") else p) for r, p in learned.items()}
     learned = _learned_policies(learned, leader_wrapper, penv.episode, leader_quiet, leader_forces_only)
@@ -284,8 +290,9 @@ RELEASE_DRIFT_MAX = 0.05
 def meets_targets(episode: dict, followers_learn: bool) -> bool:
     """Whether one :func:`run_episode` row meets its role set's targets: the task satisfied and,
     where the followers learn, every follower's load share in LOAD_SHARE_RANGE and the object at
-    rest after the release (RELEASE_SPEED_MAX, RELEASE_DRIFT_MAX)."""
-    if not episode["satisfied"]:
+    rest after the release (RELEASE_SPEED_MAX, RELEASE_DRIFT_MAX). A task the planner refused for the
+    team (``no_baseline``) meets nothing."""
+    if not episode.get("satisfied", False):
         return False
     if not followers_learn:
         return True
@@ -319,22 +326,27 @@ def summarise(name: str, eps: list[dict]) -> dict:
     """One row of the table: the benchmark's summary (:func:`coopenv.lab.metrics.summarise`) under this
     table's names, and the load share's extremes over followers and episodes."""
     summary = summarise_rows(eps)
+    refused = sum("no_baseline" in e for e in eps)
+    eps = [e for e in eps if "no_baseline" not in e] or [{"load_share_per_follower": []}]
 
     def mean(key):
         return summary.get(f"{key}_mean", math.nan)
 
     return {
-        "controllers": name, "episodes": summary["episodes"], "satisfaction_rate": summary["satisfaction_rate"],
-        "satisfaction_ci95": summary["satisfaction_ci95"], "robustness_mean": summary["robustness_mean"],
-        "robustness_min": summary["robustness_min"], "violation_rate": mean("violation_rate"),
-        "effort": summary["effort_mean"], "leader_force": mean("leader_force"),
-        "handover_force_N": mean("handover_force_N"), "failures": summary["failures"],
+        "controllers": name, "episodes": summary["episodes"],
+        "satisfaction_rate": summary.get("satisfaction_rate", math.nan),
+        "satisfaction_ci95": summary.get("satisfaction_ci95", (math.nan, math.nan)),
+        "robustness_mean": summary.get("robustness_mean", math.nan),
+        "robustness_min": summary.get("robustness_min", math.nan), "violation_rate": mean("violation_rate"),
+        "effort": summary.get("effort_mean", math.nan), "leader_force": mean("leader_force"),
+        "handover_force_N": mean("handover_force_N"), "failures": summary.get("failures", 0),
         "load_share": mean("load_share"),
         "load_share_min": float(np.nanmin([min(e["load_share_per_follower"], default=math.nan) for e in eps])),
         "load_share_max": float(np.nanmax([max(e["load_share_per_follower"], default=math.nan) for e in eps])),
         **{key: mean(key) for key in ("internal_force_N", "release_speed", "release_drift_m", "release_tilt_deg",
                                       "release_turn_deg", "release_spin_deg_s", "release_base_speed")},
         "release_failures": int(sum(e.get("release_failure") is not None for e in eps)),
+        "no_baseline": refused,
         "wall_seconds_per_episode": mean("wall_seconds"),
     }
 

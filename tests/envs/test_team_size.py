@@ -85,3 +85,16 @@ def test_the_payload_check_reads_the_capacity_measured_around_the_box():
                                          r"around the 1.5x0.5x0.02 m box \(0.135 kg"):
         EnvConfig(object_size=BEAM, object_mass=0.2)
     EnvConfig(object_mass=0.2)  # the paper's slab holds 0.29 kg with two followers
+
+
+def test_a_task_the_planner_refuses_for_a_large_team_is_a_row_that_says_so():
+    """Eight followers around the table on a held-out team-reach task whose deadline the 16 N leader
+    cannot give nine robots: the episode is not run, its row carries the planner's reason, and the
+    table counts it apart from the episodes it scores."""
+    from coopenv.lab.benchmark import SUITES
+    from coopenv.lab.evaluate_multiagent import meets_targets, run_episode, summarise
+
+    config = {**SUITES["team-reach/v1"].env_kwargs, "n_followers": 8, "object_size": TABLE, "leader_force_limit": 16}
+    row = run_episode(config, 10001, None)
+    assert "infeasible for the team" in row["no_baseline"] and not meets_targets(row, True)
+    assert summarise("paper's controllers", [row])["no_baseline"] == 1
