@@ -230,11 +230,12 @@ def run_episode(env_config: dict, seed: int, learned: dict | None, leader_quiet:
         config.pop("leader_action", None)
     leader_wrapper = config.pop("leader_wrapper", None)  # the features a learned leader was trained on
     penv = coopenv.parallel_env(task_seed=seed, **config)
-    obs, _ = penv.reset(seed=seed)
-    try:
+    try:  # the PPC leader is made at reset when it runs inside, else by baseline_policies
+        obs, _ = penv.reset(seed=seed)
         base = baseline_policies(penv)
     except ValueError as err:  # the planner refuses the task for this team: no PPC leader, no episode
-        if not penv.episode.schedule_error:
+        episode = getattr(penv, "_episode", None)
+        if episode is None or not episode.schedule_error:
             raise
         penv.close()
         return {"seed": seed, "no_baseline": str(err)}

@@ -95,6 +95,7 @@ def test_a_task_the_planner_refuses_for_a_large_team_is_a_row_that_says_so():
     from coopenv.lab.evaluate_multiagent import meets_targets, run_episode, summarise
 
     config = {**SUITES["team-reach/v1"].env_kwargs, "n_followers": 8, "object_size": TABLE, "leader_force_limit": 16}
-    row = run_episode(config, 10001, None)
-    assert "infeasible for the team" in row["no_baseline"] and not meets_targets(row, True)
-    assert summarise("paper's controllers", [row])["no_baseline"] == 1
+    for leader_inside in ([], ["leader"]):  # PPC as an agent, or inside the env (made at reset)
+        row = run_episode({**config, "baseline_roles": leader_inside}, 10001, None)
+        assert "infeasible for the team" in row["no_baseline"] and not meets_targets(row, True)
+        assert summarise("paper's controllers", [row])["no_baseline"] == 1
