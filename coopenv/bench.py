@@ -125,16 +125,17 @@ def _linear_fit(n_robots, values) -> tuple[float, float, float]:
     return float(slope), float(intercept), float(np.max(np.abs(y - (slope * x + intercept)) / y))
 
 
-def _env_step_us(n_followers: int, size, steps: int = 200) -> float:
-    """One ParallelEnv step (20 Hz control, 240 Hz physics, zero actions: the followers' law and
-    a still leader) of a team around ``size``, the best of three runs."""
+def _env_step_us(n_followers: int = 2, size=None, steps: int = 200, repeats: int = 3) -> float:
+    """One ParallelEnv step in us (20 Hz control, 240 Hz physics, zero actions: the followers' law and
+    a still leader) of ``n_followers`` around ``size`` (None: the paper's slab), the best of
+    ``repeats`` runs of ``steps``, the r-th from ``reset(seed=r)``."""
     from .envs import CoopManipParallelEnv
 
-    env = CoopManipParallelEnv(n_followers=n_followers, object_size=size)
+    env = CoopManipParallelEnv(n_followers=n_followers, **({} if size is None else {"object_size": size}))
     try:
         actions = {a: np.zeros(env.action_space(a).shape) for a in env.possible_agents}
         best = np.inf
-        for repeat in range(3):
+        for repeat in range(repeats):
             env.reset(seed=repeat)
             t = time.perf_counter()
             for _ in range(steps):
@@ -187,19 +188,7 @@ def team_size_scaling() -> dict:
 
 @bench("parallel_env_steps_per_s", "1/s", "ParallelEnv env steps/s (20 Hz control, 240 Hz physics, zero actions)")
 def parallel_env_steps_per_s(steps: int = 600) -> float:
-    from .envs import CoopManipParallelEnv
-
-    env = CoopManipParallelEnv()
-    env.reset(seed=0)
-    actions = {a: np.zeros(6) for a in env.possible_agents}
-    t = time.perf_counter()
-    for _ in range(steps):
-        env.step(actions)
-        if not env.agents:
-            env.reset()
-    rate = steps / (time.perf_counter() - t)
-    env.close()
-    return rate
+    return 1e6 / _env_step_us(steps=steps, repeats=1)
 
 
 @bench("sb3_training_efficiency", "x", "PPO env steps/s (reach config, 2 workers) / 2 x single-env steps/s; "

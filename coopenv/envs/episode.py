@@ -55,8 +55,8 @@ class Episode:
         self.sim = CoopSimulation(
             SimulationConfig(
                 scene=config.scene_config(object_mass=mass, object_pose=(*start, 0.0, 0.0, yaw),
-                                          grasp_radius=SceneConfig().grasp_radius + dr,
-                                          grasp_inset=SceneConfig().grasp_inset - dr),
+                                          grasp_radius=SceneConfig.grasp_radius + dr,
+                                          grasp_inset=SceneConfig.grasp_inset - dr),
                 world=config.world,
                 actuation=config.actuation,
                 termination=config.termination,

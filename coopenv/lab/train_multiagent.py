@@ -278,14 +278,13 @@ def check_role_start(start: tuple[dict, dict], role: str, penv) -> None:
     state, stats = start
     agent = f"{role}_0"
     size, actions = penv.observation_space(agent).shape[0], penv.action_space(agent).shape[0]
-    knob = {"leader": "leader_wrapper", "follower": "follower_action"}[role]
+    seen, acted = {"leader": ("leader_wrapper", "leader_action"), "follower": ("follower_action",) * 2}[role]
     if stats["mean"].shape != (size,):
         raise ValueError(f"{INIT_FLAGS[role]}: the checkpoint's {role} observes {stats['mean'].shape[0]} entries, "
-                         f"this config's {size} (its {knob} must match)")
+                         f"this config's {size} (its {seen} must match)")
     if "pi.log_std" in state and tuple(state["pi.log_std"].shape) != (actions,):
-        knob = {"leader": "leader_action", "follower": "follower_action"}[role]
         raise ValueError(f"{INIT_FLAGS[role]}: the checkpoint's {role} acts with {state['pi.log_std'].shape[0]} "
-                         f"entries, this config's {actions} (its {knob} must match)")
+                         f"entries, this config's {actions} (its {acted} must match)")
 
 
 def build_config(args, cfg: dict):
@@ -541,8 +540,8 @@ class TeamExperiment:
         if self.leader_start is not None:
             init_role(self.algo, "leader", *self.leader_start)
             self.meta["init_leader"] = str(args.init_leader)
-        self.meta["started_from_checkpoint"] = self.checkpoint_started(args, None)
-        log_stds = initial_log_stds(self.cfg, fresh_roles(args.roles, self.checkpoint_started(args, None)))
+        self.meta["started_from_checkpoint"] = started = self.checkpoint_started(args, None)
+        log_stds = initial_log_stds(self.cfg, fresh_roles(args.roles, started))
         if log_stds is not None:
             set_log_std(self.algo, log_stds)
         return fresh
