@@ -45,6 +45,8 @@ SUBCOMMANDS = {
                              ("ray", "torch", "yaml")),
     "benchmark": Subcommand("coopenv.lab.benchmark", "any policy on a named suite of held-out tasks (JSON results)"),
     "report": Subcommand("coopenv.lab.report", "tables and figures from benchmark results"),
+    "coverage": Subcommand("coopenv.lab.coverage", "how much of the formula language PPC serves: random "
+                           "formulas with witnesses, compiled and run"),
     "sweep": Subcommand("coopenv.lab.sweep", "robustness curves: a suite under one perturbation at a range of levels"),
     "evaluate": Subcommand("coopenv.lab.evaluate", "learned leaders against PPC on held-out tasks",
                            ("stable_baselines3", "yaml")),

@@ -45,21 +45,52 @@ tube stays narrow: spacing + via bound + slack = ``tube``, the widest a constrai
 
 from __future__ import annotations
 
+import itertools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..validation import check_number, check_positive
 from .formula import Always, And, Component, Eventually, Formula, NormBall, Or, Until
 from .funnels import FragmentError, FunnelSchedule, FunnelSegment, compile_funnels, group_by_centre
+from .rewrite import TooManyBranches, box_of, plan_branches
 
-__all__ = ["NoSoundPlanError", "MarginError", "TeamLimits", "PlanConfig", "KeepOut", "StayIn", "Plan", "compile_plan",
+__all__ = ["NoSoundPlanError", "MarginError", "REFUSAL_REASONS", "refusal_reason", "TeamLimits", "PlanConfig", "KeepOut", "StayIn", "Plan", "compile_plan",
            "branch_constraints", "hard_constraint", "past_violations", "constraint_margins", "box_distance", "box_of"]
 
 
 class NoSoundPlanError(FragmentError):
-    """No funnel plan that implies the formula exists (or none this compiler can find)."""
+    """No funnel plan that implies the formula exists (or none this compiler can find).
+
+    :attr:`reason` groups the refusal: ``shape`` (a conjunct the compiler does not take),
+    ``obstacle`` (no tube clears a keep-out), ``corridor`` (no tube stays in a region),
+    ``force`` (a leg asks more than the team's limits), ``timing`` (a window too early or too short
+    for the funnels), ``past`` (a plan made again whose branch is already broken)."""
+
+    @property
+    def reason(self) -> str:
+        return refusal_reason(str(self))
+
+
+#: the words of each refusal's message, by :attr:`NoSoundPlanError.reason` (first match wins)
+REFUSAL_REASONS = (
+    ("past", ("has broken", "every goal's window", "is being held", "give the trajectory so far")),
+    ("force", ("infeasible for the team",)),
+    ("obstacle", ("of the obstacle", "inside the obstacle")),
+    ("corridor", ("corridor", "two untils overlap", "the region of")),
+    ("timing", ("before the leader starts", "while the previous goal is held", "shorter than a control period",
+                "do not hold", "must hold", "too short")),
+    ("shape", ("no sound funnel plan for this conjunct", "left side of an until", "has no goal", "branches")),
+)
+
+
+def refusal_reason(message: str) -> str:
+    """The group of a refusal's message (:data:`REFUSAL_REASONS`; ``other`` where none matches)."""
+    for reason, words in REFUSAL_REASONS:
+        if any(w in message for w in words):
+            return reason
+    return "other"
 
 
 class MarginError(ValueError):
@@ -151,6 +182,10 @@ class PlanConfig:
             (a plan made mid-episode, ``start_time`` > 0, starts at the top: the object is moving).
         team: what the team can do (:class:`TeamLimits`; default the default team with the
             short-task variants' 16 N leader): every leg is checked against it.
+        narrower: where a keep-out or a region leaves no room for a branch's tubes, the branch is
+            planned again with ``tube``, ``via_bound`` and ``slack`` scaled by each of these in
+            turn (default (0.8, 0.65); () plans at the full width only). A plan that fits at the
+            full width is the same with or without them.
     """
 
     margin: float = 0.02
@@ -162,8 +197,12 @@ class PlanConfig:
     start_delay: float = 0.6
     ramp: float = 0.2
     team: TeamLimits = field(default_factory=TeamLimits)
+    narrower: tuple[float, ...] = (0.8, 0.65)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.narrower, tuple) or not all(
+                isinstance(f, (int, float)) and not isinstance(f, bool) and 0 < f < 1 for f in self.narrower):
+            raise ValueError(f"narrower must be a tuple of scales in (0, 1), got {self.narrower!r}")
         if not isinstance(self.team, TeamLimits):
             raise TypeError(f"team must be a TeamLimits, got {type(self.team).__name__}")
         for name in ("margin", "tube", "via_bound", "slack"):
@@ -196,14 +235,16 @@ class KeepOut:
 
 @dataclass(frozen=True)
 class StayIn:
-    """The left side of ``phi U[a,b] psi``: the object stays in a union of boxes on [0, until]
-    (``lo``/``hi`` per box, +-inf where an axis is free)."""
+    """A union of boxes the object stays in on [since, until] (``lo``/``hi`` per box, +-inf where an
+    axis is free): the left side of ``phi U[a,b] psi`` (since 0, until b, the right side's ``goal``)
+    or a region ``G[a,b](box | ...)`` (since a, until b, no goal)."""
 
     until: float
     boxes: tuple[tuple[tuple[float, float, float], tuple[float, float, float]], ...]
     text: str
     #: the right side's ball (centre, radius): once the object is in it, the corridor no longer binds
     goal: tuple[tuple[float, float, float], float] | None = None
+    since: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -223,32 +264,24 @@ class Plan:
 
 # ------------------------------------------------------------------------------ decomposition
 
-def box_of(f: Formula) -> tuple[np.ndarray, np.ndarray] | None:
-    """A conjunction of ``p[i] <= c`` / ``p[i] >= c`` as (lo, hi), or None for anything else."""
-    parts = f.operands if isinstance(f, And) else (f,)
-    lo, hi = np.full(3, -math.inf), np.full(3, math.inf)
-    for c in parts:
-        if not (isinstance(c, Component) and c.signal == "p"):
-            return None
-        if c.upper:
-            hi[c.index] = min(hi[c.index], c.threshold)
-        else:
-            lo[c.index] = max(lo[c.index], c.threshold)
-    return lo, hi
-
-
 def _inside_ball(f: Formula) -> bool:
     return isinstance(f, NormBall) and f.signal == "p" and f.inside
 
 
 def hard_constraint(c: Formula) -> KeepOut | StayIn | None:
     """A conjunct as the hard constraint it states: a keep-out ball ``G[a,b](norm(p - c) >= r)``,
-    the corridor (left side) of ``box-union U[a,b] ball``; None for any other conjunct (a goal, or
-    a shape the compiler does not take). NoSoundPlanError for an until whose left side is not a
+    the corridor (left side) of ``box-union U[a,b] ball``, a region ``G[a,b](box | ...)``; None for
+    any other conjunct (a goal, or a shape the compiler does not take). NoSoundPlanError for an until whose left side is not a
     union of boxes."""
     if isinstance(c, Always) and isinstance(c.operand, NormBall) and c.operand.signal == "p" and not c.operand.inside:
         ball = c.operand
         return KeepOut(c.a, c.b, ball.center, ball.radius, str(c))
+    if isinstance(c, Always):
+        options = c.operand.operands if isinstance(c.operand, Or) else (c.operand,)
+        boxes = [box_of(o) for o in options]
+        if all(b is not None for b in boxes):
+            return StayIn(c.b, tuple((tuple(lo), tuple(hi)) for lo, hi in boxes), str(c), since=c.a)
+        return None
     if isinstance(c, Until) and _inside_ball(c.right):
         options = c.left.operands if isinstance(c.left, Or) else (c.left,)
         boxes = [box_of(o) for o in options]
@@ -276,7 +309,8 @@ def branch_constraints(branch: Formula):
         if isinstance(constraint, KeepOut):
             keep_outs.append(constraint)
         elif isinstance(constraint, StayIn):
-            goals.append((c.b, c.b, np.array(c.right.center), c.right.radius, str(c)))
+            if constraint.goal is not None:
+                goals.append((c.b, c.b, np.array(c.right.center), c.right.radius, str(c)))
             stay_ins.append(constraint)
         else:
             raise NoSoundPlanError(
@@ -336,12 +370,44 @@ def _point_in_box(p, box, inset: float) -> bool:
     return bool(np.all(p >= blo + inset) and np.all(p <= bhi - inset))
 
 
-def _corridor_route(a: np.ndarray, b: np.ndarray, stay: StayIn, inset: float) -> list[np.ndarray]:
+def _entry_point(b: np.ndarray, stay: StayIn, inset: float, reach: float) -> np.ndarray | None:
+    """Where a route may stop short of an until's goal ``b`` that lies outside the corridor: the
+    point of a box (shrunk by ``inset``) nearest ``b``, if it is within ``reach`` of ``b`` (a funnel
+    settled there lies inside the goal ball, so the corridor binds no longer); else None."""
+    if stay.goal is None or not np.allclose(stay.goal[0], b) or reach <= 0:
+        return None
+    best = None
+    for lo, hi in stay.boxes:
+        lo_in, hi_in = np.asarray(lo) + inset, np.asarray(hi) - inset
+        if np.any(lo_in > hi_in):
+            continue
+        e = np.clip(b, lo_in, hi_in)
+        if np.linalg.norm(e - b) <= reach and (best is None or np.linalg.norm(e - b) < np.linalg.norm(best - b)):
+            best = e
+    return best
+
+
+def _corridor_route(a: np.ndarray, b: np.ndarray, stay: StayIn, inset: float,
+                    reach: float = 0.0, start_inset: float | None = None) -> tuple[list[np.ndarray], bool]:
     """Points from a to b through the union of boxes, each step inside one box (shrunk by
-    ``inset``): the shortest chain of overlapping boxes, through the centres of the overlaps."""
+    ``inset``): the shortest chain of overlapping boxes, through the centres of the overlaps. Where
+    ``b`` is an until's goal outside the shrunk boxes, the route runs to :func:`_entry_point` (within
+    ``reach`` of ``b``) and then to ``b``: the second value says so. A start nearer a box's side
+    than ``inset`` but not than ``start_inset`` first moves straight in to the shrunk box (a move
+    inwards keeps each via funnel's box as far from the side as the one before)."""
     boxes = stay.boxes
     start = [i for i, bx in enumerate(boxes) if _point_in_box(a, bx, inset)]
+    if not start and start_inset is not None:
+        for bx in boxes:
+            lo_in, hi_in = np.asarray(bx[0]) + inset, np.asarray(bx[1]) - inset
+            if _point_in_box(a, bx, start_inset) and np.all(lo_in <= hi_in):
+                points, entered = _corridor_route(np.clip(a, lo_in, hi_in), b, stay, inset, reach)
+                return [a, *points], entered
     goal = {i for i, bx in enumerate(boxes) if _point_in_box(b, bx, inset)}
+    entry = None if goal else _entry_point(b, stay, inset, reach)
+    if entry is not None:
+        points, _ = _corridor_route(a, entry, stay, inset)
+        return [*points, b], True
     if not start:
         raise NoSoundPlanError(f"compile_plan: the leg starts at {np.round(a, 3).tolist()}, outside the corridor "
                                f"(by the tube's width) of {stay.text}")
@@ -381,7 +447,7 @@ def _corridor_route(a: np.ndarray, b: np.ndarray, stay: StayIn, inset: float) ->
         mid[bounded] = 0.5 * (lo[bounded] + hi[bounded])
         points.append(np.clip(mid, lo + inset, hi - inset))
     points.append(b)
-    return points
+    return points, False
 
 
 def _tangent_angles(p: np.ndarray, o: np.ndarray, radius: float) -> tuple[float, float]:
@@ -448,13 +514,30 @@ def _resample(points: list[np.ndarray], spacing: float) -> list[np.ndarray]:
 
 # ------------------------------------------------------------------------------ the plan
 
-def _leg_route(a, b, keep_outs, stay, config: PlanConfig) -> list[np.ndarray]:
-    points = [a, b] if stay is None else _corridor_route(a, b, stay, config.tube + config.margin)
+def _leg_route(a, b, keep_outs, stay, config: PlanConfig, width: float) -> tuple[list[np.ndarray], bool]:
+    """The leg's route from a to b (through the stay's boxes, around the keep-outs) and whether it
+    ends at an until's entry point before b (:func:`_corridor_route`). ``width``: the funnel's
+    half-width at a when the leg starts; a start nearer an obstacle or a region's side than the
+    tube needs, but with room for that width and one step's slack, first moves straight away."""
+    reach = 0.0 if stay is None or stay.goal is None else (
+        stay.goal[1] - config.margin - math.sqrt(3.0) * config.via_bound)
+    room = width + config.slack + config.margin  # what the first via funnel's box needs from a side
+    points, entered = ([a, b], False) if stay is None else _corridor_route(a, b, stay, config.tube + config.margin,
+                                                                           reach, room)
     clear = config.tube * math.sqrt(3.0) + config.margin + 0.01
     for ko in keep_outs:
         o, r = np.asarray(ko.center), ko.radius + clear
+        p0 = points[0]
+        gap = math.hypot(*(p0[:2] - o[:2]))
+        if ko.radius + math.sqrt(3.0) * (width + config.slack) + config.margin <= gap < r:
+            away = p0.copy()
+            away[:2] = o[:2] + (p0[:2] - o[:2]) * (r + 1e-6) / gap
+            points = [p0, away, *points[1:]]
         routed = [points[0]]
-        for p, q in zip(points, points[1:]):
+        for k, (p, q) in enumerate(zip(points, points[1:])):
+            if k == 0 and len(points) > 2 and math.hypot(*(p[:2] - o[:2])) < r <= math.hypot(*(q[:2] - o[:2])) + 1e-9:
+                routed.append(q)  # the move straight away from the obstacle, above
+                continue
             if math.hypot(*(p[:2] - o[:2])) < r or math.hypot(*(q[:2] - o[:2])) < r:
                 raise NoSoundPlanError(
                     f"compile_plan: {np.round(p if math.hypot(*(p[:2] - o[:2])) < r else q, 3).tolist()} "
@@ -463,7 +546,29 @@ def _leg_route(a, b, keep_outs, stay, config: PlanConfig) -> list[np.ndarray]:
                 )
             routed.extend(_detour(p, q, o, r, config.spacing)[1:])
         points = routed
-    return points
+    return points, entered
+
+
+def _merged_stay(stays: list[StayIn]) -> StayIn | None:
+    """The regions a leg keeps, as one union of boxes: each box of one intersected with each of the
+    others' (empty ones dropped). NoSoundPlanError where two untils overlap or nothing is left."""
+    if len(stays) <= 1:
+        return stays[0] if stays else None
+    goals = [s.goal for s in stays if s.goal is not None]
+    if len(goals) > 1:
+        untils = [s.text for s in stays if s.goal is not None]
+        raise NoSoundPlanError(f"compile_plan: two untils overlap in time: {untils[0]} and {untils[1]}")
+    merged = []
+    for combo in itertools.product(*(s.boxes for s in stays)):
+        lo = np.max([np.asarray(bx[0]) for bx in combo], axis=0)
+        hi = np.min([np.asarray(bx[1]) for bx in combo], axis=0)
+        if np.all(hi > lo):
+            merged.append((tuple(lo), tuple(hi)))
+    text = " & ".join(s.text for s in stays)
+    if not merged:
+        raise NoSoundPlanError(f"compile_plan: the regions of {text} do not intersect")
+    return StayIn(min(s.until for s in stays), tuple(merged), text, goals[0] if goals else None,
+                  max(s.since for s in stays))
 
 
 def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: int,
@@ -476,6 +581,7 @@ def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: 
     if not keep_outs and not stay_ins and start_time == 0.0:  # the fragment: compile_funnels' schedule
         return _fragment_plan(branch, goals, start, config, index)
     margin = config.margin
+    goals = _clear_goals(goals, keep_outs, config)
     segments: list[FunnelSegment] = []
     t_switch, here = float(start_time), np.asarray(start, dtype=float)
     vias, demand = 0, 0.0
@@ -489,10 +595,18 @@ def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: 
             raise NoSoundPlanError(f"compile_plan: {text} is needed at t={need}, while the previous goal is held "
                                    f"until t={t_switch}")
         active = [k for k in keep_outs if k.b >= t_switch and k.a <= end]
-        stay = [s for s in stay_ins if s.until >= t_switch]
-        if len(stay) > 1:
-            raise NoSoundPlanError(f"compile_plan: two untils overlap in time: {stay[0].text} and {stay[1].text}")
-        route = _leg_route(here, center, active, stay[0] if stay else None, config)
+        # an until binds up to its goal (a leg from it on is free of it); a region over its window
+        stay = _merged_stay([s for s in stay_ins if s.since <= end and (
+            s.until > t_switch if s.goal is not None else s.until >= t_switch)])
+        if stay is not None and stay.goal is None:
+            # a region: the goal's funnel fits inside it, and so does the next leg's first via funnel
+            rooms = [float(np.min(np.minimum(center - np.asarray(lo), np.asarray(hi) - center))) - margin
+                     for lo, hi in stay.boxes]
+            room = max(rooms) - config.spacing - config.slack
+            if 0.01 <= room < bound:
+                bound = room
+        width = segments[-1].gamma_inf if segments else config.slack
+        route, entered = _leg_route(here, center, active, stay, config, width)
         # a plan made mid-episode starts on the move: its first leg does not ramp up from rest
         in_motion = not segments and start_time > 0.0 and config.start_delay <= t_switch
         if not segments and config.start_delay > t_switch:  # nobody pushes before the leader starts: hold
@@ -502,12 +616,59 @@ def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: 
             segments.append(FunnelSegment(t_switch, tuple(here), config.slack, config.slack, 0.0, settle=1.0))
             t_switch, span = config.start_delay, need - config.start_delay
         demand = max(demand, _leg_demand(route, radius, need, t_switch, config, text))
-        vias += _leg_funnels(segments, here, route, need, t_switch, span, bound, in_motion, config, text)
+        vias += _leg_funnels(segments, here, route, need, t_switch, span, bound, in_motion, config, text, entered)
         here, t_switch = np.asarray(center, dtype=float), end
     horizon = max(branch.horizon, segments[-1].t_start)
     sched = FunnelSchedule(tuple(segments), horizon)
     _verify(sched, goals, keep_outs, stay_ins, margin, branch, config.team.control_period)
     return Plan(sched, index, str(branch), tuple(goals), tuple(keep_outs), tuple(stay_ins), vias, demand)
+
+
+def _clear_goals(goals: list, keep_outs, config: PlanConfig) -> list:
+    """Goals whose ball reaches too near an obstacle for a tube to end at its centre, aimed instead
+    at a smaller ball inside it, moved straight away from the obstacle (horizontally) until its
+    centre clears it by the tube (radius + tube sqrt(3) + margin + 1 cm, as a route point must):
+    inside the goal ball, so meeting it meets the goal. Goals at one centre move together; a goal
+    too small to move is left as it is (the route then names the obstacle)."""
+    if not keep_outs:
+        return goals
+    clear = config.tube * math.sqrt(3.0) + config.margin + 0.01
+    moved: dict[tuple, tuple[np.ndarray, float]] = {}
+    for _, _, center, radius, _ in goals:
+        key = tuple(np.round(center, 9))
+        smallest = min(r for _, _, c, r, _ in goals if np.allclose(c, center))
+        if key in moved:
+            continue
+        c = np.asarray(center, dtype=float).copy()
+        for ko in keep_outs:
+            o = np.asarray(ko.center)
+            gap = math.hypot(*(c[:2] - o[:2]))
+            need = ko.radius + clear + 1e-3
+            if gap < need and gap > 1e-9:
+                c[:2] = o[:2] + (c[:2] - o[:2]) * need / gap
+        shift = float(np.linalg.norm(c - center))
+        moved[key] = (c, shift) if shift > 0 and smallest - shift - config.margin > 0.01 else (
+            np.asarray(center, dtype=float), 0.0)
+    out = []
+    for need, end, center, radius, text in goals:
+        c, shift = moved[tuple(np.round(center, 9))]
+        out.append((need, end, c, radius - shift, text))
+    return out
+
+
+def _plan_narrowing(branch: Formula, start: np.ndarray, config: PlanConfig, index: int, start_time: float,
+                    history) -> Plan:
+    """:func:`_plan_branch` at the full tube, then (where a keep-out or region leaves no room) at
+    each of ``config.narrower``'s scales; the narrowest's refusal where none fits."""
+    for scale in (1.0, *config.narrower):
+        narrow = config if scale == 1.0 else replace(
+            config, tube=config.tube * scale, via_bound=config.via_bound * scale, slack=config.slack * scale)
+        try:
+            return _plan_branch(branch, start, narrow, index, start_time, history)
+        except NoSoundPlanError as err:
+            if err.reason not in ("obstacle", "corridor") or scale == (1.0, *config.narrower)[-1]:
+                raise
+    raise AssertionError("unreachable")
 
 
 def _goals_left(branch: Formula, goals: list, start_time: float, history) -> list:
@@ -555,9 +716,11 @@ def _fragment_plan(branch: Formula, goals: list, start, config: PlanConfig, inde
 
 
 def _leg_funnels(segments: list, here, route, need: float, t_switch: float, span: float, bound: float,
-                 in_motion: bool, config: PlanConfig, text: str) -> int:
-    """Append one leg's funnels (its via-points, then the goal's) to ``segments``; the via-points' count."""
-    points = _resample(route, config.spacing)
+                 in_motion: bool, config: PlanConfig, text: str, entered: bool = False) -> int:
+    """Append one leg's funnels (its via-points, then the goal's) to ``segments``; the via-points' count.
+    ``entered``: the route's last but one point is an until's entry point, kept as a via-point."""
+    points = _resample(route[:-1], config.spacing) + [np.asarray(route[-1], dtype=float)] if entered else (
+        _resample(route, config.spacing))
     # time shared out along the route's length; each funnel's gamma_0 is the worst error it can
     # start with (the step from the last target plus the last funnel's width at the switch)
     steps = np.array([np.linalg.norm(q - p) for p, q in zip([here, *points[:-1]], points)])
@@ -616,8 +779,30 @@ def _windows(sched: FunnelSchedule):
         yield s, s.t_start, segs[i + 1].t_start if i + 1 < len(segs) else sched.horizon
 
 
+def _goal_reached(sched: FunnelSchedule, stay: StayIn, margin: float) -> float:
+    """The first time the funnels hold the object inside an until's goal ball by ``margin`` (the
+    end of a window whose funnel box then lies in the ball): from then on the corridor no longer
+    binds. Infinity for a region without a goal."""
+    if stay.goal is None:
+        return math.inf
+    centre, radius = np.asarray(stay.goal[0]), stay.goal[1]
+    for seg, t0, t1 in _windows(sched):
+        times = np.linspace(t0, t1, 17)[1:]
+        if t0 < stay.until <= t1:  # the deadline itself, where the goal check holds the funnel
+            times = np.sort(np.append(times, stay.until))
+        for t in times:
+            if np.linalg.norm(np.asarray(seg.target) - centre) + math.sqrt(3.0) * float(seg.gamma(t)) <= (
+                    radius - margin + 1e-9):
+                return float(t)
+    return math.inf
+
+
 def _verify(sched, goals, keep_outs, stay_ins, margin, branch, control_period: float) -> None:
     """Every check of the module's soundness argument; NoSoundPlanError at the first that fails."""
+    reached = {st.text: _goal_reached(sched, st, margin) for st in stay_ins}
+    for st in stay_ins:
+        if st.goal is not None and reached[st.text] > st.until + 1e-9:
+            raise NoSoundPlanError(f"compile_plan: the funnels do not reach the goal of {st.text} by t={st.until}")
     for seg, t0, t1 in _windows(sched):
         if t1 - t0 < control_period - 1e-9:
             raise NoSoundPlanError(f"compile_plan: the funnel from t={t0:.3g} lasts {t1 - t0:.3g} s, shorter than a "
@@ -629,7 +814,8 @@ def _verify(sched, goals, keep_outs, stay_ins, margin, branch, control_period: f
                 raise NoSoundPlanError(f"compile_plan: the funnel from t={t0:.2f} at {np.round(c, 3).tolist()} "
                                        f"comes within the margin of the obstacle of {ko.text}")
         for st in stay_ins:
-            if t0 <= st.until and not any(_box_inside(lo, hi, bx, margin) for bx in st.boxes):
+            if t0 <= st.until and t1 >= st.since and t0 < reached[st.text] and not any(
+                    _box_inside(lo, hi, bx, margin) for bx in st.boxes):
                 raise NoSoundPlanError(f"compile_plan: the funnel from t={t0:.2f} at {np.round(c, 3).tolist()} "
                                        f"leaves the corridor of {st.text}")
     for need, end, center, radius, text in goals:
@@ -673,7 +859,10 @@ def compile_plan(formula: Formula, start_position, config: PlanConfig | None = N
     if p0.shape != (3,) or not np.all(np.isfinite(p0)):
         raise ValueError(f"start_position must be 3 finite numbers, got {start_position!r}")
     check_number("start_time", start_time, low=0.0)
-    branches = formula.operands if isinstance(formula, Or) else (formula,)
+    try:
+        branches = plan_branches(formula, p0)
+    except TooManyBranches as err:
+        raise NoSoundPlanError(f"compile_plan: {err}") from None
     candidates = list(enumerate(branches))
     if branch is not None:
         if isinstance(branch, bool) or not isinstance(branch, int) or not 0 <= branch < len(branches):
@@ -682,7 +871,7 @@ def compile_plan(formula: Formula, start_position, config: PlanConfig | None = N
     plans, reasons, margin_errors = [], [], []
     for i, b in candidates:
         try:
-            plans.append(_plan_branch(b, p0, config, i, float(start_time), history))
+            plans.append(_plan_narrowing(b, p0, config, i, float(start_time), history))
         except MarginError as err:  # this branch's goals are smaller than the margin
             margin_errors.append(err)
             reasons.append(f"branch {i} ({b}): {err}")
@@ -707,7 +896,11 @@ def constraint_margins(formula: Formula, times, p) -> dict[str, float]:
     entered the obstacle, or left the corridor before the goal). Keys are the conjuncts' text."""
     times, p = np.asarray(times, dtype=float), np.asarray(p, dtype=float)
     out: dict[str, float] = {}
-    for branch in formula.operands if isinstance(formula, Or) else (formula,):
+    try:
+        branches = plan_branches(formula, p[0])
+    except TooManyBranches:
+        branches = list(formula.operands) if isinstance(formula, Or) else [formula]
+    for branch in branches:
         try:
             _, keep_outs, stay_ins = branch_constraints(branch)
         except NoSoundPlanError:

@@ -278,7 +278,7 @@ def test_evaluate_reports_the_obstacle_contrast_and_a_task_with_no_baseline(tmp_
     mixed = summarise("ppc", eps["ppc"] + [run_episode("CoopManipReach-v0", 10_000, "ppc")], None)
     assert mixed["constraint_violations"] == 0 and mixed["constraint_margin_min"] == sound["constraint_margin_min"]
     none = run_episode("CoopManip-v0", 10_000, "ppc",
-                       env_kwargs={"task": "F[0,10](norm(p - [0.5,0,0.4]) <= 0.1) & F[0,10](p[0] <= 0)"})
+                       env_kwargs={"task": "F[0,10](norm(p - [0.5,0,0.4]) <= 0.1) & F[0,10](norm(v) <= 0.1)"})
     assert "no sound funnel plan" in none["no_baseline"]
     row = summarise("ppc", [none], None)
     assert row["satisfaction_rate"] == "no baseline"

@@ -89,14 +89,14 @@ def test_the_fragment_keeps_compile_funnels_schedule(family):
 @pytest.mark.parametrize(
     "text, match",
     [
-        ("F[0,10](norm(p - [1,0,0.4]) <= 0.1) & F[0,10](p[0] <= 0)", "no sound funnel plan for this conjunct"),
-        ("F[0,10](norm(p - [1,0,0.4]) <= 0.1 | norm(p - [0,1,0.4]) <= 0.1)", "no sound funnel plan"),
+        ("F[0,10](norm(p - [1,0,0.4]) <= 0.1) & F[0,10](norm(v) <= 0.1)", "no sound funnel plan for this conjunct"),
+        ("F[0,10](norm(p - [1,0,0.4]) <= 0.1 & norm(p - [0,1,0.4]) <= 0.1)", "no sound funnel plan"),
         ("!(F[0,10](norm(p - [1,0,0.4]) <= 0.1))", "no sound funnel plan"),
         ("F[0,10](norm(p - [1,0,0.4]) <= 0.1) & G[0,10](norm(p - [0.05,0,0.4]) >= 0.2)", "obstacle"),
         ("(p[0] <= 0.3) U[0,10] (norm(p - [1,0,0.4]) <= 0.1)", "outside the corridor"),
-        ("(norm(p - [0,0,0.4]) <= 2) U[0,10] (norm(p - [1,0,0.4]) <= 0.1)", "box or a union of boxes"),
+        ("(norm(v) <= 2) U[0,10] (norm(p - [1,0,0.4]) <= 0.1)", "box or a union of boxes"),
         ("G[0,10](norm(p - [1,0,0.4]) >= 0.1)", "no goal"),
-        ("(F[0,10](p[0] >= 1)) | (F[0,10](p[1] >= 1))", "no branch of the disjunction"),
+        ("(F[0,10](norm(v) >= 1)) | (F[0,10](norm(w) >= 1))", "no branch of the disjunction"),
     ],
 )
 def test_formulas_without_a_sound_plan_are_refused_naming_the_conjunct(text, match):
