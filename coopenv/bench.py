@@ -183,6 +183,22 @@ def team_size_scaling() -> dict:
     return out
 
 
+@bench("planner_coverage", "fraction", "random witnessed formulas (held-out seeds 10000-10039) the compiler "
+       "accepts, and the accepted PPC satisfies on the closed loop; refusals by reason", default=False)
+def planner_coverage(formulas: int = 40) -> dict:
+    """:mod:`coopenv.lab.coverage` on ``formulas`` held-out seeds, one process: the accepted
+    fraction (the key), PPC's satisfaction of the accepted, and the count refused for each reason."""
+    from .lab.coverage import run_coverage, summarise
+    from .stl.planning import REFUSAL_REASONS
+
+    summary = summarise(run_coverage(list(range(10_000, 10_000 + formulas))))
+    out = {"planner_coverage": summary["accepted_rate"],
+           "planner_coverage_satisfied_rate": summary.get("satisfied_rate", float("nan"))}
+    for reason in (*(r for r, _ in REFUSAL_REASONS), "other"):
+        out[f"planner_coverage_refused_{reason}"] = float(summary["refused_by_reason"].get(reason, 0))
+    return out
+
+
 # ------------------------------------------------------------------------------ environments
 
 

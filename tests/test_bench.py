@@ -15,3 +15,14 @@ def test_the_training_throughput_key_is_optional_and_registered():
     unit, description, fn, default = bench.BENCHES["sb3_training_efficiency"]
     assert not default and "2 workers" in description and callable(fn)
     assert bench.BENCHES["paper_real_time_factor"][3]
+
+
+def test_the_coverage_key_reports_its_fractions_and_every_reason():
+    from coopenv.stl.planning import REFUSAL_REASONS
+
+    assert not bench.BENCHES["planner_coverage"][3]  # a minute of episodes: asked for by name
+    values = bench.planner_coverage(formulas=2)
+    assert 0.0 <= values["planner_coverage"] <= 1.0
+    refused = sum(values[f"planner_coverage_refused_{r}"] for r, _ in REFUSAL_REASONS) + values[
+        "planner_coverage_refused_other"]
+    assert refused == round(2 * (1 - values["planner_coverage"]))

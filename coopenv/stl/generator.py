@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..validation import check_int, check_number, check_positive
-from .formula import And, Component, Formula, NormBall, Or, Until, F, G, norm_ball
+from .formula import And, Component, F, Formula, G, NormBall, Or, Until, norm_ball
 from .parser import parse
 from .planning import TeamLimits
 
@@ -232,14 +232,18 @@ def _finish(seed, clauses: list[Formula], witness: _Witness, config: GeneratorCo
         raise RuntimeError(f"witnessed_formula: seed {seed}'s witness has robustness {rho:.4f} < margin "
                            f"{config.margin}: {text}")
     order = tuple(i for i in INGREDIENTS if i in ingredients)
-    return WitnessedFormula(seed, text, formula, tuple(config.start), times, positions, float(rho), order)
+    start = (float(config.start[0]), float(config.start[1]), float(config.start[2]))
+    return WitnessedFormula(seed, text, formula, start, times, positions, float(rho), order)
 
 
 def _chain(seed: int, rng, n_goals: int, config: GeneratorConfig) -> WitnessedFormula | None:
     """Goals visited in turn, some around an obstacle, with the clauses read off the witness."""
     margin, start = config.margin, np.asarray(config.start, dtype=float)
     witness = _Witness(start, config.start_delay + rng.uniform(0.0, 1.0), config)
-    waypoints, detours, dwells, legs = [], [], [], []
+    waypoints: list[np.ndarray] = []
+    detours: list[tuple[np.ndarray, float, float]] = []
+    dwells: list[tuple[float, float]] = []
+    legs: list[tuple[float, float]] = []
     for k in range(n_goals):
         here = witness.here
         q = _planar(rng, here, 0.4, 1.0, avoid=[start, *waypoints])
@@ -262,7 +266,7 @@ def _chain(seed: int, rng, n_goals: int, config: GeneratorConfig) -> WitnessedFo
     clauses: list[Formula] = []
     ingredients = {"reach"} | ({"sequence"} if n_goals > 1 else set())
     until_used = False
-    for k, (q, (t_arrive, t_dwell_end)) in enumerate(zip(waypoints, dwells)):
+    for k, (q, (_, t_dwell_end)) in enumerate(zip(waypoints, dwells)):
         radius = round(float(rng.uniform(0.1, 0.2)), 2)
         ball = norm_ball(q, radius)
         inside = _inside_times(times, p, q, radius - margin)
@@ -294,6 +298,7 @@ def _chain(seed: int, rng, n_goals: int, config: GeneratorConfig) -> WitnessedFo
             ingredients.add("either_goal")
         elif form == "until":
             before = p[times <= b + 1e-9]
+            left: Formula
             if rng.uniform() < 0.5:
                 axis = int(rng.integers(0, 2))
                 upper = bool(rng.uniform() < 0.5)
@@ -357,15 +362,11 @@ def _patrol(seed: int, rng, config: GeneratorConfig) -> WitnessedFormula:
     radius = round(float(rng.uniform(0.12, 0.2)), 2)
     dwell = float(rng.uniform(0.5, 1.5))
     witness.move(a_point, rng)
-    visits = {0: [], 1: []}
     points = (a_point, b_point)
-    first = witness.t
     witness.dwell(dwell)
-    visits[0].append(first)
     which = 1
     while witness.t < 45.0:
         witness.move(points[which], rng)
-        visits[which].append(witness.t)
         witness.dwell(dwell)
         which = 1 - which
     times, p = witness.sample(witness.t, config.dt)
@@ -380,5 +381,7 @@ def _patrol(seed: int, rng, config: GeneratorConfig) -> WitnessedFormula:
     a = max(0.0, _round_up(t_first - tau + 0.2))
     b = _round_down(rng.uniform(a + tau, max(a + tau, witness.t - tau - 0.5)))
     body = And(F(0.0, tau, norm_ball(a_point, radius)), F(0.0, tau, norm_ball(b_point, radius)))
-    clauses: list[Formula] = [G(a, b, body)]
-    return _finish(seed, clauses, witness, config, {"patrol"})
+    drawn = _finish(seed, [G(a, b, body)], witness, config, {"patrol"})
+    if drawn is None:
+        raise RuntimeError(f"witnessed_formula: seed {seed}'s patrol is longer than max_horizon {config.max_horizon}")
+    return drawn

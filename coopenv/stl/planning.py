@@ -52,11 +52,12 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..validation import check_number, check_positive
-from .formula import Always, And, Component, Eventually, Formula, NormBall, Or, Until
+from .formula import Always, And, Eventually, Formula, NormBall, Or, Until
 from .funnels import FragmentError, FunnelSchedule, FunnelSegment, compile_funnels, group_by_centre
 from .rewrite import TooManyBranches, box_of, plan_branches
 
-__all__ = ["NoSoundPlanError", "MarginError", "REFUSAL_REASONS", "refusal_reason", "TeamLimits", "PlanConfig", "KeepOut", "StayIn", "Plan", "compile_plan",
+__all__ = ["NoSoundPlanError", "MarginError", "REFUSAL_REASONS", "refusal_reason", "TeamLimits", "PlanConfig",
+           "KeepOut", "StayIn", "Plan", "compile_plan",
            "branch_constraints", "hard_constraint", "past_violations", "constraint_margins", "box_distance", "box_of"]
 
 
@@ -245,6 +246,8 @@ class StayIn:
     #: the right side's ball (centre, radius): once the object is in it, the corridor no longer binds
     goal: tuple[tuple[float, float, float], float] | None = None
     since: float = 0.0
+    #: an until's a: its goal counts from then on, so the corridor binds at least until then
+    goal_from: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -271,8 +274,8 @@ def _inside_ball(f: Formula) -> bool:
 def hard_constraint(c: Formula) -> KeepOut | StayIn | None:
     """A conjunct as the hard constraint it states: a keep-out ball ``G[a,b](norm(p - c) >= r)``,
     the corridor (left side) of ``box-union U[a,b] ball``, a region ``G[a,b](box | ...)``; None for
-    any other conjunct (a goal, or a shape the compiler does not take). NoSoundPlanError for an until whose left side is not a
-    union of boxes."""
+    any other conjunct (a goal, or a shape the compiler does not take). NoSoundPlanError for an
+    until whose left side is not a union of boxes."""
     if isinstance(c, Always) and isinstance(c.operand, NormBall) and c.operand.signal == "p" and not c.operand.inside:
         ball = c.operand
         return KeepOut(c.a, c.b, ball.center, ball.radius, str(c))
@@ -291,7 +294,7 @@ def hard_constraint(c: Formula) -> KeepOut | StayIn | None:
                 f"(p[i] <= c, p[i] >= c); this conjunct is not: {c}"
             )
         return StayIn(c.b, tuple((tuple(lo), tuple(hi)) for lo, hi in boxes), str(c),
-                      goal=(tuple(c.right.center), float(c.right.radius)))
+                      goal=(tuple(c.right.center), float(c.right.radius)), goal_from=c.a)
     return None
 
 
@@ -567,8 +570,9 @@ def _merged_stay(stays: list[StayIn]) -> StayIn | None:
     text = " & ".join(s.text for s in stays)
     if not merged:
         raise NoSoundPlanError(f"compile_plan: the regions of {text} do not intersect")
+    goal_from = next((s.goal_from for s in stays if s.goal is not None), 0.0)
     return StayIn(min(s.until for s in stays), tuple(merged), text, goals[0] if goals else None,
-                  max(s.since for s in stays))
+                  max(s.since for s in stays), goal_from)
 
 
 def _plan_branch(branch: Formula, start: np.ndarray, config: PlanConfig, index: int,
@@ -634,7 +638,7 @@ def _clear_goals(goals: list, keep_outs, config: PlanConfig) -> list:
         return goals
     clear = config.tube * math.sqrt(3.0) + config.margin + 0.01
     moved: dict[tuple, tuple[np.ndarray, float]] = {}
-    for _, _, center, radius, _ in goals:
+    for _, _, center, _, _ in goals:
         key = tuple(np.round(center, 9))
         smallest = min(r for _, _, c, r, _ in goals if np.allclose(c, center))
         if key in moved:
@@ -780,17 +784,18 @@ def _windows(sched: FunnelSchedule):
 
 
 def _goal_reached(sched: FunnelSchedule, stay: StayIn, margin: float) -> float:
-    """The first time the funnels hold the object inside an until's goal ball by ``margin`` (the
-    end of a window whose funnel box then lies in the ball): from then on the corridor no longer
-    binds. Infinity for a region without a goal."""
+    """The first time from the until's a (``goal_from``) the funnels hold the object inside its goal
+    ball by ``margin`` (a time in a window whose funnel box then lies in the ball): from then on
+    the corridor no longer binds. Infinity for a region without a goal."""
     if stay.goal is None:
         return math.inf
     centre, radius = np.asarray(stay.goal[0]), stay.goal[1]
     for seg, t0, t1 in _windows(sched):
         times = np.linspace(t0, t1, 17)[1:]
-        if t0 < stay.until <= t1:  # the deadline itself, where the goal check holds the funnel
-            times = np.sort(np.append(times, stay.until))
-        for t in times:
+        for t_exact in (stay.until, stay.goal_from):  # the deadline (where the goal check holds it) and a
+            if t0 < t_exact <= t1:
+                times = np.sort(np.append(times, t_exact))
+        for t in times[times >= stay.goal_from - 1e-9]:
             if np.linalg.norm(np.asarray(seg.target) - centre) + math.sqrt(3.0) * float(seg.gamma(t)) <= (
                     radius - margin + 1e-9):
                 return float(t)

@@ -155,6 +155,7 @@ def _patrol_visits(conjuncts: list[Formula]) -> list[Formula]:
     out = [c for c in conjuncts if not _is_patrol(c)]
     n = len(patrols)
     for j, c in enumerate(patrols):
+        assert isinstance(c, Always) and isinstance(c.operand, Eventually)  # (_is_patrol)
         inner = c.operand
         period = inner.b - inner.a - 2 * PATROL_SLACK
         v = c.a + inner.b - PATROL_SLACK - period * j / n
