@@ -9,7 +9,8 @@ any branch of a top-level disjunction:
   norm(p - c) < r (the object's centre inside the obstacle);
 * an until's corridor, the left side of ``(box | box ...) U[a,b] (norm(p - c) <= r)``: broken at a
   sample with t <= b, the goal ball not yet reached at any earlier sample (or this one), and p in
-  none of the boxes.
+  none of the boxes;
+* a region ``G[a,b](box | box ...)``: broken at a sample with t in [a, b] and p in none of the boxes.
 
 :class:`ConstraintCost` checks them one sample at a time: the cost of a step is the number of
 constraints broken at its sample (0 for a task with none: ``reach``, ``sequence``, ``lift``,
@@ -76,7 +77,7 @@ class ConstraintCost:
             inside = np.linalg.norm(self._centres - p, axis=1) < self._radii
             broken += [k.text for k, hit in zip(self.keep_outs, on & inside) if hit]
         for j, corridor in enumerate(self.stay_ins):
-            if self._reached[j] or t > corridor.until + 1e-9:
+            if self._reached[j] or t > corridor.until + 1e-9 or t < corridor.since - 1e-9:
                 continue
             if corridor.goal is not None:
                 centre, radius = corridor.goal

@@ -34,3 +34,15 @@ def test_the_families_state_their_constraints_and_the_others_none():
     counts = {family: ConstraintCost(make_task(family, seed=1).formula).constraints
               for family in ("reach", "sequence", "lift", "either", "paper", "avoid", "until")}
     assert counts == {"reach": 0, "sequence": 0, "lift": 0, "either": 0, "paper": 0, "avoid": 1, "until": 1}
+
+
+def test_a_region_costs_only_inside_its_window():
+    from coopenv.stl import parse
+    from coopenv.stl.cost import ConstraintCost
+
+    cost = ConstraintCost(parse("F[0,20](norm(p - [1,0,0.4]) <= 0.1) & G[5,10](p[0] <= 0.5)"))
+    assert cost.constraints == 1
+    assert cost.step(2.0, [0.8, 0.0, 0.4]) == 0.0  # before the window
+    assert cost.step(6.0, [0.8, 0.0, 0.4]) == 1.0
+    assert cost.step(6.5, [0.2, 0.0, 0.4]) == 0.0
+    assert cost.step(12.0, [0.8, 0.0, 0.4]) == 0.0  # after it
