@@ -44,6 +44,11 @@ VARIANTS: dict[str, dict[str, object]] = {
     "CoopManipEither-v0": {"task": "either", **_BEYOND},
     "CoopManipUntil-v0": {"task": "until", **_BEYOND},
     "CoopManipMix-v0": {"task": "mix", **_BEYOND},
+    # nested and repeated goals, obstacles in a row, a gap no tube fits (coopenv.stl.rewrite, coverage)
+    "CoopManipPatrol-v0": {"task": "patrol", **_BEYOND},
+    "CoopManipSlalom-v0": {"task": "slalom", **_BEYOND},
+    "CoopManipNarrow-v0": {"task": "narrow", **_BEYOND},
+    "CoopManipDwell-v0": {"task": "dwell", **_BEYOND},
 }
 
 #: ``max_episode_steps`` of the ids whose horizon the task fixes: the paper's task, 350 s at the
@@ -60,7 +65,8 @@ FORMULA_ENV_ID = "CoopManip-v1"
 #: task family -> the variant that runs it (its leader limits and follower law); a formula runs on FORMULA_ENV_ID
 FAMILY_ENV_IDS = {"paper": "CoopManip-v1", "reach": "CoopManipReach-v0", "sequence": "CoopManipSequence-v0",
                   "lift": "CoopManipLift-v1", "avoid": "CoopManipAvoid-v0", "either": "CoopManipEither-v0",
-                  "until": "CoopManipUntil-v0", "mix": "CoopManipMix-v0"}
+                  "until": "CoopManipUntil-v0", "mix": "CoopManipMix-v0", "patrol": "CoopManipPatrol-v0",
+                  "slalom": "CoopManipSlalom-v0", "narrow": "CoopManipNarrow-v0", "dwell": "CoopManipDwell-v0"}
 
 
 _BAND = ("2026-12-16: the followers' default law became the settling band (FollowerConfig(); the estimate "
@@ -93,6 +99,10 @@ VERSION_HISTORY = {
     "CoopManipEither-v0": ["2026-12-16: first registered (the paper's follower law)", _UNREAD],
     "CoopManipUntil-v0": ["2026-12-16: first registered (the paper's follower law)", _UNREAD],
     "CoopManipMix-v0": ["2026-12-16: first registered (the paper's follower law)", _UNREAD],
+    "CoopManipPatrol-v0": ["2026-12-22: first registered (the paper's follower law)"],
+    "CoopManipSlalom-v0": ["2026-12-22: first registered (the paper's follower law)"],
+    "CoopManipNarrow-v0": ["2026-12-22: first registered (the paper's follower law; no PPC plan by design)"],
+    "CoopManipDwell-v0": ["2026-12-22: first registered (the paper's follower law)"],
 }
 
 

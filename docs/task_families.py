@@ -2,10 +2,11 @@
 
     python docs/task_families.py        # -> docs/task_families.png
 
-For ``avoid``, ``either`` and ``until`` (training seed 3 each): the PPC leader on the extended
-compiler's plan (coopenv.stl.planning) is run to the middle of its travel, and the scene is drawn
-from above by pybullet's software renderer: target regions blue (the active one green),
-obstacles red, corridor boxes as yellow plates, the object's path so far as small dots.
+For ``avoid``, ``either``, ``until``, ``patrol``, ``slalom``, ``narrow`` and ``dwell`` (training
+seed 3 each): the PPC leader on the extended compiler's plan (coopenv.stl.planning) is run to the
+middle of its travel, and the scene is drawn from above by pybullet's software renderer: target
+regions blue (the active one green), obstacles red, corridor and region boxes as yellow plates, the
+object's path so far as small dots. ``narrow`` has no PPC plan: its frame is the start.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 
-FAMILIES = ("avoid", "either", "until")
+FAMILIES = ("avoid", "either", "until", "patrol", "slalom", "narrow", "dwell")
 
 
 def frame(family: str, seed: int = 3, fraction: float = 0.6) -> np.ndarray:
@@ -30,9 +31,9 @@ def frame(family: str, seed: int = 3, fraction: float = 0.6) -> np.ndarray:
 
     env = gym.make(f"CoopManip{family.capitalize()}-v0", render_mode="rgb_array")
     obs, _ = env.reset(seed=seed)
-    ppc = baseline_leader(env)
     ep = env.unwrapped.episode
-    steps = int(fraction * ep.horizon_steps)
+    ppc = baseline_leader(env) if ep.plan is not None else None
+    steps = int(fraction * ep.horizon_steps) if ppc is not None else 0
     cid = ep.sim.scene.world.client_id
     dot = pb.createVisualShape(pb.GEOM_SPHERE, radius=0.012, rgbaColor=(0.1, 0.1, 0.1, 1.0), physicsClientId=cid)
     path = []
@@ -57,8 +58,12 @@ def main(argv=None) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(FAMILIES), figsize=(4.2 * len(FAMILIES), 3.4))
-    for ax, family in zip(axes, FAMILIES):
+    columns = 4
+    rows = -(-len(FAMILIES) // columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(4.2 * columns, 3.4 * rows))
+    for ax in axes.flat[len(FAMILIES):]:
+        ax.axis("off")
+    for ax, family in zip(axes.flat, FAMILIES):
         ax.imshow(frame(family))
         ax.set_title(family, fontsize=11)
         ax.axis("off")

@@ -17,12 +17,20 @@ def test_the_training_throughput_key_is_optional_and_registered():
     assert bench.BENCHES["paper_real_time_factor"][3]
 
 
-def test_the_coverage_key_reports_its_fractions_and_every_reason():
+def test_the_coverage_key_reports_its_fractions_and_every_reason(monkeypatch):
+    """The key's arithmetic on stand-in rows (coopenv coverage's own episodes are tested in
+    tests/lab/test_coverage.py)."""
+    from coopenv.lab import coverage
     from coopenv.stl.planning import REFUSAL_REASONS
 
     assert not bench.BENCHES["planner_coverage"][3]  # a minute of episodes: asked for by name
-    values = bench.planner_coverage(formulas=2)
-    assert 0.0 <= values["planner_coverage"] <= 1.0
-    refused = sum(values[f"planner_coverage_refused_{r}"] for r, _ in REFUSAL_REASONS) + values[
-        "planner_coverage_refused_other"]
-    assert refused == round(2 * (1 - values["planner_coverage"]))
+    rows = [{"ingredients": ["reach"], "accepted": True, "satisfied": True, "failure_reason": None},
+            {"ingredients": ["reach"], "accepted": True, "satisfied": False, "failure_reason": "torn grasp"},
+            {"ingredients": ["obstacle"], "accepted": False, "reason": "obstacle"},
+            {"ingredients": ["reach"], "accepted": False, "reason": "force"}]
+    monkeypatch.setattr(coverage, "run_coverage", lambda seeds: rows[: len(seeds)])
+    values = bench.planner_coverage(formulas=4)
+    assert values["planner_coverage"] == 0.5 and values["planner_coverage_satisfied_rate"] == 0.5
+    assert values["planner_coverage_refused_obstacle"] == values["planner_coverage_refused_force"] == 1.0
+    assert {f"planner_coverage_refused_{r}" for r, _ in REFUSAL_REASONS} | {"planner_coverage_refused_other"} <= set(
+        values)

@@ -258,10 +258,13 @@ class EnvConfig:
 
     Attributes:
         task: a task family (``paper``, ``reach``, ``sequence``, ``lift``, ``avoid``, ``either``,
-            ``until``, ``mix``) or an STL formula (default ``paper``).
+            ``until``, ``mix``, ``patrol``, ``slalom``, ``narrow``, ``dwell``) or an STL formula (default
+            ``paper``).
             Families draw a new task at every reset from the reset seed; ``task_seed`` fixes it.
         task_seed: fixed seed of the family draw, or None (drawn per episode, below 10000).
-        reward_mode: ``dense`` (telescoping robustness, the default) or ``sparse``.
+        reward_mode: ``dense`` (telescoping robustness, the default), ``sparse``, ``windowed``, or
+            the telescoping differences of another semantics, ``smooth`` (log-sum-exp) or
+            ``cumulative`` (:mod:`coopenv.stl.semantics`).
         object_mass: slab mass in kg (default 0.05).
         n_followers, n_leaders: team size (default 2 and 1).
         object_size: the carried box (length, width, thickness; m; default the paper's 0.5 x 0.5 x

@@ -62,7 +62,9 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
     (default) gives Phi_k - Phi_{k-1} with Phi_k the robustness if the sample of step k were held,
     so an episode's return is Phi_end - Phi_0; ``sparse`` gives Phi_end at the last step;
     ``windowed`` (formulas of the paper's fragment) rewards each F / G window's best so far as it
-    closes, so the return is still the final robustness less a start value. ``target_potential``
+    closes, so the return is still the final robustness less a start value; ``smooth`` and
+    ``cumulative`` pay the same differences of the formula's smooth (log-sum-exp) or cumulative
+    value (:mod:`coopenv.stl.semantics`), for comparing reward semantics. ``target_potential``
     adds potential-based shaping toward the active funnel target that keeps the robustness's
     maximiser (:mod:`coopenv.stl.shaping`). A step that ends the episode by a failure subtracts
     ``failure_penalty`` (default 1).
@@ -99,9 +101,11 @@ class CoopManipEnv(EpisodeOwner, gym.Env):
     Variants: ``CoopManipReach-v0``, ``CoopManipSequence-v0`` (both with the paper's follower law),
     ``CoopManipLift-v1``, ``CoopManipReachSparse-v0``, and beyond the paper's fragment
     ``CoopManipAvoid-v0`` (an obstacle), ``CoopManipEither-v0`` (a choice of two targets),
-    ``CoopManipUntil-v0`` (a corridor until the target) and ``CoopManipMix-v0`` (one of reach,
-    sequence, avoid, either and until per reset); the task families ``paper``, ``reach``,
-    ``sequence``, ``lift``, ``avoid``, ``either``, ``until`` and ``mix``
+    ``CoopManipUntil-v0`` (a corridor until the target), ``CoopManipMix-v0`` (one of reach,
+    sequence, avoid, either and until per reset), ``CoopManipPatrol-v0``, ``CoopManipSlalom-v0``,
+    ``CoopManipNarrow-v0`` (no PPC plan by design) and ``CoopManipDwell-v0``; the task families
+    ``paper``, ``reach``, ``sequence``, ``lift``, ``avoid``, ``either``, ``until``, ``mix``,
+    ``patrol``, ``slalom``, ``narrow`` and ``dwell``
     (:func:`coopenv.stl.make_task`) or any STL formula as ``task``. The PPC baseline runs on the
     funnels :mod:`coopenv.stl.planning` compiles (``episode.plan``); a formula it cannot compile
     soundly has none (``episode.schedule_error`` says why).

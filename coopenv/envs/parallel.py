@@ -86,13 +86,14 @@ class CoopManipParallelEnv(EpisodeOwner, ParallelEnv):
 
     ## Rewards
 
-    Every agent gets the team reward: the STL robustness, ``dense``, ``sparse`` or ``windowed``
+    Every agent gets the team reward: the STL robustness, ``dense``, ``sparse``, ``windowed``,
+    ``smooth`` or ``cumulative``
     (with the optional ``target_potential`` shaping), less ``failure_penalty`` on a step that ends
     the episode by a failure (see :class:`CoopManipEnv`); follower agents less their role term
     (``follower_role``, off by default), leader agents less their cost (``leader_role``: effort,
     squeeze, the force held at the handover, the object's tilt, motion left for the release; off by
     default). The task: a family (``paper``, ``reach``, ``sequence``, ``lift``, ``avoid``,
-    ``either``, ``until``, ``mix``) or any STL formula.
+    ``either``, ``until``, ``mix``, ``patrol``, ``slalom``, ``narrow``, ``dwell``) or any STL formula.
 
     ## Starting state, episode end
 

@@ -118,11 +118,16 @@ _FAMILY_TEXT = {
     "either": "one of two goals (a disjunction)",
     "until": "stay in a corridor until the goal is reached",
     "mix": "conjunctions and disjunctions of the families above",
+    "patrol": "visit two balls in every window of 14-18 s (G over F)",
+    "slalom": "a reach past two or three obstacles in a row",
+    "narrow": "a reach through a gap narrower than PPC's tubes (no PPC baseline)",
+    "dwell": "reach a ball sometime in a window, then stay (F over G)",
 }
 #: every suite, by id
 SUITES: dict[str, Suite] = {
     f"{family}/v1": Suite(f"{family}/v1", "leader", FAMILY_ENV_IDS[family], {}, EVAL_SEED_START, 100, 240,
-                          _CONSTRAINT_METRICS if family in ("avoid", "until", "mix") else _LEADER_METRICS,
+                          _CONSTRAINT_METRICS if family in ("avoid", "until", "mix", "slalom", "narrow")
+                          else _LEADER_METRICS,
                           text)
     for family, text in _FAMILY_TEXT.items()
 }

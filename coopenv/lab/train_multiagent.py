@@ -517,7 +517,8 @@ class TeamExperiment:
         if args.address:
             ray.init(address=args.address)
         else:
-            ray.init(num_cpus=args.num_cpus, include_dashboard=False, log_to_driver=False)
+            # a cluster of its own ("local"): another process's Ray on this machine is not joined
+            ray.init(address="local", num_cpus=args.num_cpus, include_dashboard=False, log_to_driver=False)
         config = build_config(args, self.cfg)
         fresh = {"iteration": 0, "wall_seconds": 0.0, "env_steps": 0}
         if self.previous is not None:

@@ -236,9 +236,10 @@ def _finish(seed, clauses: list[Formula], witness: _Witness, config: GeneratorCo
     return WitnessedFormula(seed, text, formula, start, times, positions, float(rho), order)
 
 
-def _chain(seed: int, rng, n_goals: int, config: GeneratorConfig) -> WitnessedFormula | None:
-    """Goals visited in turn, some around an obstacle, with the clauses read off the witness."""
-    margin, start = config.margin, np.asarray(config.start, dtype=float)
+def _chain_route(rng, n_goals: int, config: GeneratorConfig):
+    """The witness of a chain: goals 0.4-1.0 m apart visited in turn, a leg in three around an
+    obstacle's place (a Bezier curve), a dwell at each. (witness, waypoints, detours, dwells, legs)."""
+    start = np.asarray(config.start, dtype=float)
     witness = _Witness(start, config.start_delay + rng.uniform(0.0, 1.0), config)
     waypoints: list[np.ndarray] = []
     detours: list[tuple[np.ndarray, float, float]] = []
@@ -247,7 +248,7 @@ def _chain(seed: int, rng, n_goals: int, config: GeneratorConfig) -> WitnessedFo
     for k in range(n_goals):
         here = witness.here
         q = _planar(rng, here, 0.4, 1.0, avoid=[start, *waypoints])
-        control, lateral = None, 0.0
+        control = None
         if rng.uniform() < 0.35:  # around an obstacle in the way
             chord = q - here
             normal = np.array([-chord[1], chord[0], 0.0]) / max(np.linalg.norm(chord[:2]), 1e-9)
@@ -257,70 +258,57 @@ def _chain(seed: int, rng, n_goals: int, config: GeneratorConfig) -> WitnessedFo
         legs.append((t_leave, t_arrive))
         if control is not None:
             detours.append((np.round(0.5 * (here + q), 3), t_leave, t_arrive))
-        last = k == n_goals - 1
-        dwell = float(rng.uniform(3.0, 6.0) if last else rng.uniform(0.5, 4.0))
+        dwell = float(rng.uniform(3.0, 6.0) if k == n_goals - 1 else rng.uniform(0.5, 4.0))
         witness.dwell(dwell)
         waypoints.append(q)
         dwells.append((t_arrive, t_arrive + dwell))
-    times, p = witness.sample(witness.t + 1.0, config.dt)
-    clauses: list[Formula] = []
-    ingredients = {"reach"} | ({"sequence"} if n_goals > 1 else set())
-    until_used = False
-    for k, (q, (_, t_dwell_end)) in enumerate(zip(waypoints, dwells)):
-        radius = round(float(rng.uniform(0.1, 0.2)), 2)
-        ball = norm_ball(q, radius)
-        inside = _inside_times(times, p, q, radius - margin)
-        inside = inside[(inside >= legs[k][0]) & (inside <= t_dwell_end + 1e-9)]
-        t_in, t_out = float(inside[0]), float(inside[-1])
-        last = k == n_goals - 1
-        form = rng.choice(("F", "dwell", "box", "either", "until"), p=(0.45, 0.15, 0.12, 0.1, 0.18))
-        if form == "until" and until_used:
-            form = "F"
-        b = _round_down(rng.uniform(t_in, t_out))
-        b = max(b, _round_up(t_in)) if _round_up(t_in) <= t_out else t_in
-        a = max(0.0, _round_down(b - rng.uniform(2.0, 15.0)))
-        if form == "F":
-            clauses.append(F(a, b, ball))
-        elif form == "dwell" and t_out - _round_up(t_in) > 0.8:
-            start_hold = _round_up(t_in)
-            h = _round_down(rng.uniform(0.5, t_out - start_hold - 0.1))
-            b_fg = start_hold + _round_down(rng.uniform(0.0, min(2.0, t_out - start_hold - h)))
-            clauses.append(F(max(0.0, _round_down(start_hold - rng.uniform(1.0, 6.0))), b_fg, G(0.0, h, ball)))
-            ingredients.add("dwell")
-        elif form == "box":
-            # the box around the ball: the witness's distance along an axis is at most its distance
-            lo, hi = q - [radius, radius, 0.1], q + [radius, radius, 0.1]
-            clauses.append(F(a, b, _box(lo, hi)))
-            ingredients.add("box_goal")
-        elif form == "either":
-            other = _planar(rng, start, 0.5, 2.5, avoid=waypoints, keep=0.5)
-            clauses.append(F(a, b, Or(ball, norm_ball(other, radius))))
-            ingredients.add("either_goal")
-        elif form == "until":
-            before = p[times <= b + 1e-9]
-            left: Formula
-            if rng.uniform() < 0.5:
-                axis = int(rng.integers(0, 2))
-                upper = bool(rng.uniform() < 0.5)
-                extreme = before[:, axis].max() if upper else before[:, axis].min()
-                extra = margin + 0.005 + rng.uniform(0.0, 0.3)
-                left = Component("p", axis, round(float(extreme + (extra if upper else -extra)), 3), upper=upper)
-                ingredients.add("until_halfspace")
-            else:
-                pad = margin + 0.005 + rng.uniform(0.05, 0.4, size=(2, 3))
-                pad[:, 2] = 0.1
-                left = _box(before.min(axis=0) - pad[0], before.max(axis=0) + pad[1])
-                ingredients.add("until_box")
-            clauses.append(Until(a, b, left, ball))
-            until_used = True
-        else:
-            clauses.append(F(a, b, ball))
-        if last and rng.uniform() < 0.75:  # hold the last goal
-            g0 = _round_up(max(t_in, b if form == "F" else t_in))
-            g1 = _round_down(t_out)
-            if g1 - g0 >= 0.5:
-                clauses.append(G(g0, _round_down(rng.uniform(g0 + 0.5, g1)), ball))
-                ingredients.add("hold")
+    return witness, waypoints, detours, dwells, legs
+
+
+def _until_left(rng, before: np.ndarray, margin: float, ingredients: set) -> Formula:
+    """A half-space or a box that holds the witness's samples ``before`` with the margin and more."""
+    if rng.uniform() < 0.5:
+        axis = int(rng.integers(0, 2))
+        upper = bool(rng.uniform() < 0.5)
+        extreme = before[:, axis].max() if upper else before[:, axis].min()
+        extra = margin + 0.005 + rng.uniform(0.0, 0.3)
+        ingredients.add("until_halfspace")
+        return Component("p", axis, round(float(extreme + (extra if upper else -extra)), 3), upper=upper)
+    pad = margin + 0.005 + rng.uniform(0.05, 0.4, size=(2, 3))
+    pad[:, 2] = 0.1
+    ingredients.add("until_box")
+    return _box(before.min(axis=0) - pad[0], before.max(axis=0) + pad[1])
+
+
+def _goal_clause(rng, q, radius: float, window: tuple[float, float, float, float], form: str, times, p,
+                 waypoints, config: GeneratorConfig, ingredients: set) -> Formula:
+    """Goal ``q``'s clause in the drawn ``form``; ``window`` = (a, b, t_in, t_out): the F window
+    drawn and the times the witness is inside the ball by the margin."""
+    a, b, t_in, t_out = window
+    ball = norm_ball(q, radius)
+    if form == "dwell" and t_out - _round_up(t_in) > 0.8:
+        start_hold = _round_up(t_in)
+        h = _round_down(rng.uniform(0.5, t_out - start_hold - 0.1))
+        b_fg = start_hold + _round_down(rng.uniform(0.0, min(2.0, t_out - start_hold - h)))
+        ingredients.add("dwell")
+        return F(max(0.0, _round_down(start_hold - rng.uniform(1.0, 6.0))), b_fg, G(0.0, h, ball))
+    if form == "box":
+        # the box around the ball: the witness's distance along an axis is at most its distance
+        ingredients.add("box_goal")
+        return F(a, b, _box(q - [radius, radius, 0.1], q + [radius, radius, 0.1]))
+    if form == "either":
+        other = _planar(rng, np.asarray(config.start, dtype=float), 0.5, 2.5, avoid=waypoints, keep=0.5)
+        ingredients.add("either_goal")
+        return F(a, b, Or(ball, norm_ball(other, radius)))
+    if form == "until":
+        return Until(a, b, _until_left(rng, p[times <= b + 1e-9], config.margin, ingredients), ball)
+    return F(a, b, ball)
+
+
+def _constraint_clauses(rng, detours, times, p, witness: _Witness, config: GeneratorConfig, ingredients: set):
+    """Obstacles where the witness went round (and one off its path), a region it keeps, a decoy
+    branch: (clauses, decoy or None)."""
+    margin, clauses = config.margin, []
     for center, t_leave, t_arrive in detours:
         on = (times >= t_leave) & (times <= t_arrive)
         clearance = float(np.linalg.norm(p[on] - center, axis=1).min())
@@ -332,6 +320,7 @@ def _chain(seed: int, rng, n_goals: int, config: GeneratorConfig) -> WitnessedFo
             if float(np.linalg.norm(p[on] - center, axis=1).min()) - r_obs >= margin + 0.004:
                 clauses.append(G(g0, g1, NormBall("p", tuple(center), r_obs, inside=False)))
                 ingredients.add("obstacle")
+    start = np.asarray(config.start, dtype=float)
     if rng.uniform() < 0.3:  # an obstacle off the path
         center = _planar(rng, start, 0.3, 1.5)
         clearance = float(np.linalg.norm(p - center, axis=1).min())
@@ -344,13 +333,48 @@ def _chain(seed: int, rng, n_goals: int, config: GeneratorConfig) -> WitnessedFo
         pad[:, 2] = 0.1
         clauses.append(G(0.0, _round_down(witness.t), _box(p.min(axis=0) - pad[0], p.max(axis=0) + pad[1])))
         ingredients.add("region")
-    decoy = None
-    if rng.uniform() < 0.2:  # a branch the witness does not take (perhaps infeasible)
-        other = _planar(rng, start, 0.5, 4.0, avoid=waypoints, keep=0.5)
-        deadline = _round_down(rng.uniform(3.0, 20.0))
-        decoy = And(F(0.0, deadline, norm_ball(other, 0.1)), G(deadline, deadline + 3.0, norm_ball(other, 0.1)))
-        ingredients.add("decoy_branch")
-    return _finish(seed, clauses, witness, config, ingredients, decoy)
+    return clauses
+
+
+def _decoy(rng, waypoints, config: GeneratorConfig, ingredients: set) -> Formula | None:
+    """A branch the witness does not take (perhaps infeasible), one draw in five."""
+    if rng.uniform() >= 0.2:
+        return None
+    other = _planar(rng, np.asarray(config.start, dtype=float), 0.5, 4.0, avoid=waypoints, keep=0.5)
+    deadline = _round_down(rng.uniform(3.0, 20.0))
+    ingredients.add("decoy_branch")
+    return And(F(0.0, deadline, norm_ball(other, 0.1)), G(deadline, deadline + 3.0, norm_ball(other, 0.1)))
+
+
+def _chain(seed: int, rng, n_goals: int, config: GeneratorConfig) -> WitnessedFormula | None:
+    """Goals visited in turn, some around an obstacle, with the clauses read off the witness."""
+    witness, waypoints, detours, dwells, legs = _chain_route(rng, n_goals, config)
+    times, p = witness.sample(witness.t + 1.0, config.dt)
+    clauses: list[Formula] = []
+    ingredients = {"reach"} | ({"sequence"} if n_goals > 1 else set())
+    until_used = False
+    for k, (q, (_, t_dwell_end)) in enumerate(zip(waypoints, dwells)):
+        radius = round(float(rng.uniform(0.1, 0.2)), 2)
+        inside = _inside_times(times, p, q, radius - config.margin)
+        inside = inside[(inside >= legs[k][0]) & (inside <= t_dwell_end + 1e-9)]
+        t_in, t_out = float(inside[0]), float(inside[-1])
+        form = str(rng.choice(("F", "dwell", "box", "either", "until"), p=(0.45, 0.15, 0.12, 0.1, 0.18)))
+        if form == "until" and until_used:
+            form = "F"
+        b = _round_down(rng.uniform(t_in, t_out))
+        b = max(b, _round_up(t_in)) if _round_up(t_in) <= t_out else t_in
+        a = max(0.0, _round_down(b - rng.uniform(2.0, 15.0)))
+        clauses.append(_goal_clause(rng, q, radius, (a, b, t_in, t_out), form, times, p, waypoints, config,
+                                    ingredients))
+        until_used = until_used or form == "until"
+        if k == n_goals - 1 and rng.uniform() < 0.75:  # hold the last goal
+            g0 = _round_up(max(t_in, b if form == "F" else t_in))
+            g1 = _round_down(t_out)
+            if g1 - g0 >= 0.5:
+                clauses.append(G(g0, _round_down(rng.uniform(g0 + 0.5, g1)), norm_ball(q, radius)))
+                ingredients.add("hold")
+    clauses += _constraint_clauses(rng, detours, times, p, witness, config, ingredients)
+    return _finish(seed, clauses, witness, config, ingredients, _decoy(rng, waypoints, config, ingredients))
 
 
 def _patrol(seed: int, rng, config: GeneratorConfig) -> WitnessedFormula:

@@ -34,6 +34,10 @@ Rewards (:class:`RobustnessReward`), with Phi_k = ``hold`` after sample k:
   Psi_0 depends on the start alone and Psi_end is the final robustness, so the rewards telescope
   as ``dense``'s do and the same argument keeps the maximiser of the return the maximiser of the
   robustness.
+* ``smooth`` and ``cumulative``: r_k = Phi'_k - Phi'_{k-1} with Phi'_k the formula's value under
+  :mod:`coopenv.stl.semantics`' smooth (log-sum-exp) or cumulative semantics of the trace so far
+  held at its last sample to the horizon; they telescope to Phi'_end - Phi'_0. Each step evaluates
+  the held trace offline (~0.2-2 ms for the families, ~20 ms for a patrol's nested windows).
 """
 
 from __future__ import annotations
@@ -63,7 +67,7 @@ from .windows import until_kernel, window_max, window_min
 
 __all__ = ["OnlineMonitor", "RobustnessReward", "WindowedValue", "REWARD_MODES"]
 
-REWARD_MODES = ("dense", "sparse", "windowed")
+REWARD_MODES = ("dense", "sparse", "windowed", "smooth", "cumulative")
 _INF = math.inf
 
 
@@ -367,6 +371,23 @@ class RobustnessReward:
         self.start_value = math.nan
         self._last = math.nan
         self._last_windowed = math.nan
+        self._trace: dict[str, list] = {}
+        self._last_semantic = math.nan
+
+    def _semantic_value(self) -> float:
+        """The smooth or cumulative value of the trace so far held at its last sample (horizon)."""
+        from .semantics import semantics_value
+
+        n = max(len(next(iter(self._trace.values()))), int(round(self.formula.horizon / self.dt)) + 1)
+        signals = {}
+        for name, rows in self._trace.items():
+            arr = np.asarray(rows, dtype=float)
+            signals[name] = np.concatenate([arr, np.repeat(arr[-1:], n - len(arr), axis=0)])
+        return semantics_value(self.formula, np.arange(n) * self.dt, signals, self.mode)
+
+    def _record(self, sample) -> None:
+        for name, value in sample.items():
+            self._trace.setdefault(name, []).append(np.array(value, dtype=float))
 
     def reset(self, sample) -> None:
         """Start an episode with its first sample (no reward for it)."""
@@ -376,6 +397,10 @@ class RobustnessReward:
         if self.windowed is not None:
             self.windowed = WindowedValue(self.formula, self.dt)
             self._last_windowed = self.windowed.update(sample["p"])
+        if self.mode in ("smooth", "cumulative"):
+            self._trace = {}
+            self._record(sample)
+            self._last_semantic = self._semantic_value()
 
     def step(self, sample, episode_over: bool = False) -> float:
         """Feed the next sample; its reward. ``episode_over`` marks the episode's last step."""
@@ -387,6 +412,11 @@ class RobustnessReward:
             psi = self.windowed.update(sample["p"])
             r = psi - self._last_windowed
             self._last_windowed = psi
+        elif self.mode in ("smooth", "cumulative"):
+            self._record(sample)
+            value_now = self._semantic_value()
+            r = value_now - self._last_semantic
+            self._last_semantic = value_now
         else:
             r = value if episode_over else 0.0
         self._last = value

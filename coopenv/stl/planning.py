@@ -660,6 +660,50 @@ def _clear_goals(goals: list, keep_outs, config: PlanConfig) -> list:
     return out
 
 
+#: where a branch asks too much of the team with each goal reached at its deadline, it is planned
+#: again with every F[a,b] goal reached at a + share (b - a) for each of these shares in turn
+RETIME_SHARES = (0.5, 0.0)
+
+
+def _retimed(branch: Formula, share: float) -> Formula | None:
+    """The branch with each ``F[a,b] X`` (X a ball to be in) as ``G[t,t] X``, t = a + share (b - a):
+    reaching X at t meets F[a,b] X. None where no such goal has a window to move in."""
+    conjuncts = branch.operands if isinstance(branch, And) else (branch,)
+    out, moved = [], False
+    for c in conjuncts:
+        if isinstance(c, Eventually) and _inside_ball(c.operand) and c.b - c.a > 1e-6:
+            t = round(c.a + share * (c.b - c.a), 6)
+            out.append(Always(t, t, c.operand))
+            moved = True
+        else:
+            out.append(c)
+    if not moved:
+        return None
+    return out[0] if len(out) == 1 else And(*out)
+
+
+def _plan_retimed(branch: Formula, start: np.ndarray, config: PlanConfig, index: int, start_time: float,
+                  history) -> Plan:
+    """:func:`_plan_narrowing`, then (a branch planned from the start that asks more than the team
+    has, or too little time of a leg) with its F goals reached earlier in their windows
+    (:data:`RETIME_SHARES`), giving the next leg their time; the first refusal where none plans.
+    A branch that plans with every goal at its deadline is planned so, unchanged."""
+    try:
+        return _plan_narrowing(branch, start, config, index, start_time, history)
+    except NoSoundPlanError as first:
+        if first.reason not in ("force", "timing") or start_time > 0.0:
+            raise
+        for share in RETIME_SHARES:
+            retimed = _retimed(branch, share)
+            if retimed is None:
+                break
+            try:
+                return _plan_narrowing(retimed, start, config, index, start_time, history)
+            except NoSoundPlanError:
+                continue
+        raise
+
+
 def _plan_narrowing(branch: Formula, start: np.ndarray, config: PlanConfig, index: int, start_time: float,
                     history) -> Plan:
     """:func:`_plan_branch` at the full tube, then (where a keep-out or region leaves no room) at
@@ -876,7 +920,7 @@ def compile_plan(formula: Formula, start_position, config: PlanConfig | None = N
     plans, reasons, margin_errors = [], [], []
     for i, b in candidates:
         try:
-            plans.append(_plan_narrowing(b, p0, config, i, float(start_time), history))
+            plans.append(_plan_retimed(b, p0, config, i, float(start_time), history))
         except MarginError as err:  # this branch's goals are smaller than the margin
             margin_errors.append(err)
             reasons.append(f"branch {i} ({b}): {err}")

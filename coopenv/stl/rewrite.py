@@ -10,9 +10,9 @@ robustness >= margin satisfies the formula. The rules:
 * ``F[a,b](A | B)`` is ``F[a,b] A | F[a,b] B``; ``G[a,b](A & B)`` is ``G[a,b] A & G[a,b] B``;
   ``phi U[a,b] (A | B)`` is implied by ``phi U[a,b] A`` and by ``phi U[a,b] B``;
 * a region to be reached that is a box or a half-space (``p[i] <= c`` conjunctions) is replaced
-  by a ball inside it (:func:`inscribed_ball`: the largest up to :data:`REGION_RADIUS`, its centre
-  the point of the region nearest the plan's start); the left side of an until that is a ball is
-  replaced by the cube inside it (half-width r / sqrt(3));
+  by a ball inside it (:func:`inscribed_ball`: the largest up to :data:`REGION_RADIUS`, centred on
+  the region's middle along its bounded axes and nearest the plan's start along the others); the
+  left side of an until that is a ball is replaced by the cube inside it (half-width r / sqrt(3));
 * ``F[a,b] G[c,d] X`` (reach X sometime in [a, b], then stay for [c, d]) is implied by
   ``G[t+c,t+d] X`` for each t in [a, b]: one branch for t = b (the most time to get there), t = a
   and the middle;
@@ -64,14 +64,17 @@ def box_of(f: Formula) -> tuple[np.ndarray, np.ndarray] | None:
 
 
 def inscribed_ball(lo, hi, start) -> NormBall | None:
-    """The largest ball (radius up to :data:`REGION_RADIUS`) inside the box (lo, hi), centred at
-    the box's point nearest ``start`` (shrunk by the radius); None for an empty box."""
+    """The largest ball (radius up to :data:`REGION_RADIUS`) inside the box (lo, hi): centred on
+    the box's middle along each axis bounded on both sides, and elsewhere at the point nearest
+    ``start`` (shrunk by the radius); None for an empty box."""
     lo, hi, start = (np.asarray(v, dtype=float) for v in (lo, hi, start))
     widths = hi - lo
     if np.any(widths <= 0):
         return None
     radius = min(REGION_RADIUS, float(np.min(np.where(np.isfinite(widths), widths / 2, math.inf))))
-    center = np.clip(start, lo + radius, hi - radius)
+    bounded = np.isfinite(lo) & np.isfinite(hi)
+    center = np.where(bounded, 0.5 * (np.where(bounded, lo, 0.0) + np.where(bounded, hi, 0.0)),
+                      np.clip(start, lo + radius, hi - radius))
     return NormBall("p", tuple(np.round(center, 6)), round(radius, 6))
 
 

@@ -16,7 +16,13 @@ Beyond the paper's fragment (compiled by :mod:`coopenv.stl.planning`):
 * ``avoid``: reach and hold while always outside an obstacle ball that the straight path enters;
 * ``either``: two targets in different directions, either one within the window, then hold;
 * ``until``: stay in an L-shaped corridor until the target at its end is reached, then hold;
-* ``mix``: one of reach, sequence, avoid, either and until, drawn from the seed.
+* ``mix``: one of reach, sequence, avoid, either and until, drawn from the seed;
+* ``patrol``: visit two regions again and again, ``G[0,T](F[0,tau] A & F[0,tau] B)``;
+* ``slalom``: reach a target past two or three obstacles, each in the straight path's way;
+* ``narrow``: reach a target through the gap between two obstacles, inside a lane that leaves no way
+  round them; the gap is narrower than the compiler's tubes need, so PPC has no plan (the env says
+  so) while the straight path through the gap satisfies the task;
+* ``dwell``: reach a ball sometime in a window and then stay in it, ``F[a,b] G[0,h] A`` (nested).
 
 :data:`LIFT_HEIGHTS` is the band of object heights the lift family draws from: inside the default
 team's vertical workspace (0.275-0.520 m for 2 or 3 followers, measured by
@@ -50,6 +56,10 @@ __all__ = [
     "either_task",
     "until_task",
     "mix_task",
+    "patrol_task",
+    "slalom_task",
+    "narrow_task",
+    "dwell_task",
     "MIX_FAMILIES",
     "LIFT_HEIGHTS",
 ]
@@ -238,9 +248,93 @@ def mix_task(seed: int, start=DEFAULT_START) -> Task:
     return TASK_FAMILIES[family](seed=seed, start=start)
 
 
+def patrol_task(seed: int, start=DEFAULT_START, radius: float = 0.15) -> Task:
+    """Two balls A and B, each 0.3-0.6 m from the start and 0.4-0.7 m apart; in every window of
+    ``tau`` (14-18 s) from t = 0 to T (16-30 s) the object visits both:
+    ``G[0,T](F[0,tau] A & F[0,tau] B)`` (horizon T + tau)."""
+    rng = np.random.default_rng(seed)
+    s0 = np.asarray(start, dtype=float)
+    for _ in range(100):
+        a, b = (_planar(start, rng.uniform(0.3, 0.6), rng.uniform(-np.pi, np.pi)) for _ in range(2))
+        if 0.4 <= np.linalg.norm(a - b) <= 0.7 and min(np.linalg.norm(a - s0), np.linalg.norm(b - s0)) >= 0.3:
+            break
+    tau = round(float(rng.uniform(14.0, 18.0)), 1)
+    horizon = round(float(rng.uniform(16.0, 30.0)), 1)
+    text = (f"G[0,{_fmt(horizon)}](F[0,{_fmt(tau)}]({_ball(a)} <= {_fmt(radius)}) & "
+            f"F[0,{_fmt(tau)}]({_ball(b)} <= {_fmt(radius)}))")
+    return Task("patrol", text, parse(text), tuple(start), seed)
+
+
+def _lateral(bearing: float) -> np.ndarray:
+    return np.array([-np.sin(bearing), np.cos(bearing), 0.0])
+
+
+def slalom_task(seed: int, start=DEFAULT_START, radius: float = 0.1, hold: float = 5.0) -> Task:
+    """Reach and hold a target 1.4-1.8 m away within 26-32 s past two or three obstacle balls
+    (radius 0.12-0.16 m) spread along the straight path, alternately 3-8 cm to its left and right,
+    so that the straight path enters each: ``reach & G[0,T+5](out of o_1) & ...``."""
+    rng = np.random.default_rng(seed)
+    d, bearing = rng.uniform(1.4, 1.8), rng.uniform(-np.pi, np.pi)
+    deadline = round(float(rng.uniform(26.0, 32.0)), 1)
+    n = int(rng.integers(2, 4))
+    c = _planar(start, d, bearing)
+    s0 = np.asarray(start, dtype=float)
+    side = rng.choice((-1.0, 1.0))
+    parts = [_reach_and_hold(c, deadline, radius, hold)]
+    for k in range(n):
+        along = s0 + (k + 1) / (n + 1) * (c - s0)
+        o = np.round(along + side * (-1) ** k * rng.uniform(0.03, 0.08) * _lateral(bearing), 3)
+        parts.append(f"G[0,{_fmt(deadline + hold)}]({_ball(o)} >= {_fmt(round(float(rng.uniform(0.12, 0.16)), 3))})")
+    text = " & ".join(parts)
+    return Task("slalom", text, parse(text), tuple(start), seed)
+
+
+def narrow_task(seed: int, start=DEFAULT_START, radius: float = 0.1, hold: float = 5.0) -> Task:
+    """Reach and hold a target 1.0-1.4 m away within 20-26 s through the gap (0.10-0.16 m between
+    their surfaces) between two obstacle balls of radius 0.25 m either side of the straight path's
+    midpoint, inside a lane (an axis-aligned box about the path) whose sides leave no way round
+    them: ``reach & G[0,T+5](out of o_1) & G[0,T+5](out of o_2) & G[0,T+5](lane)``. The gap is
+    narrower than a funnel tube the compiler would need (``NoSoundPlanError``: no PPC baseline);
+    the straight path through it satisfies the task with robustness up to half the gap."""
+    rng = np.random.default_rng(seed)
+    d = rng.uniform(1.0, 1.4)
+    axis = int(rng.integers(0, 2))
+    bearing = [0.0, np.pi / 2][axis] + float(rng.choice((0.0, np.pi)))  # along an axis: the lane is a box
+    deadline = round(float(rng.uniform(20.0, 26.0)), 1)
+    gap, r_obs = float(rng.uniform(0.10, 0.16)), 0.25
+    s0 = np.asarray(start, dtype=float)
+    c = _planar(start, d, bearing)
+    mid = 0.5 * (s0 + c)
+    side = _lateral(bearing)
+    o1, o2 = (np.round(mid + sign * (r_obs + gap / 2) * side, 3) for sign in (-1.0, 1.0))
+    lo, hi = np.minimum(s0, c) - 0.3, np.maximum(s0, c) + 0.3
+    other = 1 - axis
+    # the lane's sides run through the balls' centres: no way round them
+    lo[other], hi[other] = s0[other] - (r_obs + gap / 2), s0[other] + (r_obs + gap / 2)
+    lo, hi = np.round(lo, 3), np.round(hi, 3)
+    t_end = _fmt(deadline + hold)
+    text = (f"{_reach_and_hold(c, deadline, radius, hold)} & G[0,{t_end}]({_ball(o1)} >= {_fmt(r_obs)}) & "
+            f"G[0,{t_end}]({_ball(o2)} >= {_fmt(r_obs)}) & G[0,{t_end}]{_box_text(lo, hi)}")
+    return Task("narrow", text, parse(text), tuple(start), seed)
+
+
+def dwell_task(seed: int, start=DEFAULT_START, radius: float = 0.1) -> Task:
+    """Reach a ball 0.4-1.2 m away sometime in a window [a, b] (a 8-12 s, b 4-8 s later) and stay in
+    it for h (4-6 s) from then: ``F[a,b] G[0,h] A`` (nested; horizon b + h)."""
+    rng = np.random.default_rng(seed)
+    d, bearing = rng.uniform(0.4, 1.2), rng.uniform(-np.pi, np.pi)
+    a = round(float(rng.uniform(8.0, 12.0)), 1)
+    b = round(a + float(rng.uniform(4.0, 8.0)), 1)
+    h = round(float(rng.uniform(4.0, 6.0)), 1)
+    c = _planar(start, d, bearing)
+    text = f"F[{_fmt(a)},{_fmt(b)}](G[0,{_fmt(h)}]({_ball(c)} <= {_fmt(radius)}))"
+    return Task("dwell", text, parse(text), tuple(start), seed)
+
+
 TASK_FAMILIES: dict[str, Callable[..., Task]] = {
     "paper": paper_task, "reach": reach_task, "sequence": sequence_task, "lift": lift_task,
     "avoid": avoid_task, "either": either_task, "until": until_task, "mix": mix_task,
+    "patrol": patrol_task, "slalom": slalom_task, "narrow": narrow_task, "dwell": dwell_task,
 }
 
 

@@ -20,7 +20,7 @@ import time
 import numpy as np
 import pybullet as pb
 
-from ..stl.formula import Formula, NormBall, Or, Until
+from ..stl.formula import Always, Formula, NormBall, Or, Until
 from ..stl.planning import box_of
 from ..validation import check_non_negative
 
@@ -56,12 +56,18 @@ def keep_out_regions(formula: Formula) -> list[tuple[np.ndarray, float]]:
 
 
 def corridor_boxes(formula: Formula) -> list[tuple[np.ndarray, np.ndarray]]:
-    """(lo, hi) of every box on the left of an until (a box, or each box of a union)."""
+    """(lo, hi) of every box on the left of an until (a box, or each box of a union) and of every
+    region ``G[a,b](box | ...)``."""
     boxes = []
     for node in _nodes(formula):
         if isinstance(node, Until):
             options = node.left.operands if isinstance(node.left, Or) else (node.left,)
             boxes += [b for b in (box_of(o) for o in options) if b is not None]
+        elif isinstance(node, Always):
+            options = node.operand.operands if isinstance(node.operand, Or) else (node.operand,)
+            found = [box_of(o) for o in options]
+            if all(b is not None for b in found):
+                boxes += found
     return boxes
 
 

@@ -24,7 +24,8 @@ def _cli(*args, cwd=None, env=None):
 
 
 def test_every_family_and_the_paper_has_a_versioned_suite_on_held_out_seeds():
-    families = {"reach", "sequence", "lift", "avoid", "either", "until", "mix", "paper"}
+    families = {"reach", "sequence", "lift", "avoid", "either", "until", "mix", "patrol", "slalom", "narrow", "dwell",
+                "paper"}
     assert families <= {s.name for s in SUITES.values()}
     for suite in SUITES.values():
         assert suite.id == f"{suite.name}/v{int(suite.id.split('/v')[1])}"
