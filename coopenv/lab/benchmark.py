@@ -268,9 +268,14 @@ def _leader_policy(spec: PolicySpec, env):
 
             from .jobs import one_thread
 
-            folder = Path(spec.target)
-            meta = json.loads((folder / "run.json").read_text())
-            _SB3[spec.target] = leader_from_files(meta, folder / "model.zip", folder / "vecnormalize.pkl")
+            target = Path(spec.target)
+            if target.suffix == ".zip":  # a checkpoint, RUN/checkpoints/model_<N>_steps.zip, and its statistics
+                run_dir, steps = target.parent.parent, target.stem.split("_")[1]
+                model, stats = target, target.with_name(f"model_vecnormalize_{steps}_steps.pkl")
+            else:
+                run_dir, model, stats = target, target / "model.zip", target / "vecnormalize.pkl"
+            meta = json.loads((run_dir / "run.json").read_text())
+            _SB3[spec.target] = leader_from_files(meta, model, stats)
             one_thread()  # (loading the model imported torch)
         return _SB3[spec.target]
     policy = _load_factory(spec.target)(env)

@@ -77,15 +77,18 @@ PPC = "ppc"
 def run_episode(env_id: str, seed: int, leader: str, model_dir: str | Path | None = None,
                 env_kwargs: dict | None = None) -> dict:
     """One episode of ``leader`` (``ppc``, ``ppc-ignoring-obstacles``, or a name with its
-    ``model_dir``): :func:`coopenv.lab.benchmark.run_leader_episode`'s row, named."""
+    ``model_dir``, a run folder or one of its ``checkpoints/model_<N>_steps.zip``):
+    :func:`coopenv.lab.benchmark.run_leader_episode`'s row, named."""
     row = run_leader_episode(env_id, seed, _spec(leader, model_dir), env_kwargs)
     return {"leader": leader, **row}
 
 
 def _run_request(request: tuple) -> dict:
     env_id, seed, leader, source, env_kwargs = request
-    model_dir = None if source is None else Path(source[1]).parent
-    return run_episode(env_id, seed, leader, model_dir, env_kwargs)
+    model = None if source is None else Path(source[1])
+    # a run's final model by its folder; a checkpoint (coopenv curves) by its file
+    return run_episode(env_id, seed, leader, None if model is None else (
+        model.parent if model.name == "model.zip" else model), env_kwargs)
 
 
 def model_source(model_dir: str | Path) -> tuple:

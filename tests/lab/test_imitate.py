@@ -89,6 +89,11 @@ def test_dagger_checkpoints_each_round_for_the_learning_curve(tmp_path, demos):
     predict, _ = load_leader(tmp_path / "out")
     ep = next(minari.load_dataset(demos).iterate_episodes())
     assert predict(ep.observations[10]).shape == (6,)
+    # coopenv curves runs each checkpoint (its own model and statistics), not the final model
+    from coopenv.lab.curves import curve
+
+    points = curve(tmp_path / "out", [10_000])
+    assert [p["timesteps"] for p in points] == steps and all(p["episodes"] == 1 for p in points)
 
 
 def test_bc_then_ppo_trains_on_from_the_clone(tmp_path, demos):
