@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=docs/results
 bench() { python -m coopenv benchmark --jobs 2 "$@"; }
-for suite in reach sequence lift avoid either until mix paper; do
+for suite in reach sequence lift avoid either until mix patrol slalom narrow dwell paper; do
   bench --suite "$suite" --policy ppc --out "$out/${suite}_ppc.json"
 done
 bench --suite reach --policy zeros --out "$out/reach_zeros.json"
