@@ -5,7 +5,7 @@
 For ``avoid``, ``either``, ``until``, ``patrol``, ``slalom``, ``narrow`` and ``dwell`` (training
 seed 3 each): the PPC leader on the extended compiler's plan (coopenv.stl.planning) is run to the
 middle of its travel, and the scene is drawn from above by pybullet's software renderer: target
-regions blue (the active one green), obstacles red, corridor and region boxes as yellow plates, the
+regions blue (the active one green), obstacles red, corridor boxes as yellow plates, regions as yellow floor plates, the
 object's path so far as small dots. ``narrow`` has no PPC plan: its frame is the start.
 """
 

@@ -291,20 +291,21 @@ def slalom_task(seed: int, start=DEFAULT_START, radius: float = 0.1, hold: float
 
 def narrow_task(seed: int, start=DEFAULT_START, radius: float = 0.1, hold: float = 5.0) -> Task:
     """Reach and hold a target 1.0-1.4 m away within 20-26 s through the gap (0.10-0.16 m between
-    their surfaces) between two obstacle balls of radius 0.25 m either side of the straight path's
-    midpoint, inside a lane (an axis-aligned box about the path) whose sides leave no way round
-    them: ``reach & G[0,T+5](out of o_1) & G[0,T+5](out of o_2) & G[0,T+5](lane)``. The gap is
-    narrower than a funnel tube the compiler would need (``NoSoundPlanError``: no PPC baseline);
-    the straight path through it satisfies the task with robustness up to half the gap."""
+    their surfaces) between two obstacle balls of radius 0.15 m either side of the straight path,
+    65 % of the way along it (clear of the robots at the start), inside a lane (an axis-aligned box
+    about the path) whose sides leave no way round them: ``reach & G[0,T+5](out of o_1) &
+    G[0,T+5](out of o_2) & G[0,T+5](lane)``. The gap is narrower than a funnel tube the compiler
+    would need (``NoSoundPlanError``: no PPC baseline); the straight path through it satisfies the
+    task with robustness up to half the gap."""
     rng = np.random.default_rng(seed)
     d = rng.uniform(1.0, 1.4)
     axis = int(rng.integers(0, 2))
     bearing = [0.0, np.pi / 2][axis] + float(rng.choice((0.0, np.pi)))  # along an axis: the lane is a box
     deadline = round(float(rng.uniform(20.0, 26.0)), 1)
-    gap, r_obs = float(rng.uniform(0.10, 0.16)), 0.25
+    gap, r_obs = float(rng.uniform(0.10, 0.16)), 0.15
     s0 = np.asarray(start, dtype=float)
     c = _planar(start, d, bearing)
-    mid = 0.5 * (s0 + c)
+    mid = s0 + 0.65 * (c - s0)
     side = _lateral(bearing)
     o1, o2 = (np.round(mid + sign * (r_obs + gap / 2) * side, 3) for sign in (-1.0, 1.0))
     lo, hi = np.minimum(s0, c) - 0.3, np.maximum(s0, c) + 0.3

@@ -24,7 +24,7 @@ from ..stl.formula import Always, Formula, NormBall, Or, Until
 from ..stl.planning import box_of
 from ..validation import check_non_negative
 
-__all__ = ["TaskOverlay", "target_regions", "keep_out_regions", "corridor_boxes", "overlay_lines"]
+__all__ = ["TaskOverlay", "target_regions", "keep_out_regions", "corridor_boxes", "region_boxes", "overlay_lines"]
 
 
 def _nodes(formula: Formula):
@@ -56,14 +56,20 @@ def keep_out_regions(formula: Formula) -> list[tuple[np.ndarray, float]]:
 
 
 def corridor_boxes(formula: Formula) -> list[tuple[np.ndarray, np.ndarray]]:
-    """(lo, hi) of every box on the left of an until (a box, or each box of a union) and of every
-    region ``G[a,b](box | ...)``."""
+    """(lo, hi) of every box on the left of an until (a box, or each box of a union)."""
     boxes = []
     for node in _nodes(formula):
         if isinstance(node, Until):
             options = node.left.operands if isinstance(node.left, Or) else (node.left,)
             boxes += [b for b in (box_of(o) for o in options) if b is not None]
-        elif isinstance(node, Always):
+    return boxes
+
+
+def region_boxes(formula: Formula) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(lo, hi) of every box of a region ``G[a,b](box | ...)`` (a lane the object keeps)."""
+    boxes = []
+    for node in _nodes(formula):
+        if isinstance(node, Always):
             options = node.operand.operands if isinstance(node.operand, Or) else (node.operand,)
             found = [box_of(o) for o in options]
             if all(b is not None for b in found):
@@ -92,6 +98,9 @@ class TaskOverlay:
     OBSTACLE, CORRIDOR = (0.9, 0.15, 0.1, 0.45), (1.0, 0.8, 0.2, 0.2)
     #: height (m) and half-thickness of the plate that shows a corridor box free in z
     CORRIDOR_PLATE = (0.33, 0.005)
+    #: a region's plate lies on the floor (height and half-thickness, m): a lane about the start
+    #: would otherwise cover the robots from above
+    REGION_PLATE = (0.003, 0.002)
     #: the largest region (radius, m) drawn as a solid sphere; a wider one is a ring and a centre
     #: marker (the renderers' cameras sit 1.8-2.6 m from the object, inside a 3 m sphere)
     SOLID_RADIUS = 0.6
@@ -115,6 +124,7 @@ class TaskOverlay:
             # obstacles and corridors after the targets: the highlight indexes the targets' bodies
             self.obstacles = [self._sphere(c, r, self.OBSTACLE) for c, r in keep_out_regions(formula)]
             self.corridors = [self._box(lo, hi) for lo, hi in corridor_boxes(formula)]
+            self.corridors += [self._box(lo, hi, self.REGION_PLATE) for lo, hi in region_boxes(formula)]
         self._texts: list[tuple[int, str, tuple[float, ...]]] = []  # each text item: id, line and position drawn
         self._active = None
 
@@ -134,8 +144,11 @@ class TaskOverlay:
             pb.changeVisualShape(body, -1, rgbaColor=rgba, physicsClientId=self.cid)
         return body
 
-    def _box(self, lo, hi) -> int:
-        z, half_z = self.CORRIDOR_PLATE
+    def _box(self, lo, hi, plate=None) -> int:
+        z, half_z = self.CORRIDOR_PLATE if plate is None else plate
+        lo, hi = np.asarray(lo, dtype=float).copy(), np.asarray(hi, dtype=float).copy()
+        if plate is not None:  # a region drawn on the floor whatever its height bounds
+            lo[2], hi[2] = -np.inf, np.inf
         lo, hi = np.where(np.isfinite(lo), lo, z - half_z), np.where(np.isfinite(hi), hi, z + half_z)
         shape = pb.createVisualShape(pb.GEOM_BOX, halfExtents=list(0.5 * (hi - lo)), rgbaColor=self.CORRIDOR,
                                      physicsClientId=self.cid)
