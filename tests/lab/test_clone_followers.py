@@ -22,6 +22,8 @@ REFERENCE_TEAM = ROOT / "train" / "reference" / "rllib_team_cloned"
 
 
 #: the tests sharing :func:`tiny_clone` run on one xdist worker (``--dist loadgroup``): it is built once
+#: one worker for every test that starts a Ray cluster (these and tests/lab/test_multiagent.py's): two
+#: clusters starting at once on two cores timed out, or the second joined the first
 ON_ONE_WORKER = pytest.mark.xdist_group("tiny_clone")
 
 
@@ -346,6 +348,7 @@ REFERENCE_FOLLOWERS = ROOT / "train" / "reference" / "rllib_followers"
 FOLLOWER_DR = train_multiagent.CONFIG_DIR / "rllib_reach_follower_dr.yml"
 
 
+@ON_ONE_WORKER
 def test_init_followers_from_a_trained_run_keeps_its_network_log_std_and_statistics(tmp_path):
     """``--init-followers CHECKPOINT`` (the fine-tune of the domain-randomised followers): the trained
     run's actor and log std, not ``log_std_init``, and its filter's statistics before this run's steps."""

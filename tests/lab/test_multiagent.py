@@ -26,6 +26,7 @@ def test_rllibs_own_check_passes_on_the_wrapped_parallel_env():
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("tiny_clone")  # with the other tests that start Ray (test_clone_followers)
 def test_one_iteration_checkpoint_restore_and_act(tmp_path):
     cfg = read_config(train_multiagent.CONFIG_DIR / "rllib_reach.yml", "training")
     cfg["training"].update(train_batch_size_per_learner=256, minibatch_size=128, num_epochs=1)
@@ -175,6 +176,7 @@ def test_rllibs_wrapper_renders_the_parallel_env():
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("tiny_clone")  # with the other tests that start Ray (test_clone_followers)
 def test_observation_filter_and_initial_log_std_travel_in_the_checkpoint(tmp_path):
     """``observation_filter``: RLlib's MeanStdFilter on the env runner, its statistics in the
     checkpoint, and load_policies standardising as the connector does; ``log_std_init``: a free
@@ -492,6 +494,7 @@ def test_validation_runs_a_checkpoint_in_fresh_processes_and_keeps_the_validatio
     assert "trained without validation" in capsys.readouterr().err
 
 
+@pytest.mark.xdist_group("tiny_clone")  # with the other tests that start Ray (test_clone_followers)
 def test_plot_curves_draws_the_runs_validation_and_refuses_a_run_without_one(tmp_path, capsys):
     from coopenv.lab import plot_curves
 
